@@ -1,0 +1,216 @@
+"""``CliffDescent-v0``: one policy commands the whole cliff-descent team."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from cliffbot_env.scenario import Scenario, make_scenario, sample, scenario_from_dict
+from cliffbot_env.sensors import SensorSuite, sensor_bounds
+from cliffbot_env.sim import CONTROL_DT, Sim
+from cliffbot_env.task import Task
+
+ACTION_NAMES = (
+    "drive_x", "drive_y", "winch_l", "winch_r",
+    "anchor_l_x", "anchor_l_y", "anchor_r_x", "anchor_r_y",
+)  # fmt: skip
+TASK_NAMES = ("waypoint_x", "waypoint_y", "time_left")
+
+
+def resolve_scenario(scenario: Any, overrides: Mapping[str, Any]) -> Scenario:
+    """The scenario from ``scenario`` (preset name, dict, dataclass, YAML path) and overrides."""
+    base = make_scenario(scenario)
+    return scenario_from_dict(dict(overrides), base=base) if overrides else base
+
+
+def check_action(action: Any, shape: tuple[int, ...], who: str = "action") -> list[float]:
+    """The action as a list of floats clipped to [-1, 1].
+
+    NaN or infinity raise ``ValueError`` naming the index; a wrong shape raises with the
+    expected shape. Finite values outside [-1, 1] are clipped.
+    """
+    a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"{who} has shape {a.shape}, expected {shape}")
+    values = a.tolist()
+    for i, v in enumerate(values):
+        if not -1.0 <= v <= 1.0:  # rare: NaN, infinity or out of range
+            if not math.isfinite(v):
+                raise ValueError(f"{who}[{i}] is {v}: actions must be finite")
+            values[i] = 1.0 if v > 1.0 else -1.0
+    return values
+
+
+class CliffDescentEnv(gym.Env, EzPickle):
+    """
+    ## Description
+    Two anchor robots on the plateau above a cliff lower a rappeller robot down the face on two
+    winch-driven tethers (Mumm et al., "Planetary Cliff Descent Using Cooperative Robots",
+    Autonomous Robots 2004). One policy commands the whole team: the rappeller's drive, both
+    winches and both anchors, and must bring the rappeller to each waypoint in turn while
+    keeping the tethers taut, out of singularities and free of rocks. The physics is a pymunk
+    simulation of the unrolled cliff plane (``cliffbot_env.sim``; docs/physics.md lists the
+    paper's misprints and the corrected forms used).
+
+    ## Action Space
+    ``Box(-1, 1, (8,), float32)``, rescaled inside the env. Finite values outside [-1, 1] are
+    clipped; NaN or infinity raise ``ValueError`` naming the index.
+
+    | index | meaning                                | unit | range (at +-1)               |
+    |-------|----------------------------------------|------|------------------------------|
+    | 0, 1  | rappeller desired velocity (x, y)      | m/s  | +-``rappeller.max_speed``    |
+    | 2, 3  | left / right winch speed (+ pays out)  | m/s  | +-``tether.winch_speed``     |
+    | 4, 5  | left anchor desired velocity (x, y)    | m/s  | +-``anchor.max_speed``       |
+    | 6, 7  | right anchor desired velocity (x, y)   | m/s  | +-``anchor.max_speed``       |
+
+    The drive vector's norm is limited to the top speed; its direction is the steering target
+    (steering is rate limited, and the wheels drive at the commanded speed times the cosine of
+    the steering error). Fixed-winch scenarios (the lab) ignore indices 4-7.
+
+    ## Observation Space
+    ``Box(low, high, (25,), float32)`` with finite bounds; values are clipped into them. Indices
+    0-21 are the sensors of ``cliffbot_env.sensors`` (noisy, as the scenario's noise models
+    say), 22-24 the task:
+
+    | index | meaning                                               | unit |
+    |-------|-------------------------------------------------------|------|
+    | 0-3   | left tether phi, beta at the anchor; phi, beta at the rappeller | rad |
+    | 4-6   | left paid-out length, winch speed, load-cell tension  | m, m/s, N |
+    | 7-13  | the same for the right tether                         |      |
+    | 14    | wheel-encoder rim speed                               | m/s  |
+    | 15-16 | cos, sin of the steering angle                        | -    |
+    | 17    | inclinometer slope                                    | rad  |
+    | 18-21 | left anchor x, y; right anchor x, y                   | m    |
+    | 22-23 | current waypoint x, y                                 | m    |
+    | 24    | time left, fraction of the episode budget             | -    |
+
+    Ground truth (position, velocity, true tensions, ...) is in ``info``, never in the
+    observation.
+
+    ## Rewards
+    The sum of the terms of ``cliffbot_env.task`` (progress, reach, tension, slack,
+    anchor_slip, time, failure), each reported in ``info["reward_terms"]``.
+
+    ## Starting State
+    The scenario's start, at rest, with both tethers paid out to hold it in static
+    equilibrium. The ``default`` scenario draws slope (45-70 deg), anchor spacing (3-5 m),
+    start, 1-3 waypoints and traction on every reset from ``self.np_random``.
+
+    ## Episode End
+    Terminated on success (every waypoint reached, ``info["is_success"]``) or failure
+    (``info["failure_reason"]``: ``tether_broken``, ``anchor_fell``, ``left_workspace``,
+    ``unsafe_region``). Truncated by the time limit (``max_episode_steps``, 600 = 60 s for v0;
+    without a ``TimeLimit`` wrapper the env truncates at the scenario's ``time_limit_s``).
+
+    ## Arguments
+    ``gym.make("CliffDescent-v0", scenario="default", render_mode=None, **overrides)``:
+    ``scenario`` is a preset name (``cliffbot_env.presets``), a dict, a ``Scenario`` or a YAML
+    path; ``overrides`` are scenario fields (e.g. ``gravity="mars"``,
+    ``rappeller={"mass": 20}``). ``render_mode``: ``"human"`` or ``"rgb_array"``.
+
+    ## Version History
+    - v0: initial release (cliffbot 0.1.0).
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        scenario: str | Mapping[str, Any] | Scenario | os.PathLike | None = "default",
+        render_mode: str | None = None,
+        **overrides: Any,
+    ) -> None:
+        EzPickle.__init__(self, scenario, render_mode, **overrides)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']}"
+            )
+        self.base_scenario = resolve_scenario(scenario, overrides)
+        self.render_mode = render_mode
+        s = self.base_scenario
+        self.action_space = spaces.Box(-1.0, 1.0, (len(ACTION_NAMES),), np.float32)
+        lo, hi = sensor_bounds(s)
+        reach = abs(s.anchor_x) + s.length + s.width + 2 * s.margin
+        lo = np.concatenate([lo, [-reach, -reach, 0.0]]).astype(np.float32)
+        hi = np.concatenate([hi, [reach, reach, 1.0]]).astype(np.float32)
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._renderer = None
+        self.sim: Sim | None = None
+
+    # ------------------------------------------------------------------ API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.scenario = sample(self.base_scenario, self.np_random)
+        self.sim = Sim(self.scenario)
+        self.task = Task(self.scenario, self.sim)
+        self.sensors = SensorSuite(self.scenario)
+        spec_steps = self.spec.max_episode_steps if self.spec is not None else None
+        self._self_truncate = not spec_steps
+        self._budget = spec_steps or round(self.scenario.time_limit_s / CONTROL_DT)
+        self._steps = 0
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, self._info(0.0, {})
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self.sim is None:
+            raise RuntimeError("call reset() before step()")
+        a = check_action(action, self.action_space.shape)  # Python floats: a fast hot loop
+        s = self.scenario
+        v, w, u = s.rappeller.max_speed, s.tether.winch_speed, s.anchor.max_speed
+        self.sim.step(
+            v * a[0], v * a[1], w * a[2], w * a[3], u * a[4], u * a[5], u * a[6], u * a[7]
+        )
+        self._steps += 1
+        reward, terms = self.task.update()
+        terminated = self.task.done or self.task.failure is not None
+        truncated = self._self_truncate and self._steps >= self._budget and not terminated
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, bool(terminated), bool(truncated), self._info(reward, terms)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode to make()")
+            return None
+        if self.sim is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from cliffbot_env.render import Renderer
+
+            self._renderer = Renderer(self.base_scenario, self.render_mode, self.metadata)
+        return self._renderer.render(self.sim, self.task)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------ helpers
+    def _observe(self) -> np.ndarray:
+        wx, wy = self.task.waypoint
+        left = max(0.0, 1.0 - self._steps / self._budget)
+        return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])
+
+    def _info(self, reward: float, terms: dict[str, float]) -> dict[str, Any]:
+        info = self.task.metrics()
+        info["reward_terms"] = terms
+        info["is_success"] = self.task.done
+        info["failure_reason"] = self.task.failure
+        return info
+
+    def scenario_dict(self) -> dict[str, Any]:
+        """The concrete scenario of the current episode as plain data."""
+        return dataclasses.asdict(self.scenario)

@@ -1,0 +1,436 @@
+"""Scenarios: validated, frozen descriptions of one cliff, one team and one task.
+
+A :class:`Scenario` holds everything a simulation needs (geometry, slope profile, rocks, bumps,
+unsafe regions, masses, gravity, limits, sensor noise, waypoints) plus optional randomisation
+ranges. It can be given as a preset name, a dict, a dataclass or a YAML file path; see
+:func:`make_scenario`. Every field is checked at construction, and an unknown key or an
+out-of-range value is rejected with one line naming the field (and the closest valid name).
+
+Frame (DESIGN.md section 3): the cliff surface unrolled into a plane, ``x`` down the slope (m),
+``y`` across (m); the cliff edge is ``x = 0``; the anchors stand on the plateau at ``x < 0``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import os
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+Point = tuple[float, float]
+Range = tuple[float, float]
+
+GRAVITY = {"earth": 9.81, "mars": 3.71, "moon": 1.62}
+
+
+class ScenarioError(ValueError):
+    """A scenario is invalid; the message names the field."""
+
+
+def _rng(lo: float | None = None, hi: float | None = None, doc: str = "") -> dict:
+    return {"lo": lo, "hi": hi, "doc": doc}
+
+
+def _f(default: Any, lo: float | None = None, hi: float | None = None, doc: str = "") -> Any:
+    """A dataclass field with a documented valid range."""
+    if isinstance(default, (list, dict, tuple)) and not isinstance(default, tuple):
+        raise TypeError("use tuples for defaults")
+    return field(default=default, metadata=_rng(lo, hi, doc))
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Noise model of one sensor channel, applied as ``reading = truth + bias + e``.
+
+    ``e`` is gaussian (``std``) plus uniform in ``uniform`` (drawn anew each reading: the paper's
+    ``0 <= dphi_L <= 10 deg`` is ``uniform=(0, 0.1745)``). With probability ``dropout`` a reading
+    is lost and the sensor repeats its last value. Units are the sensor's (rad, m, m/s, N).
+    """
+
+    std: float = _f(0.0, 0.0, None, "gaussian standard deviation")
+    bias: float = _f(0.0, None, None, "constant offset")
+    uniform: Range = _f((0.0, 0.0), None, None, "uniform offset range (lo, hi), per reading")
+    dropout: float = _f(0.0, 0.0, 1.0, "probability that a reading is lost")
+
+
+@dataclass(frozen=True)
+class Rock:
+    """A static convex polygon on the face (m). The rappeller collides; tethers wrap its corners."""
+
+    vertices: tuple[Point, ...] = ()
+
+
+@dataclass(frozen=True)
+class Bump:
+    """A low trapezoidal ridge that resists the wheels while crossed (paper section 7, Fig. 14).
+
+    ``center`` is the middle of the ridge, ``angle_deg`` the ridge's direction (0: along x, so it
+    is crossed by motion across the cliff; 90: along y, crossed by vertical motion).
+    """
+
+    center: Point = (0.5, 0.5)
+    angle_deg: float = _f(90.0, -180.0, 180.0, "direction of the ridge line")
+    length: float = _f(1.0, 0.0, 100.0, "ridge length (m)")
+    height: float = _f(0.08, 0.0, 1.0, "height (m); the paper's is 40% of the wheel diameter")
+    face_deg: float = _f(60.0, 1.0, 89.0, "angle of the faces to the base")
+    top: float = _f(0.04, 0.0, 1.0, "width of the flat top (m)")
+
+
+@dataclass(frozen=True)
+class Region:
+    """An unsafe region (convex polygon, m) the rappeller must not enter (a priori map)."""
+
+    vertices: tuple[Point, ...] = ()
+
+
+@dataclass(frozen=True)
+class Rappeller:
+    """The rappeller: a non-rotating point mass on steerable, speed-controlled wheels."""
+
+    mass: float = _f(10.0, 0.1, 1000.0, "kg")
+    radius: float = _f(0.1, 0.01, 2.0, "collision radius (m)")
+    wheel_diameter: float = _f(0.2, 0.01, 2.0, "m")
+    traction_mu: float = _f(0.5, 0.0, 2.0, "traction coefficient along the wheel heading")
+    lateral_mu: float = _f(0.6, 0.0, 2.0, "transverse coefficient across the wheel heading")
+    rolling_mu: float = _f(0.02, 0.0, 1.0, "Coulomb rolling resistance coefficient")
+    max_speed: float = _f(0.1, 0.001, 2.0, "drive speed limit (m/s)")
+    motor_force: float = _f(60.0, 0.0, 1e5, "drive force limit of the motors (N)")
+    steer_rate: float = _f(3.0, 0.01, 100.0, "steering rate limit (rad/s)")
+
+
+@dataclass(frozen=True)
+class Tether:
+    """Both tethers and their winches (the same for left and right)."""
+
+    ea: float = _f(2.0e4, 1.0, 1e9, "axial stiffness EA (N); k = EA / L")
+    min_length: float = _f(0.3, 0.01, 100.0, "below this length k stays at EA/min_length (m)")
+    damping_ratio: float = _f(0.5, 0.0, 5.0, "damping ratio of the line with the rappeller's mass")
+    f_max: float = _f(200.0, 1.0, 1e6, "safe working tension, the singularity limit (N)")
+    breaking_force: float = _f(500.0, 1.0, 1e7, "the line parts above this tension (N)")
+    winch_speed: float = _f(0.2, 0.001, 10.0, "winch speed limit (m/s)")
+    winch_accel: float = _f(1.0, 0.001, 100.0, "winch acceleration limit (m/s^2)")
+    max_length: float = _f(60.0, 0.1, 1000.0, "tether on the drum (m)")
+
+
+@dataclass(frozen=True)
+class Anchor:
+    """Both anchor robots: mobile, with finite ground traction on the flat plateau."""
+
+    mass: float = _f(60.0, 0.1, 1e5, "kg")
+    traction_mu: float = _f(0.5, 0.0, 5.0, "ground traction coefficient (traction = mu M g)")
+    max_speed: float = _f(0.1, 0.0, 5.0, "m/s; 0 for fixed winches (the lab)")
+    accel: float = _f(0.5, 0.001, 100.0, "acceleration limit (m/s^2)")
+
+
+@dataclass(frozen=True)
+class Randomization:
+    """Ranges sampled on every reset (``None``: keep the scenario's value)."""
+
+    slope_deg: Range | None = None
+    width: Range | None = None
+    start_x: Range | None = None
+    start_y_frac: Range | None = None
+    waypoints: int | tuple[int, int] | None = None
+    waypoint_x: Range = (0.5, 4.0)
+    waypoint_y_frac: Range = (0.2, 0.8)
+    traction_mu: Range | None = None
+    phi_bias_deg: Range | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One cliff, one team, one task. See the module docstring for the frame."""
+
+    name: str = "custom"
+    description: str = ""
+    figure: str = ""
+    gravity: float = _f(GRAVITY["earth"], 0.01, 100.0, "m/s^2 (presets: earth, mars, moon)")
+    slope: tuple[tuple[float, float], ...] = _f(
+        ((0.0, 60.0),), None, None, "profile ((x_start m, alpha deg), ...) from the edge x = 0"
+    )
+    width: float = _f(1.0, 0.1, 100.0, "anchor spacing w (m)")
+    anchor_x: float = _f(0.0, -50.0, 0.0, "x0 of the anchors' winches at the start (m)")
+    length: float = _f(2.5, 0.1, 1000.0, "workspace extent down the slope (m)")
+    margin: float = _f(1.0, 0.0, 100.0, "room beside the anchors before 'left_workspace' (m)")
+    start: Point = (0.3, 0.5)
+    waypoints: tuple[Point, ...] = ((1.0, 0.5),)
+    waypoint_tolerance: float = _f(0.05, 0.001, 10.0, "radius that counts as reached (m)")
+    time_limit_s: float = _f(60.0, 0.1, 1e5, "episode budget (s) when no max_episode_steps")
+    tethered: bool = True
+    rappeller: Rappeller = Rappeller()
+    tether: Tether = Tether()
+    anchor: Anchor = Anchor()
+    rocks: tuple[Rock, ...] = ()
+    bumps: tuple[Bump, ...] = ()
+    unsafe: tuple[Region, ...] = ()
+    noise: tuple[tuple[str, Noise], ...] = ()
+    randomize: Randomization | None = None
+    substeps: int = _f(5, 1, 1000, "physics substeps per 0.1 s control step")
+
+    def __post_init__(self) -> None:
+        _validate(self, self.name if self.name != "custom" else "scenario")
+
+    def slope_at(self, x: float) -> float:
+        """Slope alpha (rad) at down-slope coordinate ``x`` (0 on the plateau, ``x < 0``)."""
+        alpha = 0.0
+        for x0, deg in self.slope:
+            if x >= x0:
+                alpha = deg
+        return math.radians(alpha) if x >= 0.0 else 0.0
+
+    def noise_for(self, sensor: str) -> Noise:
+        """The noise model of a sensor channel (no noise when not listed)."""
+        return dict(self.noise).get(sensor, _NO_NOISE)
+
+
+_NO_NOISE = Noise()
+
+
+def _validate(obj: Any, where: str) -> None:
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
+        name = f"{where}.{f.name}"
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        if not math.isfinite(v):
+            raise ScenarioError(f"{name} must be finite, got {v}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise ScenarioError(f"{name}={v} is out of range [{lo}, {hi}] ({f.metadata['doc']})")
+    if isinstance(obj, Scenario):
+        _validate_scenario(obj, where)
+
+
+def _validate_scenario(s: Scenario, where: str) -> None:
+    if not s.slope or s.slope[0][0] != 0.0:
+        raise ScenarioError(f"{where}.slope must start at x = 0, got {s.slope}")
+    xs = [x for x, _ in s.slope]
+    if xs != sorted(xs) or len(set(xs)) != len(xs):
+        raise ScenarioError(f"{where}.slope x_start values must increase, got {xs}")
+    for _, deg in s.slope:
+        if not 0.0 < deg <= 90.0:
+            raise ScenarioError(f"{where}.slope angles must be in (0, 90] deg, got {deg}")
+    if not s.waypoints:
+        raise ScenarioError(f"{where}.waypoints must hold at least one point")
+    for label, (x, y) in [("start", s.start)] + [("waypoints", p) for p in s.waypoints]:
+        if not (0.0 <= x <= s.length and 0.0 <= y <= s.width):
+            raise ScenarioError(
+                f"{where}.{label} point ({x}, {y}) is outside the workspace "
+                f"0 <= x <= length={s.length}, 0 <= y <= width={s.width}"
+            )
+    if s.start[0] < s.rappeller.radius:
+        raise ScenarioError(f"{where}.start x={s.start[0]} must be below the edge by the radius")
+    if s.tether.breaking_force <= s.tether.f_max:
+        raise ScenarioError(f"{where}.tether.breaking_force must exceed tether.f_max")
+    for i, poly in enumerate(s.rocks + s.unsafe):
+        if len(poly.vertices) < 3:
+            raise ScenarioError(f"{where}: rock/unsafe polygon {i} needs at least 3 vertices")
+    for name, _ in s.noise:
+        if name not in SENSOR_NAMES:
+            raise ScenarioError(
+                f"{where}.noise: unknown sensor {name!r}{_suggest(name, SENSOR_NAMES)}"
+            )
+
+
+# Sensor channel names, in observation order (see cliffbot_env.sensors for units).
+SENSOR_NAMES = (
+    "phi_anchor_l", "beta_anchor_l", "phi_rappeller_l", "beta_rappeller_l",
+    "length_l", "winch_speed_l", "tension_l",
+    "phi_anchor_r", "beta_anchor_r", "phi_rappeller_r", "beta_rappeller_r",
+    "length_r", "winch_speed_r", "tension_r",
+    "wheel_speed", "steer_cos", "steer_sin", "inclinometer",
+    "anchor_l_x", "anchor_l_y", "anchor_r_x", "anchor_r_y",
+)  # fmt: skip
+
+
+def _suggest(name: str, valid: typing.Iterable[str]) -> str:
+    close = difflib.get_close_matches(name, list(valid), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _build(cls: type, data: Any, where: str) -> Any:
+    """Build dataclass ``cls`` from nested plain data, rejecting unknown keys."""
+    if dataclasses.is_dataclass(data) and isinstance(data, cls):
+        return data
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{where} must be a mapping of {cls.__name__} fields, got {data!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for key, value in data.items():
+        if key not in fields:
+            raise ScenarioError(f"{where}: unknown key {key!r}{_suggest(str(key), fields)}")
+        kwargs[key] = _convert(hints[key], value, f"{where}.{key}")
+    try:
+        return cls(**kwargs)
+    except TypeError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+
+
+_NESTED = {Rappeller, Tether, Anchor, Randomization, Noise, Rock, Bump, Region}
+
+
+def _convert(hint: Any, value: Any, where: str) -> Any:
+    """Convert YAML-ish data (lists, dicts) to the typed, hashable form of a field."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint in _NESTED:
+        return _build(hint, value, where)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        last: Exception | None = None
+        for a in inner:
+            try:
+                return _convert(a, value, where)
+            except ScenarioError as e:
+                last = e
+        raise last or ScenarioError(f"{where}: invalid value {value!r}")
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where} must be true or false, got {value!r}")
+        return value
+    if hint in (int, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{where} must be a number, got {value!r}")
+        if hint is int and int(value) != value:
+            raise ScenarioError(f"{where} must be an integer, got {value!r}")
+        return hint(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{where} must be a string, got {value!r}")
+        return value
+    if origin is tuple:
+        if isinstance(value, Mapping) and args and typing.get_origin(args[0]) is tuple:
+            value = list(value.items())  # {"sensor": Noise} -> (("sensor", Noise), ...)
+        if not isinstance(value, (list, tuple)):
+            raise ScenarioError(f"{where} must be a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ScenarioError(f"{where} must have {len(args)} items, got {value!r}")
+        return tuple(_convert(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    return value
+
+
+def scenario_from_dict(data: Mapping[str, Any], base: Scenario | None = None) -> Scenario:
+    """Build a scenario from plain data; ``base`` (a preset) supplies the missing fields.
+
+    Nested sections (``rappeller``, ``tether``, ``anchor``, ``randomize``) given as dicts
+    override only the keys they name.
+    """
+    data = dict(data)
+    if "preset" in data:
+        base = get_preset(str(data.pop("preset")))
+    if base is not None:
+        merged: dict[str, Any] = {}
+        for key, value in data.items():
+            current = getattr(base, key, None)
+            if dataclasses.is_dataclass(current) and isinstance(value, Mapping):
+                sub = {f.name: getattr(current, f.name) for f in dataclasses.fields(current)}
+                for k in value:
+                    if k not in sub:
+                        raise ScenarioError(f"{key}: unknown key {k!r}{_suggest(str(k), sub)}")
+                value = {**sub, **value}
+            merged[key] = value
+        data = {f.name: getattr(base, f.name) for f in dataclasses.fields(Scenario)} | merged
+    if isinstance(data.get("gravity"), str):
+        g = data["gravity"].lower()
+        if g not in GRAVITY:
+            raise ScenarioError(f"gravity: unknown preset {g!r}{_suggest(g, GRAVITY)}")
+        data["gravity"] = GRAVITY[g]
+    return _build(Scenario, data, "scenario")
+
+
+def make_scenario(spec: str | Mapping[str, Any] | Scenario | os.PathLike | None = None) -> Scenario:
+    """Resolve a scenario from a preset name, a dict, a :class:`Scenario` or a YAML file path.
+
+    >>> make_scenario("lab_triangle_60").slope
+    ((0.0, 60.0),)
+    """
+    if spec is None:
+        return get_preset("default")
+    if isinstance(spec, Scenario):
+        return spec
+    if isinstance(spec, Mapping):
+        return scenario_from_dict(spec)
+    path = os.fspath(spec)
+    if path.endswith((".yaml", ".yml")) or os.sep in path:
+        return _load_yaml(path)
+    return get_preset(path)
+
+
+def _load_yaml(path: str) -> Scenario:
+    import yaml
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except FileNotFoundError:
+        raise ScenarioError(f"scenario file {path!r} does not exist") from None
+    except yaml.YAMLError as e:
+        raise ScenarioError(
+            f"scenario file {path!r} is not valid YAML: {e}".split("\n")[0]
+        ) from None
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"scenario file {path!r} must hold a mapping of scenario fields")
+    try:
+        return scenario_from_dict(data)
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: {e}") from None
+
+
+def get_preset(name: str) -> Scenario:
+    """A named preset (see :mod:`cliffbot_env.presets`)."""
+    from cliffbot_env.presets import PRESETS
+
+    if name not in PRESETS:
+        raise ScenarioError(f"unknown scenario {name!r}{_suggest(name, PRESETS)}")
+    return PRESETS[name]()
+
+
+def sample(s: Scenario, rng: Any) -> Scenario:
+    """A concrete scenario drawn from ``s.randomize`` with the generator ``rng`` (numpy).
+
+    Without randomisation ``s`` itself is returned. Waypoints are drawn down the face, each leg
+    at least 0.5 m long, sorted by ``x``.
+    """
+    r = s.randomize
+    if r is None:
+        return s
+    u = rng.uniform
+    changes: dict[str, Any] = {"randomize": None}
+    if r.slope_deg is not None:
+        shift = u(*r.slope_deg) - s.slope[0][1]
+        changes["slope"] = tuple((x0, min(90.0, max(1.0, d + shift))) for x0, d in s.slope)
+    width = u(*r.width) if r.width is not None else s.width
+    changes["width"] = width
+    sx = u(*r.start_x) if r.start_x is not None else s.start[0]
+    sy = width * u(*r.start_y_frac) if r.start_y_frac is not None else min(s.start[1], width)
+    changes["start"] = (sx, sy)
+    if r.waypoints is not None:
+        lo, hi = (r.waypoints, r.waypoints) if isinstance(r.waypoints, int) else r.waypoints
+        count = int(rng.integers(lo, hi + 1))
+        points: list[Point] = []
+        prev = (sx, sy)
+        for _ in range(count):
+            for _try in range(50):
+                p = (u(*r.waypoint_x), width * u(*r.waypoint_y_frac))
+                if math.dist(p, prev) >= 0.5:
+                    break
+            points.append(p)
+            prev = p
+        changes["waypoints"] = tuple(points)
+    if r.traction_mu is not None:
+        changes["rappeller"] = dataclasses.replace(s.rappeller, traction_mu=u(*r.traction_mu))
+    if r.phi_bias_deg is not None:
+        noise = dict(s.noise)
+        for name in ("phi_anchor_l", "phi_anchor_r", "phi_rappeller_l", "phi_rappeller_r"):
+            bias = math.radians(u(*r.phi_bias_deg))
+            noise[name] = dataclasses.replace(noise.get(name, _NO_NOISE), bias=bias)
+        changes["noise"] = tuple(noise.items())
+    return dataclasses.replace(s, **changes)

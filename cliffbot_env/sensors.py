@@ -1,0 +1,114 @@
+"""What the robots can measure (paper sections 1, 3.1, 4.1; DESIGN.md section 4), with noise.
+
+Channels, in observation order (:data:`cliffbot_env.scenario.SENSOR_NAMES`):
+
+=====  ==================  ====  =================================================================
+index  channel             unit  meaning
+=====  ==================  ====  =================================================================
+0-3    phi/beta (left)     rad   tether angle in the plane (phi) and off it (beta) at the anchor
+                                 gimbal, then at the rappeller gimbal; Appendix eq. 16 convention
+4      length_l            m     paid-out tether (winch encoder)
+5      winch_speed_l       m/s   winch payout speed (+ pays out)
+6      tension_l           N     load cell, mean over the control step
+7-13   ... (right)               the same for the right tether (``phi_R`` measured from ``+x``
+                                 toward ``-y``, as in eq. 16)
+14     wheel_speed         m/s   wheel encoders: rim speed along the wheel heading
+15-16  steer_cos/sin       -     steering angle theta as cos and sin
+17     inclinometer        rad   local slope alpha at the rappeller
+18-21  anchor_{l,r}_{x,y}  m     anchor positions ("the anchor robots know their position")
+=====  ==================  ====  =================================================================
+
+``beta`` is 0 for a taut tether lying on the surface; a slack tether sags (parabola of span
+``d`` and length ``L``: sag ``sqrt(3 d (L - d) / 8)``) and the gimbals read ``beta < 0``, the
+paper's slack signature (section 3.1).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cliffbot_env.scenario import SENSOR_NAMES, Scenario
+from cliffbot_env.sim import Sim
+
+
+def true_readings(sim: Sim) -> list[float]:
+    """Noise-free sensor values in :data:`SENSOR_NAMES` order."""
+    px, py = sim.pos
+    out: list[float] = []
+    for i, sign in ((0, 1.0), (1, -1.0)):
+        ax, ay = sim.anchor_pos[i]
+        path = sim.paths[i]
+        fx, fy = path.first(px, py)
+        sx, sy = path.support(ax, ay)
+        phi_a = math.atan2(sign * (fy - ay), fx - ax)
+        phi_r = math.atan2(sign * (py - sy), px - sx)
+        if sim.broken[i]:
+            out += [phi_a, -math.pi / 2, phi_r, -math.pi / 2, 0.0, 0.0, 0.0]
+            continue
+        beta = 0.0
+        d = math.hypot(px - sx, py - sy)
+        if path.corners:
+            d += path.fixed_length + math.hypot(fx - ax, fy - ay)
+        extra = sim.length[i] - d
+        if extra > 0.0 and d > 0.0:
+            beta = -math.atan(4.0 * math.sqrt(3.0 * d * extra / 8.0) / d)
+        out += [phi_a, beta, phi_r, beta, sim.length[i], sim.winch_speed[i], sim.tension[i]]
+    sin_a, cos_a = sim.slope_at(px)
+    out += [sim.wheel_speed, math.cos(sim.steer), math.sin(sim.steer), math.atan2(sin_a, cos_a)]
+    out += sim.anchor_pos[0]
+    out += sim.anchor_pos[1]
+    return out
+
+
+def sensor_bounds(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Finite (low, high) bounds of every channel; readings are clipped into them."""
+    t, r = s.tether, s.rappeller
+    side = [math.pi, math.pi / 2, math.pi, math.pi / 2, t.max_length, 2 * t.winch_speed,
+            2 * t.breaking_force]  # fmt: skip
+    side_lo = [-math.pi, -math.pi / 2, -math.pi, -math.pi / 2, 0.0, -2 * t.winch_speed, 0.0]
+    reach = abs(s.anchor_x) + s.length + s.width + 2 * s.margin
+    hi = side + side + [4 * r.max_speed + 1.0, 1.5, 1.5, math.pi / 2] + [reach] * 4
+    lo = side_lo + side_lo + [-(4 * r.max_speed + 1.0), -1.5, -1.5, -0.1] + [-reach] * 4
+    return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
+
+
+class SensorSuite:
+    """Applies each channel's noise model (:class:`cliffbot_env.scenario.Noise`)."""
+
+    def __init__(self, s: Scenario) -> None:
+        models = [s.noise_for(name) for name in SENSOR_NAMES]
+        self.std = np.array([m.std for m in models])
+        self.bias = np.array([m.bias for m in models])
+        self.lo = np.array([m.uniform[0] for m in models])
+        self.span = np.array([m.uniform[1] - m.uniform[0] for m in models])
+        self.dropout = np.array([m.dropout for m in models])
+        self.offset = self.bias + self.lo
+        self.low, self.high = sensor_bounds(s)
+        self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
+        self._drops = bool(self.dropout.any())
+        self._last: np.ndarray | None = None
+
+    def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:
+        n = len(SENSOR_NAMES)
+        x = x[:n]
+        x += self.offset
+        if self._gauss:
+            x += self.std * rng.standard_normal(n)
+        if self._uniform:
+            x += self.span * rng.random(n)
+        if self._drops:
+            lost = rng.random(n) < self.dropout
+            if self._last is not None:
+                x[lost] = self._last[lost]
+        np.minimum(x, self.high, out=x)
+        np.maximum(x, self.low, out=x)
+        if self._drops:
+            self._last = x.copy()
+
+    def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
+        """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
+        x = np.array(true_readings(sim) + task)
+        self._apply(x, rng)
+        return x.astype(np.float32)

@@ -1,0 +1,119 @@
+"""Tether paths around rock corners (paper section 3.2 and 4.1, Avoid Tether Catch).
+
+A tether runs from its winch, through the rock corners it is caught on, to the rappeller: a
+polyline in the unrolled plane, whose length is the tether's geometric length. Corners are
+frictionless pulleys, so the tension is the same along the whole path; the rappeller feels it
+along its last segment and the anchor along its first. The angle at the anchor and the angle at
+the rappeller then differ: that is how the paper detects a catch.
+
+Wrapping is updated once per control step from the rappeller's motion: a rock vertex swept by
+the last segment (inside the triangle support, old position, new position) becomes a corner;
+a corner is released when the path straightens there (the turn at it changes sign).
+"""
+
+from __future__ import annotations
+
+import math
+
+Point = tuple[float, float]
+
+
+def _cross(ox: float, oy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+class TetherPath:
+    """The corners one tether is caught on, with the turn direction at each."""
+
+    __slots__ = ("corners", "signs", "fixed_length", "catches", "frees")
+
+    def __init__(self) -> None:
+        self.corners: list[Point] = []
+        self.signs: list[float] = []
+        self.fixed_length = 0.0  # length between the first and the last corner
+        self.catches = 0  # corners caught so far in the episode
+        self.frees = 0  # corners released so far
+
+    def support(self, ax: float, ay: float) -> Point:
+        """The point the rappeller's end of the tether pulls toward."""
+        return self.corners[-1] if self.corners else (ax, ay)
+
+    def first(self, px: float, py: float) -> Point:
+        """The point the anchor's end of the tether pulls toward."""
+        return self.corners[0] if self.corners else (px, py)
+
+    def points(self, ax: float, ay: float, px: float, py: float) -> list[Point]:
+        """The whole polyline, winch first."""
+        return [(ax, ay), *self.corners, (px, py)]
+
+    def length(self, ax: float, ay: float, px: float, py: float) -> float:
+        """Geometric path length (m): the polyline's length."""
+        pts = self.points(ax, ay, px, py)
+        return sum(math.dist(pts[i], pts[i + 1]) for i in range(len(pts) - 1))
+
+    def update(
+        self,
+        ax: float,
+        ay: float,
+        old: Point,
+        new: Point,
+        vertices: list[Point],
+        boxes: list[tuple[float, float, float, float, int, int]],
+    ) -> None:
+        """Release straightened corners, then catch the vertices swept from ``old`` to ``new``."""
+        nx, ny = new
+        while self.corners:
+            cx, cy = self.corners[-1]
+            px, py = self.corners[-2] if len(self.corners) > 1 else (ax, ay)
+            if _cross(px, py, cx, cy, nx, ny) * self.signs[-1] < 0.0:
+                self.corners.pop()
+                self.signs.pop()
+                self.frees += 1
+            else:
+                break
+        ox, oy = old
+        for _ in range(8):  # a step sweeps at most a few corners
+            sx, sy = self.support(ax, ay)
+            hit = self._first_swept(sx, sy, ox, oy, nx, ny, vertices, boxes)
+            if hit is None:
+                break
+            vx, vy = hit
+            self.corners.append(hit)
+            self.signs.append(math.copysign(1.0, _cross(sx, sy, vx, vy, nx, ny)))
+            self.catches += 1
+            # the rest of the sweep pivots on the new corner, from where the line met it
+            c0, c1 = _cross(sx, sy, vx, vy, ox, oy), _cross(sx, sy, vx, vy, nx, ny)
+            t = c0 / (c0 - c1) if c0 != c1 else 1.0
+            ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
+        self._refresh_fixed()
+
+    @staticmethod
+    def _first_swept(sx, sy, ox, oy, nx, ny, vertices, boxes) -> Point | None:
+        lo_x, hi_x = min(sx, ox, nx), max(sx, ox, nx)
+        lo_y, hi_y = min(sy, oy, ny), max(sy, oy, ny)
+        turn = _cross(sx, sy, ox, oy, nx, ny)
+        if abs(turn) < 1e-12:
+            return None
+        best, best_angle = None, math.inf
+        for bx0, by0, bx1, by1, start, stop in boxes:
+            if bx1 < lo_x or bx0 > hi_x or by1 < lo_y or by0 > hi_y:
+                continue
+            for vx, vy in vertices[start:stop]:
+                if (vx, vy) == (sx, sy):
+                    continue
+                # strictly inside the triangle (support, old, new)
+                a = _cross(sx, sy, ox, oy, vx, vy) * turn
+                b = _cross(ox, oy, nx, ny, vx, vy) * turn
+                c = _cross(nx, ny, sx, sy, vx, vy) * turn
+                if a > 0 and b > 0 and c > 0:
+                    angle = abs(
+                        math.atan2(_cross(sx, sy, ox, oy, vx, vy),
+                                   (ox - sx) * (vx - sx) + (oy - sy) * (vy - sy))
+                    )  # fmt: skip
+                    if angle < best_angle:
+                        best, best_angle = (vx, vy), angle
+        return best
+
+    def _refresh_fixed(self) -> None:
+        c = self.corners
+        self.fixed_length = sum(math.dist(c[i], c[i + 1]) for i in range(len(c) - 1))

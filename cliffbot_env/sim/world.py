@@ -1,0 +1,417 @@
+"""The cliff world: rappeller, two tethers on winches, two mobile anchors, rocks and bumps.
+
+Model (paper section 5.1, DESIGN.md section 3), with the paper's misprints corrected:
+
+* Rappeller: a non-rotating point mass ``m`` (a pymunk body with infinite moment, colliding with
+  the rocks). Down-slope gravity is ``m g sin(alpha)`` along ``+x`` and the normal load is
+  ``N = m g cos(alpha)`` (eq. 3 prints ``g cos`` and ``mu g sin``: swapped, see docs/physics.md).
+* Wheels: steered to the heading ``theta`` (rate-limited) and speed-controlled. Each substep the
+  wheels supply the force that would bring the velocity along the heading to the commanded
+  speed and the velocity across it to zero, limited to ``traction_mu N`` (and the motor force)
+  along and ``lateral_mu N`` across: past those limits the wheels slip. Coulomb rolling
+  resistance ``rolling_mu N`` opposes rolling. Encoders read the wheel rim speed: the commanded
+  speed while the wheels slip, the body's speed otherwise (so a stall or slip shows).
+* Tethers: ``F = max(0, k stretch + b stretch_rate)`` along the path, zero when slack (no damping
+  then), ``k = EA / max(L, min_length)``, ``b = 2 zeta sqrt(k m)``; ``L`` is the paid-out length.
+  Winches follow their commanded speed within speed and acceleration limits. A tether parts
+  above its breaking force.
+* Anchors: on flat ground with traction ``mu_a M g``; they move at their commanded velocity
+  unless the tether pulls harder than the traction, and then they slide. Past the edge they fall.
+  Anchors with ``max_speed = 0`` are fixed winches (the lab).
+
+Forces are ours, computed every substep in plain Python floats (the hot loop); pymunk
+integrates the rappeller and resolves its contacts with the rocks. In a control step where no
+rock is within reach, no contact can occur and the hot loop applies pymunk's own semi-implicit
+Euler update inline (the same floating-point operations, bit for bit; a test holds it to
+pymunk), then writes the state back to the body: the solver is skipped only when it has
+nothing to solve. The anchors collide with nothing, so they are integrated here. Slope and
+bump forces are evaluated once per control step (the rappeller moves about 1 cm in one).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pymunk
+
+from cliffbot_env.scenario import Scenario
+from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
+from cliffbot_env.sim.tether_path import TetherPath
+
+CONTROL_DT = 0.1  # s, the paper's 10 Hz
+SLACK_TENSION = 0.5  # N, below this a tether counts as slack
+
+
+class Sim:
+    """A fresh pymunk world for one scenario (build a new one on every reset)."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        s = self.scenario = scenario
+        r, a = s.rappeller, s.anchor
+        self.n_sub = s.substeps
+        self.h = CONTROL_DT / s.substeps
+        self.time = 0.0
+        self._slopes = slope_profile(s)
+        self._bumps = BumpField(s.bumps, r.wheel_diameter / 2)
+        self._unsafe = [convex_hull(reg.vertices) for reg in s.unsafe]
+
+        self.space = pymunk.Space()
+        self.space.collision_slop = 0.002
+        self.body = pymunk.Body(r.mass, float("inf"))
+        self.body.position = s.start
+        self.pos = tuple(map(float, s.start))  # rappeller state as Python floats, for readers
+        self.vel = (0.0, 0.0)
+        self.space.add(self.body, pymunk.Circle(self.body, r.radius))
+        self._vertices: list[tuple[float, float]] = []
+        self._boxes = []
+        for rock in s.rocks:
+            hull = convex_hull(rock.vertices)
+            self.space.add(pymunk.Poly(self.space.static_body, hull))
+            xs, ys = [p[0] for p in hull], [p[1] for p in hull]
+            start = len(self._vertices)
+            self._vertices.extend(hull)
+            self._boxes.append((min(xs), min(ys), max(xs), max(ys), start, len(self._vertices)))
+
+        # anchors (index 0 left at y = 0, 1 right at y = w) and winches
+        self.anchor_pos = [[s.anchor_x, 0.0], [s.anchor_x, s.width]]
+        self.anchor_vel = [[0.0, 0.0], [0.0, 0.0]]
+        self.anchor_slip = [0.0, 0.0]  # m slid against the commanded motion
+        self._anchor_cmd = [(0.0, 0.0), (0.0, 0.0)]  # low-level velocity commands
+        self._traction = a.traction_mu * a.mass * s.gravity
+        self.fixed_anchors = a.max_speed == 0.0
+        self.paths = [TetherPath(), TetherPath()]
+        self.tension = [0.0, 0.0]  # N, mean over the last control step (load cells)
+        self.peak_tension = [0.0, 0.0]  # N, max over the last control step's substeps
+        self.broken = [not s.tethered, not s.tethered]
+        self.winch_speed = [0.0, 0.0]  # m/s, + pays out
+        self.winch_energy = 0.0  # J of positive work by the winch motors
+        self.length = [self._static_length(i) for i in (0, 1)]
+        self.tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
+
+        self.steer = 0.0  # rad, wheel heading (0 = down the slope)
+        self.wheel_speed = 0.0  # m/s, encoder rim speed averaged over the last step
+        self.slipping = False
+        self.anchor_fell = False
+
+    # ----------------------------------------------------------------- geometry
+    def slope_at(self, x: float) -> tuple[float, float]:
+        """``(sin alpha, cos alpha)`` at down-slope position ``x``."""
+        sa, ca = 0.0, 1.0
+        for x0, s_, c_ in self._slopes:
+            if x >= x0:
+                sa, ca = s_, c_
+        return sa, ca
+
+    def tether_points(self, i: int) -> list[tuple[float, float]]:
+        """Tether ``i``'s polyline from winch to rappeller (m)."""
+        px, py = self.pos
+        ax, ay = self.anchor_pos[i]
+        return self.paths[i].points(ax, ay, px, py)
+
+    def path_length(self, i: int) -> float:
+        px, py = self.pos
+        ax, ay = self.anchor_pos[i]
+        return self.paths[i].length(ax, ay, px, py)
+
+    def _k(self, i: int) -> float:
+        t = self.scenario.tether
+        return t.ea / max(self.length[i], t.min_length)
+
+    def _gains(self, i: int) -> tuple[float, float]:
+        """Stiffness and damping gains of tether ``i`` for the linearly implicit update.
+
+        Backward Euler on the line's stretch gives ``F = (k s + c r) / (1 + c h / m)`` with
+        ``c = k h + b``, stretch ``s`` and stretch rate ``r`` at the start of the substep: stable
+        at any substep for the stiff short lines of the lab, and the explicit law as ``h -> 0``.
+        """
+        k, m, h = self._k(i), self.scenario.rappeller.mass, self.h
+        c = k * h + 2.0 * self.scenario.tether.damping_ratio * math.sqrt(k * m)
+        gain = 1.0 / (1.0 + c * h / m)
+        return k * gain, c * gain
+
+    def _static_length(self, i: int) -> float:
+        """Paid-out length that holds the start position in static equilibrium (no wheel help)."""
+        d = self.path_length(i)
+        if self.broken[i]:
+            return d
+        f = self.static_tensions()[i]
+        t = self.scenario.tether
+        length = d / (1.0 + f / t.ea)
+        if length < t.min_length:
+            length = d - f * t.min_length / t.ea
+        return length
+
+    def static_tensions(self) -> tuple[float, float]:
+        """Tensions that balance down-slope gravity at the current position (paper section 3.3).
+
+        Solves ``F_L e_L + F_R e_R = -(m g sin alpha, 0)`` for unit vectors toward the supports;
+        below the anchors' midpoint it is ``m g sin(alpha) / (2 cos(phi))`` in each tether.
+        """
+        px, py = self.pos
+        g = self.scenario.rappeller.mass * self.scenario.gravity * self.slope_at(px)[0]
+        (e0x, e0y), (e1x, e1y) = (self._unit_to_support(i, px, py) for i in (0, 1))
+        det = e0x * e1y - e0y * e1x
+        if abs(det) < 1e-12:
+            return (math.inf, math.inf)
+        f0 = (-g * e1y) / det
+        f1 = (g * e0y) / det
+        return (max(f0, 0.0), max(f1, 0.0))
+
+    def _unit_to_support(self, i: int, px: float, py: float) -> tuple[float, float]:
+        ax, ay = self.anchor_pos[i]
+        sx, sy = self.paths[i].support(ax, ay)
+        dx, dy = sx - px, sy - py
+        d = math.hypot(dx, dy) or 1e-12
+        return dx / d, dy / d
+
+    # ----------------------------------------------------------------- stepping
+    def step(
+        self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
+        anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
+    ) -> None:  # fmt: skip
+        """Advance one control step (0.1 s) under physical commands.
+
+        ``drive_*``: desired rappeller velocity (m/s); ``winch_*``: desired payout speed (m/s,
+        positive pays out); ``anchor_*``: desired anchor velocities (m/s). Commands beyond the
+        limits are limited here, as the robots' low-level controllers would.
+        """
+        s = self.scenario
+        rp, tp, ap = s.rappeller, s.tether, s.anchor
+        h, n = self.h, self.n_sub
+        body = self.body
+        m = rp.mass
+        px, py = self.pos
+
+        # rappeller: steering toward the commanded direction, speed along the wheel heading
+        speed = math.hypot(drive_x, drive_y)
+        if speed > rp.max_speed:
+            speed = rp.max_speed
+        if speed > 1e-9:
+            err = math.remainder(math.atan2(drive_y, drive_x) - self.steer, math.tau)
+            turn = rp.steer_rate * CONTROL_DT
+            self.steer = math.remainder(self.steer + max(-turn, min(turn, err)), math.tau)
+            v_cmd = speed * max(0.0, math.cos(err - max(-turn, min(turn, err))))
+        else:
+            v_cmd = 0.0
+        ux, uy = math.cos(self.steer), math.sin(self.steer)
+        sin_a, cos_a = self.slope_at(px)
+        load = m * s.gravity * cos_a
+        bx, by = self._bumps.force_per_load(px, py)
+        ext_x = m * s.gravity * sin_a + load * bx
+        ext_y = load * by
+        lim_along = rp.traction_mu * load
+        motor_limited = bool(v_cmd) and rp.motor_force < lim_along
+        if motor_limited:
+            lim_along = rp.motor_force
+        lim_across = rp.lateral_mu * load
+        roll = rp.rolling_mu * load
+
+        # winches and anchors: speed and acceleration limits, held within the step
+        # (the low-level controllers ramp speeds linearly through the step)
+        dv = tp.winch_accel * CONTROL_DT
+        ws = self.winch_speed
+        dws = [0.0, 0.0]
+        for i, cmd in ((0, winch_l), (1, winch_r)):
+            cmd = max(-tp.winch_speed, min(tp.winch_speed, cmd))
+            if self.length[i] <= tp.min_length and cmd < 0.0:
+                cmd = 0.0  # the drum stops short of the gimbal
+            dws[i] = max(-dv, min(dv, cmd - ws[i])) / n
+        cmd_a = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+
+        (k0, b0), (k1, b1) = self._gains(0), self._gains(1)
+        k, b = (k0, k1), (b0, b1)
+        live = [not self.broken[0], not self.broken[1]]
+        length = self.length
+        apos, avel = self.anchor_pos, self.anchor_vel
+        paths = self.paths
+        tsum = [0.0, 0.0]
+        tpeak = [0.0, 0.0]
+        rim = 0.0
+        slip_steps = 0
+        traction = self._traction
+        am = ap.mass
+        fixed = self.fixed_anchors
+        traction2 = traction * traction
+
+        contact = self._contact_possible(px, py)
+        vx, vy = self.vel
+        inv_m = 1.0 / m
+        space_step = self.space.step
+        for _ in range(n):
+            if contact:
+                px, py = body.position
+                vx, vy = body.velocity
+            fx, fy = ext_x, ext_y
+            for i in (0, 1):
+                f = 0.0
+                ax, ay = apos[i]
+                if live[i]:
+                    path = paths[i]
+                    if path.corners:
+                        sx, sy = path.corners[-1]
+                        cx, cy = path.corners[0]
+                        ex0, ey0 = cx - ax, cy - ay
+                        d0 = math.sqrt(ex0 * ex0 + ey0 * ey0)
+                        ex0 /= d0
+                        ey0 /= d0
+                    else:
+                        sx, sy = ax, ay
+                        d0 = 0.0
+                    ex, ey = sx - px, sy - py
+                    d = math.sqrt(ex * ex + ey * ey)
+                    ex /= d
+                    ey /= d
+                    if not d0:
+                        ex0, ey0 = -ex, -ey
+                    stretch = d + d0 + path.fixed_length - length[i]
+                    if stretch > 0.0:
+                        avx, avy = avel[i]
+                        if d0:
+                            rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - ws[i]
+                        else:
+                            rate = -((vx - avx) * ex + (vy - avy) * ey) - ws[i]
+                        f = k[i] * stretch + b[i] * rate
+                        if f < 0.0:
+                            f = 0.0
+                        else:
+                            fx += f * ex
+                            fy += f * ey
+                            if f > tpeak[i]:
+                                tpeak[i] = f
+                            tsum[i] += f
+                # anchor: rigid at its commanded velocity unless the pull beats its traction
+                if not fixed:
+                    c = cmd_a[i]
+                    c[0] += c[2]
+                    c[1] += c[3]
+                    cvx, cvy = c[0], c[1]
+                    ax_f, ay_f = (f * ex0, f * ey0) if f else (0.0, 0.0)
+                    avx, avy = avel[i]
+                    rx = am * (cvx - avx) / h - ax_f
+                    ry = am * (cvy - avy) / h - ay_f
+                    req2 = rx * rx + ry * ry
+                    if req2 > traction2:
+                        q = traction / math.sqrt(req2)
+                        avx += h * (ax_f + rx * q) / am
+                        avy += h * (ay_f + ry * q) / am
+                        self.anchor_slip[i] += h * math.hypot(avx - cvx, avy - cvy)
+                    else:
+                        avx, avy = cvx, cvy
+                    avel[i][0], avel[i][1] = avx, avy
+                    apos[i][0] += avx * h
+                    apos[i][1] += avy * h
+                ws[i] += dws[i]
+                length[i] += ws[i] * h
+
+            # wheels: the force that reaches the command this substep, within traction
+            vu = vx * ux + vy * uy
+            vt = vy * ux - vx * uy
+            froll = -roll if vu > 1e-4 else (roll if vu < -1e-4 else 0.0)
+            fu = fx * ux + fy * uy + froll
+            ft = fy * ux - fx * uy
+            drive = m * (v_cmd - vu) / h - fu
+            slipped = True
+            if drive > lim_along:
+                drive = lim_along
+            elif drive < -lim_along:
+                drive = -lim_along
+            else:
+                slipped = False
+            slip_steps += slipped
+            side = -m * vt / h - ft
+            if side > lim_across:
+                side = lim_across
+            elif side < -lim_across:
+                side = -lim_across
+            fu += drive
+            fx = fu * ux - (ft + side) * uy
+            fy = fu * uy + (ft + side) * ux
+            # encoders: slipping wheels spin at the command; otherwise they roll with the body
+            rim += v_cmd if (slipped and not motor_limited) else vu + h * fu / m
+            if contact:
+                body.force = (fx, fy)
+                space_step(h)
+            else:  # pymunk's own update (cpBodyUpdateVelocity/Position), bit for bit
+                vx = vx + (fx * inv_m) * h
+                vy = vy + (fy * inv_m) * h
+                px = px + vx * h
+                py = py + vy * h
+        if contact:
+            px, py = body.position
+            vx, vy = body.velocity
+        else:
+            body.position = (px, py)
+            body.velocity = (vx, vy)
+        old = self.pos
+        self.pos, self.vel = (px, py), (vx, vy)
+
+        self.time += CONTROL_DT
+        self.wheel_speed = rim / n
+        self.slipping = slip_steps > n // 2
+        for i in (0, 1):
+            if not live[i]:
+                self.tension[i] = self.peak_tension[i] = 0.0
+                continue
+            self.tension[i] = tsum[i] / n
+            self.peak_tension[i] = tpeak[i]
+            self.winch_energy += max(0.0, -self.tension[i] * ws[i]) * CONTROL_DT
+            if tpeak[i] > tp.breaking_force:
+                self.broken[i] = True
+        self._update_wraps(old)
+        if max(apos[0][0], apos[1][0]) > 0.0:
+            self.anchor_fell = True
+
+    def _contact_possible(self, px: float, py: float) -> bool:
+        """Whether the rappeller can touch a rock within the next control step."""
+        if not self._boxes:
+            return False
+        vx, vy = self.vel
+        reach = self.scenario.rappeller.radius + 0.05 + 2.0 * math.hypot(vx, vy) * CONTROL_DT
+        return any(
+            x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach
+            for x0, y0, x1, y1, _, _ in self._boxes
+        )
+
+    def _anchor_command_ramps(self, lx, ly, rx, ry) -> list[list[float]]:
+        """Per anchor ``[vx, vy, dvx, dvy]``: last command and its per-substep ramp."""
+        ap = self.scenario.anchor
+        if self.fixed_anchors:
+            return []
+        out = []
+        dv = ap.accel * CONTROL_DT
+        for i, (cx, cy) in enumerate(((lx, ly), (rx, ry))):
+            sp = math.hypot(cx, cy)
+            if sp > ap.max_speed:
+                cx, cy = cx * ap.max_speed / sp, cy * ap.max_speed / sp
+            vx, vy = self._anchor_cmd[i]
+            ddx, ddy = cx - vx, cy - vy
+            dd = math.hypot(ddx, ddy)
+            if dd > dv:
+                ddx, ddy = ddx * dv / dd, ddy * dv / dd
+            self._anchor_cmd[i] = (vx + ddx, vy + ddy)
+            out.append([vx, vy, ddx / self.n_sub, ddy / self.n_sub])
+        return out
+
+    def _update_wraps(self, old: tuple[float, float]) -> None:
+        if not self._vertices:
+            return
+        new = self.pos
+        for i in (0, 1):
+            ax, ay = self.anchor_pos[i]
+            self.paths[i].update(ax, ay, old, new, self._vertices, self._boxes)
+
+    # ----------------------------------------------------------------- state queries
+    def in_unsafe_region(self) -> bool:
+        px, py = self.pos
+        return any(point_in_polygon(px, py, poly) for poly in self._unsafe)
+
+    def left_workspace(self) -> bool:
+        """The rappeller climbed back over the edge or left the mapped face."""
+        s = self.scenario
+        px, py = self.pos
+        return px < 0.0 or px > s.length + s.margin or not -s.margin <= py <= s.width + s.margin
+
+    def is_finite(self) -> bool:
+        (px, py), (vx, vy) = self.pos, self.vel
+        t0, t1 = self.tension
+        return math.isfinite(px + py + vx + vy + t0 + t1 + self.length[0] + self.length[1])

@@ -1,0 +1,167 @@
+"""The task on top of the simulation: waypoints, reward terms, episode end and metrics.
+
+Reward terms (each step, all reported in ``info["reward_terms"]``; weights in :class:`Weights`):
+
+===========  ==================================================================================
+term         value
+===========  ==================================================================================
+progress     ``w * (d_prev - d) / leg``: distance gained toward the current waypoint, per leg
+reach        ``w`` when the rappeller comes within ``waypoint_tolerance`` of the waypoint
+tension      ``-w * max(0, peak / F_max - 0.8) / 0.2``: peak tension near or past the limit
+slack        ``-w`` per slack tether (tension < 0.5 N) on a slope steeper than 30 deg
+anchor_slip  ``-w * metres`` the anchors slid against their commands this step
+time         ``-w`` every step
+failure      ``-w`` once, when the episode ends in failure
+===========  ==================================================================================
+
+``final_error_pct`` is the final error over the planned path length, the paper's "% of
+distance travelled" (section 7: 3.6 cm over the 50 cm leg is 7.2%).
+
+Failures (``info["failure_reason"]``): ``tether_broken``, ``anchor_fell``, ``left_workspace``,
+``unsafe_region``, ``unstable`` (non-finite state; never seen, guarded anyway).
+All metrics come from ground truth, never from the sensors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from cliffbot_env.scenario import Scenario
+from cliffbot_env.sim import SLACK_TENSION, Sim
+
+SIN_STEEP = math.sin(math.radians(30.0))
+
+
+@dataclass(frozen=True)
+class Weights:
+    """Weights of the reward terms (see the module docstring)."""
+
+    progress: float = 5.0
+    reach: float = 5.0
+    tension: float = 1.0
+    slack: float = 0.05
+    anchor_slip: float = 20.0
+    time: float = 0.01
+    failure: float = 20.0
+
+
+def _seg_distance(p, a, b) -> float:
+    (px, py), (ax, ay), (bx, by) = p, a, b
+    dx, dy = bx - ax, by - ay
+    L2 = dx * dx + dy * dy
+    t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
+    return math.hypot(px - ax - t * dx, py - ay - t * dy)
+
+
+class Task:
+    """Waypoint-following task, reward and metrics for one episode."""
+
+    def __init__(self, s: Scenario, sim: Sim, weights: Weights = Weights()) -> None:
+        self.s, self.sim, self.w = s, sim, weights
+        self.index = 0  # current waypoint
+        self.path = (tuple(s.start), *s.waypoints)  # the planned path
+        self.planned = sum(math.dist(a, b) for a, b in zip(self.path, self.path[1:]))
+        self._set_leg()
+        self._d = self._distance()
+        self.max_deviation = 0.0
+        self.peak_ratio = 0.0
+        self.slack_time = 0.0
+        self.travelled = 0.0
+        self.failure: str | None = None
+        self._pos = tuple(s.start)
+        self._slip = 0.0
+
+    @property
+    def done(self) -> bool:
+        return self.index >= len(self.s.waypoints)
+
+    def _set_leg(self) -> None:
+        i = min(self.index, len(self.s.waypoints) - 1)
+        self.waypoint = self.s.waypoints[i]
+        self._segment = (self.path[i], self.path[i + 1])
+        self._leg = max(math.dist(*self._segment), 0.1)
+
+    def _distance(self) -> float:
+        return math.dist(self.sim.pos, self.waypoint)
+
+    def update(self) -> tuple[float, dict[str, float]]:
+        """Score the step just simulated; returns the reward and its terms."""
+        sim, s, w = self.sim, self.s, self.w
+        pos = sim.pos
+        self.travelled += math.dist(pos, self._pos)
+        self._pos = pos
+        d = self._distance()
+        progress = w.progress * (self._d - d) / self._leg
+        deviation = _seg_distance(pos, *self._segment)
+        if deviation > self.max_deviation:
+            self.max_deviation = deviation
+        reach = 0.0
+        if d <= s.waypoint_tolerance:
+            reach = w.reach
+            self.index += 1
+            if not self.done:
+                self._set_leg()
+                d = self._distance()
+        self._d = d
+        ratio = max(sim.peak_tension) / s.tether.f_max
+        if ratio > self.peak_ratio:
+            self.peak_ratio = ratio
+        slack = 0
+        if sim.slope_at(pos[0])[0] > SIN_STEEP:
+            slack = sum(t < SLACK_TENSION for t, b in zip(sim.tension, sim.broken) if not b)
+            if slack:
+                self.slack_time += 0.1
+        slip = sim.anchor_slip[0] + sim.anchor_slip[1]
+        self.failure = self._failure()
+        terms = {
+            "progress": progress,
+            "reach": reach,
+            "tension": -w.tension * max(0.0, ratio - 0.8) / 0.2,
+            "slack": -w.slack * slack,
+            "anchor_slip": -w.anchor_slip * (slip - self._slip),
+            "time": -w.time,
+            "failure": -w.failure if self.failure else 0.0,
+        }
+        self._slip = slip
+        return float(sum(terms.values())), terms
+
+    def _failure(self) -> str | None:
+        sim = self.sim
+        if not sim.is_finite():
+            return "unstable"
+        if self.s.tethered and any(sim.broken):
+            return "tether_broken"
+        if sim.anchor_fell:
+            return "anchor_fell"
+        if sim.left_workspace():
+            return "left_workspace"
+        if sim.in_unsafe_region():
+            return "unsafe_region"
+        return None
+
+    def metrics(self) -> dict:
+        """Ground-truth metrics of the episode so far (plain Python values)."""
+        sim = self.sim
+        px, py = sim.pos
+        vx, vy = sim.vel
+        final = math.dist((px, py), self.s.waypoints[-1])
+        return {
+            "position": (px, py),
+            "velocity": (vx, vy),
+            "tension_n": tuple(sim.tension),
+            "peak_tension_ratio": self.peak_ratio,
+            "anchor_positions": tuple(tuple(a) for a in sim.anchor_pos),
+            "anchor_slip_m": sum(sim.anchor_slip),
+            "waypoint_index": self.index,
+            "distance_to_waypoint_m": self._d,
+            "final_error_m": final,
+            "final_error_pct": 100.0 * final / max(self.planned, 1e-9),
+            "max_deviation_m": self.max_deviation,
+            "slack_time_s": self.slack_time,
+            "tether_catches": sum(p.catches for p in sim.paths),
+            "catches_freed": sum(p.frees for p in sim.paths),
+            "winch_energy_j": sim.winch_energy,
+            "wheel_slip": sim.slipping,
+            "time_s": sim.time,
+        }
