@@ -62,16 +62,20 @@ class TetherPath:
     ) -> None:
         """Release straightened corners, then catch the vertices swept from ``old`` to ``new``."""
         nx, ny = new
+        ox, oy = old
         while self.corners:
             cx, cy = self.corners[-1]
             px, py = self.corners[-2] if len(self.corners) > 1 else (ax, ay)
-            if _cross(px, py, cx, cy, nx, ny) * self.signs[-1] < 0.0:
-                self.corners.pop()
-                self.signs.pop()
-                self.frees += 1
-            else:
+            c1 = _cross(px, py, cx, cy, nx, ny)
+            if c1 * self.signs[-1] >= 0.0:
                 break
-        ox, oy = old
+            self.corners.pop()
+            self.signs.pop()
+            self.frees += 1
+            # the straight line now sweeps on from where the path straightened
+            c0 = _cross(px, py, cx, cy, ox, oy)
+            t = c0 / (c0 - c1) if c0 != c1 else 0.0
+            ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
         for _ in range(8):  # a step sweeps at most a few corners
             sx, sy = self.support(ax, ay)
             hit = self._first_swept(sx, sy, ox, oy, nx, ny, vertices, boxes)

@@ -87,6 +87,8 @@ class Sim:
         self.winch_energy = 0.0  # J of positive work by the winch motors
         self.length = [self._static_length(i) for i in (0, 1)]
         self.tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
+        # last substep's tether forces and total force on the rappeller (implicit predictor)
+        self._force_memory: tuple[list[float], tuple[float, float]] = (list(self.tension), (0, 0))
 
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
         self.wheel_speed = 0.0  # m/s, encoder rim speed averaged over the last step
@@ -118,11 +120,14 @@ class Sim:
         return t.ea / max(self.length[i], t.min_length)
 
     def _gains(self, i: int) -> tuple[float, float]:
-        """Stiffness and damping gains of tether ``i`` for the linearly implicit update.
+        """Stiffness and damping gains ``(K, B)`` of tether ``i`` for its implicit update.
 
-        Backward Euler on the line's stretch gives ``F = (k s + c r) / (1 + c h / m)`` with
-        ``c = k h + b``, stretch ``s`` and stretch rate ``r`` at the start of the substep: stable
-        at any substep for the stiff short lines of the lab, and the explicit law as ``h -> 0``.
+        Backward Euler on the line: ``F = k (s + h r') + b r'``, where the stretch rate at the
+        end of the substep ``r' = r* - (h / m) F`` is the rate ``r*`` predicted from the other
+        forces (those of the previous substep) less the line's own pull. Solved for ``F``:
+        ``F = (k s + c r*) / (1 + c h / m)`` with ``c = k h + b``, i.e. ``F = K s + B r*``.
+        Stable at any substep for the stiff short lines of the lab, exactly ``k s`` at rest, and
+        the explicit law as ``h -> 0``.
         """
         k, m, h = self._k(i), self.scenario.rappeller.mass, self.h
         c = k * h + 2.0 * self.scenario.tether.damping_ratio * math.sqrt(k * m)
@@ -204,7 +209,7 @@ class Sim:
         if motor_limited:
             lim_along = rp.motor_force
         lim_across = rp.lateral_mu * load
-        roll = rp.rolling_mu * load
+        froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
 
         # winches and anchors: speed and acceleration limits, held within the step
         # (the low-level controllers ramp speeds linearly through the step)
@@ -236,12 +241,15 @@ class Sim:
         contact = self._contact_possible(px, py)
         vx, vy = self.vel
         inv_m = 1.0 / m
+        hm = h / m
+        fprev, fbody = self._force_memory
         space_step = self.space.step
         for _ in range(n):
             if contact:
                 px, py = body.position
                 vx, vy = body.velocity
             fx, fy = ext_x, ext_y
+            fpx, fpy = fbody
             for i in (0, 1):
                 f = 0.0
                 ax, ay = apos[i]
@@ -270,6 +278,7 @@ class Sim:
                             rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - ws[i]
                         else:
                             rate = -((vx - avx) * ex + (vy - avy) * ey) - ws[i]
+                        rate -= hm * (fpx * ex + fpy * ey - fprev[i])  # predicted: r*
                         f = k[i] * stretch + b[i] * rate
                         if f < 0.0:
                             f = 0.0
@@ -279,6 +288,7 @@ class Sim:
                             if f > tpeak[i]:
                                 tpeak[i] = f
                             tsum[i] += f
+                    fprev[i] = f
                 # anchor: rigid at its commanded velocity unless the pull beats its traction
                 if not fixed:
                     c = cmd_a[i]
@@ -306,7 +316,6 @@ class Sim:
             # wheels: the force that reaches the command this substep, within traction
             vu = vx * ux + vy * uy
             vt = vy * ux - vx * uy
-            froll = -roll if vu > 1e-4 else (roll if vu < -1e-4 else 0.0)
             fu = fx * ux + fy * uy + froll
             ft = fy * ux - fx * uy
             drive = m * (v_cmd - vu) / h - fu
@@ -331,11 +340,12 @@ class Sim:
             if contact:
                 body.force = (fx, fy)
                 space_step(h)
-            else:  # pymunk's own update (cpBodyUpdateVelocity/Position), bit for bit
-                vx = vx + (fx * inv_m) * h
-                vy = vy + (fy * inv_m) * h
+            else:  # pymunk's own update (position first, then velocity), bit for bit
                 px = px + vx * h
                 py = py + vy * h
+                vx = vx + (fx * inv_m) * h
+                vy = vy + (fy * inv_m) * h
+            fbody = (fx, fy)
         if contact:
             px, py = body.position
             vx, vy = body.velocity
@@ -344,6 +354,7 @@ class Sim:
             body.velocity = (vx, vy)
         old = self.pos
         self.pos, self.vel = (px, py), (vx, vy)
+        self._force_memory = (fprev, fbody)
 
         self.time += CONTROL_DT
         self.wheel_speed = rim / n
