@@ -24,6 +24,7 @@ rock_field            Fig. 5: rocks between anchors and goal, where tethers catc
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 
@@ -91,22 +92,14 @@ def default() -> Scenario:
 
 def hard() -> Scenario:
     base = default()
-    return Scenario(
-        **{
-            **_fields(base),
-            "name": "hard",
-            "description": "default plus rocks, bias, slope change",
-        },
+    return dataclasses.replace(
+        base,
+        name="hard",
+        description="default plus rocks on the face, tether-angle bias and a slope change",
         slope=((0.0, 55.0), (2.5, 70.0)),
         rocks=(_square(2.0, 0.8, 0.15), _square(3.0, 3.2, 0.2)),
-        randomize=Randomization(**{**_fields(base.randomize), "phi_bias_deg": (-5.0, 5.0)}),
+        randomize=dataclasses.replace(base.randomize, phi_bias_deg=(-5.0, 5.0)),
     )
-
-
-def _fields(obj) -> dict:
-    import dataclasses
-
-    return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
 
 
 def _lab(name: str, alpha: float, start, waypoints, figure: str, **kw) -> Scenario:
@@ -123,6 +116,7 @@ def _lab(name: str, alpha: float, start, waypoints, figure: str, **kw) -> Scenar
         waypoint_tolerance=0.02,
         time_limit_s=60.0,
         anchor=FIXED,
+        substeps=10,  # short, stiff lab lines: 4 mm of 40-substep paths (scripts/convergence.py)
         rappeller=kw.pop("rappeller", None) or _lab_rappeller(),
         **kw,
     )
@@ -261,8 +255,7 @@ def rock_field() -> Scenario:
 
 def _gravity(name: str) -> Callable[[], Scenario]:
     def make() -> Scenario:
-        base = default()
-        return Scenario(**{**_fields(base), "name": name, "gravity": GRAVITY[name]})
+        return dataclasses.replace(default(), name=name, gravity=GRAVITY[name])
 
     return make
 

@@ -50,8 +50,11 @@ class Sim:
         r, a = s.rappeller, s.anchor
         self.n_sub = s.substeps
         self.h = CONTROL_DT / s.substeps
+        self._hm = self.h / r.mass
         self.time = 0.0
-        self._slopes = slope_profile(s)
+        self._slopes = slope_profile(s)[::-1]
+        self._ea, self._lmin = s.tether.ea, s.tether.min_length
+        self._bz = 2.0 * s.tether.damping_ratio * math.sqrt(r.mass)  # b = bz sqrt(k)
         self._bumps = BumpField(s.bumps, r.wheel_diameter / 2)
         self._unsafe = [convex_hull(reg.vertices) for reg in s.unsafe]
 
@@ -98,11 +101,10 @@ class Sim:
     # ----------------------------------------------------------------- geometry
     def slope_at(self, x: float) -> tuple[float, float]:
         """``(sin alpha, cos alpha)`` at down-slope position ``x``."""
-        sa, ca = 0.0, 1.0
-        for x0, s_, c_ in self._slopes:
+        for x0, sin_a, cos_a in self._slopes:  # the last segment first
             if x >= x0:
-                sa, ca = s_, c_
-        return sa, ca
+                return sin_a, cos_a
+        return 0.0, 1.0
 
     def tether_points(self, i: int) -> list[tuple[float, float]]:
         """Tether ``i``'s polyline from winch to rappeller (m)."""
@@ -129,9 +131,10 @@ class Sim:
         Stable at any substep for the stiff short lines of the lab, exactly ``k s`` at rest, and
         the explicit law as ``h -> 0``.
         """
-        k, m, h = self._k(i), self.scenario.rappeller.mass, self.h
-        c = k * h + 2.0 * self.scenario.tether.damping_ratio * math.sqrt(k * m)
-        gain = 1.0 / (1.0 + c * h / m)
+        length = self.length[i]
+        k = self._ea / (length if length > self._lmin else self._lmin)
+        c = k * self.h + self._bz * math.sqrt(k)
+        gain = 1.0 / (1.0 + c * self._hm)
         return k * gain, c * gain
 
     def _static_length(self, i: int) -> float:
@@ -201,7 +204,7 @@ class Sim:
         ux, uy = math.cos(self.steer), math.sin(self.steer)
         sin_a, cos_a = self.slope_at(px)
         load = m * s.gravity * cos_a
-        bx, by = self._bumps.force_per_load(px, py)
+        bx, by = self._bumps.force_per_load(px, py) if s.bumps else (0.0, 0.0)
         ext_x = m * s.gravity * sin_a + load * bx
         ext_y = load * by
         lim_along = rp.traction_mu * load

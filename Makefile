@@ -1,0 +1,34 @@
+# One-command set-up on a fresh machine: each target creates .venv and installs what it needs
+# with the pinned constraints (torch first: an unpinned torch would pull a CUDA build).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export SDL_VIDEODRIVER ?= dummy
+export SDL_AUDIODRIVER ?= dummy
+
+.PHONY: install demo test lint bench clean
+
+$(STAMP): pyproject.toml constraints.txt
+	python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -c constraints.txt torch==2.13.0
+	$(PY) -m pip install -q -c constraints.txt -e ".[all]"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)  ## render a demo episode and print its metrics
+	$(VENV)/bin/cliffbot play --scenario lab_triangle_60 --out out/demo.gif
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+test: lint  ## lint, then the whole test suite
+	$(PY) -m pytest -q
+
+bench: $(STAMP)  ## steps per second against LunarLander-v3 (and multiwalker)
+	$(VENV)/bin/cliffbot bench
+
+clean:
+	rm -rf $(VENV) out

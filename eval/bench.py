@@ -1,0 +1,103 @@
+"""``cliffbot bench``: environment throughput, measured against a peer in the same run.
+
+Steps per second of ``CliffDescent-v0`` (made with ``gym.make``, so with its wrappers, no
+rendering, one process) on the default scenario and on rocky ones (where pymunk resolves
+contacts every substep), the reset time, and LunarLander-v3 (Box2D) through the same loop when
+Box2D is installed. Actions are sampled before the timed loop (``Box.sample`` costs ~20 us).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import cliffbot_env  # noqa: F401  (registers the envs)
+
+CASES = (
+    ("CliffDescent-v0", {}, "default scenario"),
+    ("CliffDescent-v0", {"scenario": "rock_field"}, "rock field (contacts)"),
+    ("CliffDescentHard-v0", {}, "hard: rocks, bias, slope change"),
+)
+
+
+def steps_per_second(env: gym.Env, seconds: float, seed: int = 0) -> float:
+    """Steps per second of ``env`` under pre-sampled random actions, resetting at episode end."""
+    env.action_space.seed(seed)
+    actions = [env.action_space.sample() for _ in range(1024)]
+    env.reset(seed=seed)
+    step = env.step
+    n, t0 = 0, time.perf_counter()
+    deadline = t0 + seconds
+    while True:
+        for _ in range(256):
+            _, _, terminated, truncated, _ = step(actions[n & 1023])
+            n += 1
+            if terminated or truncated:
+                env.reset()
+        if time.perf_counter() >= deadline:
+            return n / (time.perf_counter() - t0)
+
+
+def reset_time_ms(env: gym.Env, count: int = 200) -> float:
+    t0 = time.perf_counter()
+    for i in range(count):
+        env.reset(seed=i)
+    return 1e3 * (time.perf_counter() - t0) / count
+
+
+def run(seconds: float = 3.0) -> list[dict[str, Any]]:
+    """Measure every case; returns rows of ``{"env", "what", "steps_per_s", ...}``."""
+    rows: list[dict[str, Any]] = []
+    peer = None
+    try:
+        import Box2D  # noqa: F401
+
+        with gym.make("LunarLander-v3") as env:
+            peer = steps_per_second(env, seconds)
+        rows.append({"env": "LunarLander-v3", "what": "Box2D peer", "steps_per_s": peer})
+    except ImportError:
+        pass
+    for env_id, kwargs, what in CASES:
+        with gym.make(env_id, **kwargs) as env:
+            sps = steps_per_second(env, seconds)
+            row = {"env": env_id, "what": what, "steps_per_s": sps, "reset_ms": reset_time_ms(env)}
+        if peer:
+            row["vs_lunarlander"] = sps / peer
+        rows.append(row)
+    try:
+        from eval import bench_multiagent
+    except ImportError:
+        bench_multiagent = None
+    if bench_multiagent is not None:
+        rows += bench_multiagent.run(seconds)
+    return rows
+
+
+def format_rows(rows: list[dict[str, Any]]) -> str:
+    """A plain-text table of the rows."""
+    lines = [f"{'env':34s} {'what':34s} {'rate /s':>10s} {'reset ms':>9s} {'ratio':>7s}"]
+    for r in rows:
+        rate = r.get("steps_per_s", r.get("cycles_per_s", float("nan")))
+        ratio = r.get("vs_lunarlander", r.get("vs_multiwalker"))
+        lines.append(
+            f"{r['env']:34s} {r.get('what', ''):34s} {rate:10,.0f} "
+            f"{r.get('reset_ms', float('nan')):9.2f} "
+            + (f"{ratio:6.2f}x" if ratio is not None else "")
+        )
+    return "\n".join(lines)
+
+
+def main(args: Any) -> int:
+    import platform
+
+    rows = run(args.seconds)
+    print(format_rows(rows))
+    print(f"(python {platform.python_version()}, numpy {np.__version__}, {args.seconds:g} s each)")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(rows, fh, indent=2)
+    return 0
