@@ -106,7 +106,7 @@ def _lab(name: str, alpha: float, start, waypoints, figure: str, **kw) -> Scenar
     return Scenario(
         name=name,
         figure=figure,
-        slope=((0.0, alpha),),
+        slope=kw.pop("slope", ((0.0, alpha),)),
         width=1.0,
         anchor_x=0.0,
         length=2.5,
@@ -204,18 +204,23 @@ def _slope_change(delta: float, diagonal: bool) -> Callable[[], Scenario]:
 
 
 def singularity_retreat() -> Scenario:
+    """A climb to 15 cm below the edge, midway between anchors 4 m apart standing 0.2 m back.
+
+    There ``phi`` is about 80 deg and the static tension ``m g sin(a) / (2 cos(phi))`` about
+    245 N, over ``F_max`` = 200 N: the anchors must retreat (and pay out) to finish.
+    """
     return Scenario(
         name="singularity_retreat",
         figure="Fig. 4",
-        description="Climb toward the anchors' midpoint: phi -> 90 deg, tension rises.",
+        description="Climb toward the anchors' midpoint: phi -> 90 deg, tension rises past F_max.",
         slope=((0.0, 60.0),),
-        width=3.0,
-        anchor_x=-0.5,
+        width=4.0,
+        anchor_x=-0.2,
         length=4.0,
-        start=(1.5, 1.5),
-        waypoints=((0.2, 1.5),),
+        start=(2.0, 2.0),
+        waypoints=((0.15, 2.0),),
         waypoint_tolerance=0.05,
-        time_limit_s=80.0,
+        time_limit_s=120.0,
     )
 
 
@@ -249,7 +254,7 @@ def rock_field() -> Scenario:
         waypoints=((3.0, 2.4),),
         waypoint_tolerance=0.1,
         time_limit_s=90.0,
-        rocks=(_square(1.6, 0.75, 0.12), _square(2.4, 2.6, 0.12)),
+        rocks=(_square(1.5, 1.32, 0.08), _square(2.2, 2.2, 0.1)),
     )
 
 
