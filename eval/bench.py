@@ -91,9 +91,15 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def main(args: Any) -> int:
+def main(argv: list[str] | None = None) -> int:
+    """``cliffbot bench [--seconds S] [--json FILE]``."""
+    import argparse
     import platform
 
+    parser = argparse.ArgumentParser(prog="cliffbot bench", description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
+    parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    args = parser.parse_args(argv)
     rows = run(args.seconds)
     print(format_rows(rows))
     print(f"(python {platform.python_version()}, numpy {np.__version__}, {args.seconds:g} s each)")

@@ -1,53 +1,52 @@
-"""The ``cliffbot`` command: ``cliffbot bench``, ``cliffbot play`` (later: train, eval, paper)."""
+"""The ``cliffbot`` command: one subcommand per module, each parsing its own flags.
+
+cliffbot bench   environment steps per second against a peer env
+cliffbot play    render one episode of a simple policy to a GIF
+cliffbot train   PPO training, single- and multi-agent (``train.cli``)
+"""
 
 from __future__ import annotations
 
-import argparse
+import difflib
+import importlib
 import sys
 
+COMMANDS = {
+    "bench": ("eval.bench", "environment steps per second against a peer env"),
+    "play": ("eval.play", "render one episode of a simple policy to a GIF"),
+    "train": ("train.cli", "train PPO policies (single- and multi-agent)"),
+}
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="cliffbot", description="Cooperative cliff-descent robots: environments and benchmark."
-    )
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    bench = sub.add_parser("bench", help="environment steps per second against a peer env")
-    bench.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
-    bench.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
-
-    play = sub.add_parser("play", help="render one episode of a simple policy to a GIF")
-    play.add_argument("--scenario", default="lab_triangle_60", help="preset name or YAML file")
-    play.add_argument("--out", default="episode.gif", help="output .gif (or .mp4)")
-    play.add_argument("--policy", choices=("scripted", "random"), default="scripted")
-    play.add_argument("--seed", type=int, default=0)
-    play.add_argument("--max-steps", type=int, default=None)
-    return parser
+def usage() -> str:
+    lines = ["usage: cliffbot COMMAND [options]   (cliffbot COMMAND -h for its options)", ""]
+    lines += [f"  {name:8s} {text}" for name, (_, text) in COMMANDS.items()]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``cliffbot`` console script."""
     from cliffbot_env.scenario import ScenarioError
 
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        close = difflib.get_close_matches(name, COMMANDS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        print(f"cliffbot: unknown command {name!r}{hint}\n\n{usage()}", file=sys.stderr)
+        return 2
     try:
-        if args.command == "bench":
-            from eval import bench
-
-            return bench.main(args)
-        if args.command == "play":
-            from eval import play
-
-            play.play(args.scenario, args.out, policy=args.policy, seed=args.seed,
-                      max_steps=args.max_steps)  # fmt: skip
-            return 0
+        module = importlib.import_module(COMMANDS[name][0])
+        return int(module.main(rest) or 0)
     except (ScenarioError, OSError, ValueError) as e:
-        print(f"cliffbot {args.command}: error: {e}", file=sys.stderr)
+        print(f"cliffbot {name}: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"cliffbot {args.command}: interrupted", file=sys.stderr)
+        print(f"cliffbot {name}: interrupted", file=sys.stderr)
         return 130
-    return 1
 
 
 if __name__ == "__main__":
