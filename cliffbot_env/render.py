@@ -38,8 +38,8 @@ Px = tuple[float, float]
 
 # palette
 PLATEAU = (196, 206, 178)
-FACE_SHALLOW = (236, 220, 184)  # slope colour at 0 deg
-FACE_STEEP = (150, 104, 70)  # slope colour at 90 deg
+FACE_SHALLOW = (242, 230, 200)  # slope colour at 0 deg
+FACE_STEEP = (112, 70, 44)  # slope colour at 90 deg
 EDGE = (60, 44, 34)
 GRID = (0, 0, 0)
 ROCK = (92, 88, 86)
@@ -47,15 +47,15 @@ ROCK_LINE = (40, 38, 38)
 BUMP_BASE = (178, 140, 96)
 BUMP_TOP = (120, 86, 52)
 UNSAFE = (214, 40, 40)
-PATH = (40, 70, 160)
-TRAIL = (30, 110, 200)
+PATH = (28, 48, 128)
+TRAIL = (255, 255, 255)
 ANCHOR = (36, 52, 96)
 RAPPELLER = (250, 250, 250)
 RAPPELLER_LINE = (20, 24, 40)
-WP_FUTURE = (40, 70, 160)
+WP_FUTURE = (70, 130, 235)
 WP_CURRENT = (230, 40, 150)
-WP_REACHED = (140, 140, 140)
-BROKEN = (120, 0, 0)
+WP_REACHED = (214, 214, 214)
+BROKEN = (150, 0, 0)
 PANEL = (34, 38, 48)
 PANEL_TEXT = (232, 234, 240)
 PANEL_DIM = (160, 166, 180)
@@ -74,7 +74,7 @@ def tension_color(tension: float, f_max: float) -> Color:
 
 def slope_color(deg: float) -> Color:
     """Face colour for a slope of ``deg`` degrees: pale when gentle, dark brown when steep."""
-    t = min(max(deg / 90.0, 0.0), 1.0) ** 1.3
+    t = min(max(deg / 90.0, 0.0), 1.0)
     return tuple(round(p + (q - p) * t) for p, q in zip(FACE_SHALLOW, FACE_STEEP))  # type: ignore[return-value]
 
 
@@ -90,6 +90,10 @@ def _nice_step(span_px_per_m: float, min_px: float = 55.0) -> float:
 
 def _fmt_m(v: float) -> str:
     return f"{v:g} m"
+
+
+def _fmt_deg(deg: float) -> str:
+    return f"{deg:.1f}".rstrip("0").rstrip(".") + "\u00b0"
 
 
 class Renderer:
@@ -153,7 +157,7 @@ class Renderer:
         map_w = math.ceil((self.y_max - self.y_min) * self.scale)
         map_h = math.ceil((self.x_max - self.x_min) * self.scale)
         w16 = -(-(map_w + PANEL_W) // 16) * 16
-        h16 = -(-max(map_h, 360) // 16) * 16
+        h16 = -(-max(map_h, 480) // 16) * 16
         self.map_w, self.map_h = map_w, h16
         self.size = (w16, h16)
 
@@ -238,17 +242,19 @@ class Renderer:
         # nominal workspace
         ws = [(0.0, 0.0), (0.0, s.width), (s.length, s.width), (s.length, 0.0), (0.0, 0.0)]
         self._dashed(bg, (90, 80, 70), self._px_poly(ws), 1, 5.0, 5.0)
-        # slope labels (right side of each band) and the edge
+        # slope labels (right side of each band, below the anchors) and the edge
         for j, (x0, deg) in enumerate(bands):
             top = self.to_px(x0, 0.0)[1]
             dark = deg > 50.0
-            self._text(bg, f"\u03b1 = {deg:g}\u00b0", (w - 6, top + 6), 18,
+            self._text(bg, f"\u03b1 = {_fmt_deg(deg)}", (w - 5, top + 14), 18,
                        (250, 244, 230) if dark else (60, 44, 34), "topright")  # fmt: skip
             if j > 0:
                 self._dashed(bg, EDGE, [(0, top), (w, top)], 2, 10.0, 6.0)
         pg.draw.line(bg, EDGE, (0, y_edge), (w, y_edge), 3)
-        self._text(bg, "cliff edge", (w - 6, y_edge - 3), 16, EDGE, "bottomright")
-        self._text(bg, "plateau", (w - 6, 18), 16, (70, 80, 60), "topright")
+        mid = self.to_px(0.0, s.width / 2)[0]
+        self._text(bg, "cliff edge  x = 0", (mid, y_edge - 3), 14, EDGE, "midbottom")
+        if y_edge > 48:
+            self._text(bg, "plateau", (mid, y_edge / 2 + 4), 16, (70, 80, 60), "center")
         # unsafe regions, bumps, rocks
         for region in s.unsafe:
             self._draw_unsafe(bg, self._px_poly(region.vertices))
@@ -261,10 +267,11 @@ class Renderer:
         # planned path, start marker
         path = self._px_poly([s.start, *s.waypoints])
         if len(path) > 1:
-            pg.draw.aalines(bg, PATH, False, path)
+            self._dashed(bg, PATH, path, 2, 7.0, 4.0)
         sx, sy = self.to_px(*s.start)
         pg.draw.rect(bg, PATH, pg.Rect(round(sx) - 4, round(sy) - 4, 9, 9), 1)
-        self._text(bg, "start", (sx - 8, sy), 14, PATH, "midright")
+        gap = max(8.0, s.rappeller.radius * self.scale + 4.0)  # clear of the rappeller
+        self._text(bg, "start", (sx - gap, sy), 14, PATH, "midright")
         # clip everything to the map; the panel with its static legend
         bg.fill(PANEL, pg.Rect(w, 0, self.size[0] - w, h))
         pg.draw.line(bg, (20, 22, 28), (w, 0), (w, h), 2)
@@ -336,8 +343,8 @@ class Renderer:
             ("unsafe region", lambda cx, cy: pg.draw.rect(surf, UNSAFE, pg.Rect(cx - 6, cy - 5,
                                                                                  12, 10), 2)),
             ("planned path / trail", lambda cx, cy: (
-                pg.draw.line(surf, PATH, (cx - 7, cy - 2), (cx + 7, cy - 2)),
-                pg.draw.line(surf, TRAIL, (cx - 7, cy + 2), (cx + 7, cy + 2), 2))),
+                self._dashed(surf, PATH, [(cx - 8, cy - 3), (cx + 8, cy - 3)], 2, 5.0, 3.0),
+                pg.draw.line(surf, TRAIL, (cx - 8, cy + 3), (cx + 8, cy + 3), 2))),
             ("broken tether", lambda cx, cy: self._dashed(
                 surf, BROKEN, [(cx - 8, cy), (cx + 8, cy)], 3, 4.0, 3.0)),
         ]  # fmt: skip
@@ -405,6 +412,8 @@ class Renderer:
             if i == current:
                 pg.draw.circle(surf, color, c, max(tol + 5, 11), 2)
             pg.draw.circle(surf, color, c, r)
+            pg.draw.circle(surf, (20, 20, 24), c, r, 1)
+            self._text(surf, str(i + 1), (cx + 10, cy - 6), 18, (20, 20, 24), "bottomleft")
             self._text(surf, str(i + 1), (cx + 9, cy - 7), 18, color, "bottomleft")
 
     def _draw_tethers(self, surf: Any, sim: Sim) -> None:
@@ -443,14 +452,20 @@ class Renderer:
         self._text(surf, s.name, (x0, y), 24, PANEL_TEXT)
         y += 30
         n = len(s.waypoints)
-        lines: list[tuple[str, Color]] = [(f"t = {sim.time:6.1f} s", PANEL_TEXT)]
+        lines: list[tuple[str, Color]] = [(f"t = {sim.time:.1f} s", PANEL_TEXT)]
         if task is not None:
             shown = n if task.done else task.index + 1
             lines.append((f"waypoint {shown} / {n}", PANEL_TEXT))
         else:
             lines.append((f"waypoints {n}", PANEL_TEXT))
-        lines.append((f"slope {math.degrees(math.asin(sim.slope_at(sim.pos[0])[0])):.0f}\u00b0",
-                      PANEL_TEXT))  # fmt: skip
+        px, py = sim.pos
+        alpha = math.degrees(math.asin(min(1.0, sim.slope_at(px)[0])))
+        speed = math.hypot(*sim.vel)
+        lines += [
+            (f"x {px:.2f} m, y {py:.2f} m", PANEL_TEXT),
+            (f"speed {100 * speed:.1f} cm/s", PANEL_TEXT),
+            (f"slope here {alpha:.0f}\u00b0", PANEL_TEXT),
+        ]
         for text, color in lines:
             self._text(surf, text, (x0, y), 18, color)
             y += 22
@@ -465,6 +480,10 @@ class Renderer:
             self._pg.draw.rect(surf, swatch, self._pg.Rect(x0, y + 3, 10, 10))
             self._text(surf, text, (x0 + 16, y), 18, color)
             y += 22
+        peak = getattr(task, "peak_ratio", None)
+        if peak is not None:
+            self._text(surf, f"peak {100 * peak:.0f}% of F_max", (x0, y), 16, PANEL_DIM)
+            y += 20
         y += 8
         if task is not None:
             failure = getattr(task, "failure", None)
