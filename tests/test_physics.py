@@ -241,3 +241,35 @@ def test_tether_breaks_above_breaking_force() -> None:
     for _ in range(5):
         sim.step(0, 0, -0.2, -0.2, 0, 0, 0, 0)  # reel in hard against the load
     assert all(sim.broken)
+
+
+def test_wheels_slip_against_a_rock_and_encoders_show_it() -> None:
+    """Driving into a rock: the body stops, the wheels keep turning at the command (slipping).
+
+    The encoders read the rim speed, so measured and actual velocity differ: Haul's trigger.
+    """
+    rock = Rock(((1.3, 0.2), (1.6, 0.2), (1.6, 0.8), (1.3, 0.8)))
+    s = dataclasses.replace(hanging(30.0, 1.0, rappeller=Rappeller()), rocks=(rock,))
+    sim = Sim(s)
+    for _ in range(60):  # drive down into the rock; winches pay out to follow
+        sim.step(0.1, 0.0, 0.1, 0.1, 0, 0, 0, 0)
+    assert sim.pos[0] == pytest.approx(1.3 - s.rappeller.radius, abs=0.01)  # against the rock
+    assert abs(sim.vel[0]) < 1e-3
+    assert sim.wheel_speed == pytest.approx(0.1, rel=1e-6)
+
+
+def test_motor_stall_on_a_bump_shows_as_low_encoder_speed() -> None:
+    """A weak motor stalls on a bump face: wheels and body both slow below the command."""
+    from cliffbot_env.scenario import Bump
+
+    weak = Rappeller(motor_force=12.0, traction_mu=0.9)  # climbs 5 deg (8.5 N), not the bump
+    bump = Bump(center=(0.8, 0.5), angle_deg=90.0, length=1.0)
+    s = dataclasses.replace(hanging(5.0, 1.0, rappeller=weak), bumps=(bump,), tethered=False)
+    sim = Sim(s)
+    speeds = []
+    for _ in range(40):
+        sim.step(-0.05, 0.0, 0, 0, 0, 0, 0, 0)  # try to climb up the cliff (no tether help)
+        speeds.append(sim.wheel_speed)
+    # stalled on the face and rolled back: the encoders read it, not the +0.05 m/s command
+    assert max(speeds[-10:]) < 0.0
+    assert sim.wheel_speed == pytest.approx(-sim.vel[0], abs=0.01)  # heading is -x
