@@ -6,15 +6,16 @@
 id                            scenario               max_episode_steps
 ============================  =====================  ==================
 ``CliffDescent-v0``           ``default``            600 (60 s)
-``CliffDescentHard-v0``       ``hard``               900
+``CliffDescentHard-v0``       ``hard``               900 (90 s)
 ``CliffDescentMars-v0``       ``mars``               600
 ``CliffDescentLab-v0``        ``lab_triangle_60``    600
-``CliffDescentField-v0``      ``field_cliff``        4000
+``CliffDescentField-v0``      ``field_cliff``        4000 (400 s)
 ============================  =====================  ==================
 
 Use ``gym.make("CliffDescent-v0")`` after ``import cliffbot_env``, or
 ``gym.make("cliffbot_env:CliffDescent-v0")`` with no import (the form that survives a spawned
-subprocess, e.g. SB3's ``SubprocVecEnv``).
+subprocess, e.g. SB3's ``SubprocVecEnv``). ``max_episode_steps`` is each preset's own
+``time_limit_s`` at 10 Hz, so the ``TimeLimit`` wrapper and the env's budget agree.
 """
 
 from __future__ import annotations
@@ -27,12 +28,18 @@ __version__ = "0.1.0"
 __all__ = ["Scenario", "ScenarioError", "make_scenario", "register_envs", "__version__"]
 
 ENTRY = "cliffbot_env.envs.cliff_descent:CliffDescentEnv"
+from cliffbot_env.scenario import get_preset  # noqa: E402
+
+# id -> (scenario, max_episode_steps): the preset's own time budget at 10 Hz
 VARIANTS = {
-    "CliffDescent-v0": ("default", 600),
-    "CliffDescentHard-v0": ("hard", 900),
-    "CliffDescentMars-v0": ("mars", 600),
-    "CliffDescentLab-v0": ("lab_triangle_60", 600),
-    "CliffDescentField-v0": ("field_cliff", 4000),
+    env_id: (name, round(get_preset(name).time_limit_s * 10))
+    for env_id, name in {
+        "CliffDescent-v0": "default",
+        "CliffDescentHard-v0": "hard",
+        "CliffDescentMars-v0": "mars",
+        "CliffDescentLab-v0": "lab_triangle_60",
+        "CliffDescentField-v0": "field_cliff",
+    }.items()
 }
 
 

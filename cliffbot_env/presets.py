@@ -96,6 +96,7 @@ def hard() -> Scenario:
         base,
         name="hard",
         description="default plus rocks on the face, tether-angle bias and a slope change",
+        time_limit_s=90.0,
         slope=((0.0, 55.0), (2.5, 70.0)),
         rocks=(_square(2.0, 0.8, 0.15), _square(3.0, 3.2, 0.2)),
         randomize=dataclasses.replace(base.randomize, phi_bias_deg=(-5.0, 5.0)),

@@ -31,6 +31,29 @@ class ScenarioError(ValueError):
     """A scenario is invalid; the message names the field."""
 
 
+def _validate(obj: Any, where: str) -> None:
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
+        name = f"{where}.{f.name}"
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        if not math.isfinite(v):
+            raise ScenarioError(f"{name} must be finite, got {v}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise ScenarioError(f"{name}={v} is out of range [{lo}, {hi}] ({f.metadata['doc']})")
+    check = getattr(obj, "_check", None)
+    if check is not None:
+        check(where)
+
+
+class _Checked:
+    """Frozen dataclasses whose numeric fields are range-checked on construction."""
+
+    def __post_init__(self) -> None:
+        _validate(self, type(self).__name__.lower())
+
+
 def _rng(lo: float | None = None, hi: float | None = None, doc: str = "") -> dict:
     return {"lo": lo, "hi": hi, "doc": doc}
 
@@ -43,7 +66,7 @@ def _f(default: Any, lo: float | None = None, hi: float | None = None, doc: str 
 
 
 @dataclass(frozen=True)
-class Noise:
+class Noise(_Checked):
     """Noise model of one sensor channel, applied as ``reading = truth + bias + e``.
 
     ``e`` is gaussian (``std``) plus uniform in ``uniform`` (drawn anew each reading: the paper's
@@ -65,7 +88,7 @@ class Rock:
 
 
 @dataclass(frozen=True)
-class Bump:
+class Bump(_Checked):
     """A low trapezoidal ridge that resists the wheels while crossed (paper section 7, Fig. 14).
 
     ``center`` is the middle of the ridge, ``angle_deg`` the ridge's direction (0: along x, so it
@@ -88,7 +111,7 @@ class Region:
 
 
 @dataclass(frozen=True)
-class Rappeller:
+class Rappeller(_Checked):
     """The rappeller: a non-rotating point mass on steerable, speed-controlled wheels."""
 
     mass: float = _f(10.0, 0.1, 1000.0, "kg")
@@ -103,7 +126,7 @@ class Rappeller:
 
 
 @dataclass(frozen=True)
-class Tether:
+class Tether(_Checked):
     """Both tethers and their winches (the same for left and right)."""
 
     ea: float = _f(2.0e4, 1.0, 1e9, "axial stiffness EA (N); k = EA / L")
@@ -117,7 +140,7 @@ class Tether:
 
 
 @dataclass(frozen=True)
-class Anchor:
+class Anchor(_Checked):
     """Both anchor robots: mobile, with finite ground traction on the flat plateau."""
 
     mass: float = _f(60.0, 0.1, 1e5, "kg")
@@ -139,6 +162,23 @@ class Randomization:
     waypoint_y_frac: Range = (0.2, 0.8)
     traction_mu: Range | None = None
     phi_bias_deg: Range | None = None
+
+    def __post_init__(self) -> None:
+        limits = {
+            "slope_deg": (1.0, 90.0), "width": (0.1, 100.0), "start_x": (0.0, 1000.0),
+            "start_y_frac": (0.0, 1.0), "waypoint_x": (0.0, 1000.0),
+            "waypoint_y_frac": (0.0, 1.0), "traction_mu": (0.0, 2.0), "phi_bias_deg": (-90.0, 90.0),
+        }  # fmt: skip
+        for name, (lo, hi) in limits.items():
+            r = getattr(self, name)
+            if r is not None and not (lo <= r[0] <= r[1] <= hi):
+                raise ScenarioError(
+                    f"randomize.{name}={r} must be (low, high) with {lo} <= low <= high <= {hi}"
+                )
+        w = self.waypoints
+        lo, hi = (w, w) if isinstance(w, int) or w is None else w
+        if w is not None and not 1 <= lo <= hi <= 20:
+            raise ScenarioError(f"randomize.waypoints={w} must be n or (low, high), 1 <= n <= 20")
 
 
 @dataclass(frozen=True)
@@ -174,6 +214,9 @@ class Scenario:
     def __post_init__(self) -> None:
         _validate(self, self.name if self.name != "custom" else "scenario")
 
+    def _check(self, where: str) -> None:
+        _validate_scenario(self, where)
+
     def slope_at(self, x: float) -> float:
         """Slope alpha (rad) at down-slope coordinate ``x`` (0 on the plateau, ``x < 0``)."""
         alpha = 0.0
@@ -188,21 +231,6 @@ class Scenario:
 
 
 _NO_NOISE = Noise()
-
-
-def _validate(obj: Any, where: str) -> None:
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
-        name = f"{where}.{f.name}"
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            continue
-        if not math.isfinite(v):
-            raise ScenarioError(f"{name} must be finite, got {v}")
-        if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise ScenarioError(f"{name}={v} is out of range [{lo}, {hi}] ({f.metadata['doc']})")
-    if isinstance(obj, Scenario):
-        _validate_scenario(obj, where)
 
 
 def _validate_scenario(s: Scenario, where: str) -> None:
@@ -396,8 +424,8 @@ def get_preset(name: str) -> Scenario:
 def sample(s: Scenario, rng: Any) -> Scenario:
     """A concrete scenario drawn from ``s.randomize`` with the generator ``rng`` (numpy).
 
-    Without randomisation ``s`` itself is returned. Waypoints are drawn down the face, each leg
-    at least 0.5 m long, sorted by ``x``.
+    Without randomisation ``s`` itself is returned. Waypoints are drawn down the face, sorted by
+    ``x``, each leg at least 0.5 m long (redrawn up to 50 times).
     """
     r = s.randomize
     if r is None:
@@ -415,15 +443,11 @@ def sample(s: Scenario, rng: Any) -> Scenario:
     if r.waypoints is not None:
         lo, hi = (r.waypoints, r.waypoints) if isinstance(r.waypoints, int) else r.waypoints
         count = int(rng.integers(lo, hi + 1))
-        points: list[Point] = []
-        prev = (sx, sy)
-        for _ in range(count):
-            for _try in range(50):
-                p = (u(*r.waypoint_x), width * u(*r.waypoint_y_frac))
-                if math.dist(p, prev) >= 0.5:
-                    break
-            points.append(p)
-            prev = p
+        for _try in range(50):  # redraw until every leg is at least 0.5 m
+            points = sorted((u(*r.waypoint_x), width * u(*r.waypoint_y_frac)) for _ in range(count))
+            legs = zip([(sx, sy), *points], points)
+            if all(math.dist(a, b) >= 0.5 for a, b in legs):
+                break
         changes["waypoints"] = tuple(points)
     if r.traction_mu is not None:
         changes["rappeller"] = dataclasses.replace(s.rappeller, traction_mu=u(*r.traction_mu))

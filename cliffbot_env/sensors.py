@@ -62,22 +62,39 @@ def true_readings(sim: Sim) -> list[float]:
     return out
 
 
+def workspace_reach(s: Scenario) -> float:
+    """A distance (m) that bounds every position of the scenario, randomised ones included."""
+    width, length = s.width, max(s.length, *(p[0] for p in s.waypoints))
+    if s.randomize is not None:
+        width = max(width, s.randomize.width[1] if s.randomize.width else 0.0)
+        length = max(length, s.randomize.waypoint_x[1])
+    return abs(s.anchor_x) + length + width + 2 * s.margin
+
+
 def sensor_bounds(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Finite (low, high) bounds of every channel; readings are clipped into them."""
+    """Finite (low, high) bounds of every channel; readings are clipped into them.
+
+    They hold for every episode of the scenario, randomised ones included.
+    """
     t, r = s.tether, s.rappeller
     side = [math.pi, math.pi / 2, math.pi, math.pi / 2, t.max_length, 2 * t.winch_speed,
             2 * t.breaking_force]  # fmt: skip
     side_lo = [-math.pi, -math.pi / 2, -math.pi, -math.pi / 2, 0.0, -2 * t.winch_speed, 0.0]
-    reach = abs(s.anchor_x) + s.length + s.width + 2 * s.margin
+    reach = workspace_reach(s)
     hi = side + side + [4 * r.max_speed + 1.0, 1.5, 1.5, math.pi / 2] + [reach] * 4
     lo = side_lo + side_lo + [-(4 * r.max_speed + 1.0), -1.5, -1.5, -0.1] + [-reach] * 4
     return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
 
 
 class SensorSuite:
-    """Applies each channel's noise model (:class:`cliffbot_env.scenario.Noise`)."""
+    """Applies each channel's noise model (:class:`cliffbot_env.scenario.Noise`).
 
-    def __init__(self, s: Scenario) -> None:
+    ``bounds`` (low, high) clip the readings, and any values appended after them by
+    :meth:`observe`; by default :func:`sensor_bounds` of ``s``. Give the bounds of the
+    observation space (built from the base scenario) so that readings always lie inside it.
+    """
+
+    def __init__(self, s: Scenario, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         models = [s.noise_for(name) for name in SENSOR_NAMES]
         self.std = np.array([m.std for m in models])
         self.bias = np.array([m.bias for m in models])
@@ -85,13 +102,14 @@ class SensorSuite:
         self.span = np.array([m.uniform[1] - m.uniform[0] for m in models])
         self.dropout = np.array([m.dropout for m in models])
         self.offset = self.bias + self.lo
-        self.low, self.high = sensor_bounds(s)
+        self.low, self.high = sensor_bounds(s) if bounds is None else bounds
         self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
         self._drops = bool(self.dropout.any())
         self._last: np.ndarray | None = None
 
     def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:
         n = len(SENSOR_NAMES)
+        clipped = x[: len(self.low)]
         x = x[:n]
         x += self.offset
         if self._gauss:
@@ -102,8 +120,8 @@ class SensorSuite:
             lost = rng.random(n) < self.dropout
             if self._last is not None:
                 x[lost] = self._last[lost]
-        np.minimum(x, self.high, out=x)
-        np.maximum(x, self.low, out=x)
+        np.minimum(clipped, self.high, out=clipped)
+        np.maximum(clipped, self.low, out=clipped)
         if self._drops:
             self._last = x.copy()
 

@@ -159,16 +159,6 @@ def test_invalid_scenario_names_the_field(spec, needles: list[str]) -> None:
     _one_line_error(spec, *needles)
 
 
-_NESTED_RANGE_BUG = (
-    "scenario._validate range-checks only Scenario's own numeric fields: Rappeller, Tether, "
-    "Anchor, Noise and Bump values are never checked, so they fail late or not at all (e.g. "
-    "rappeller.mass=-3 is accepted and reset() raises 'math domain error' in Sim.__init__, or "
-    "aborts the interpreter in Chipmunk's cpBodySetMass; tether.ea=0 raises ZeroDivisionError "
-    "at reset; rappeller.max_speed=0 or noise std=-1 simply run)"
-)
-
-
-@pytest.mark.xfail(reason=_NESTED_RANGE_BUG, strict=True)
 @pytest.mark.parametrize(
     ("spec", "field"),
     [
@@ -186,13 +176,6 @@ def test_nested_out_of_range_value_fails_at_construction(spec, field: str) -> No
     _one_line_error(spec, field)
 
 
-@pytest.mark.xfail(
-    reason="Randomization ranges are not validated at construction: waypoints=(3, 1) is "
-    "accepted and reset() raises numpy's 'ValueError: low >= high'; width=(-5, -3) is accepted "
-    "and reset() raises ScenarioError 'default.width=-4.46 is out of range'; traction_mu=(-1, "
-    "0.5) gives a negative wheel traction that the physics silently uses",
-    strict=True,
-)
 @pytest.mark.parametrize(
     "randomize",
     [{"waypoints": [3, 1]}, {"width": [-5.0, -3.0]}, {"traction_mu": [-1.0, 0.5]}],

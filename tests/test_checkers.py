@@ -34,14 +34,6 @@ needs_render = pytest.mark.skipif(not HAS_RENDER, reason="cliffbot_env.render is
 # Variants whose preset cannot be built today (see the reason); strict, so a fix shows up.
 BROKEN_VARIANTS: dict[str, str] = {}
 MATCH_STEPS = 400  # several hundred steps per peer comparison
-# gymnasium 1.4's make() gives env.unwrapped a spec with max_episode_steps=None, so reset() always
-# takes its budget from scenario.time_limit_s; a registered limit that differs is ignored.
-SPEC_BUDGET_BUG = (
-    "CliffDescentEnv.reset reads self.spec.max_episode_steps, which gym.make (gymnasium 1.4) "
-    "always sets to None on the unwrapped env: the env self-truncates at time_limit_s (60 s = "
-    "600 steps for 'hard') although the variant registers max_episode_steps=900",
-    AssertionError,
-)
 
 
 def variants(known_bugs: dict[str, tuple[str, type]] | None = None) -> list:
@@ -294,7 +286,7 @@ def test_variant_spec(env_id: str) -> None:
     assert spec.kwargs == {"scenario": scenario}
 
 
-@pytest.mark.parametrize("env_id", variants({"CliffDescentHard-v0": SPEC_BUDGET_BUG}))
+@pytest.mark.parametrize("env_id", variants())
 def test_time_left_follows_registered_limit(env_id: str) -> None:
     """Observation 24 counts down the variant's ``max_episode_steps``."""
     steps = cliffbot_env.VARIANTS[env_id][1]
@@ -304,17 +296,15 @@ def test_time_left_follows_registered_limit(env_id: str) -> None:
     assert obs[24] == np.float32(1.0 - 1.0 / steps)
 
 
-@pytest.mark.xfail(
-    reason="gym.make sets env.unwrapped.spec with max_episode_steps=None (gymnasium 1.4), so "
-    "CliffDescentEnv.reset always self-truncates at scenario.time_limit_s: a max_episode_steps "
-    "override (or a variant whose limit differs from time_limit_s) is ignored",
-    strict=True,
-)
-def test_max_episode_steps_override_is_respected() -> None:
-    env = gym.make("CliffDescent-v0", max_episode_steps=700)
-    env.reset(seed=0)
+def test_max_episode_steps_and_time_limit() -> None:
+    """The budget is the scenario's ``time_limit_s``; a smaller ``max_episode_steps`` cuts it."""
     zero = np.zeros(8, np.float32)
-    for step in range(1, 651):
-        _, _, terminated, truncated, _ = env.step(zero)
-        assert not terminated
-        assert not truncated, f"truncated at step {step} under max_episode_steps=700"
+    for kwargs, expected in [({"time_limit_s": 70.0, "max_episode_steps": 700}, 700),
+                             ({"max_episode_steps": 300}, 300)]:  # fmt: skip
+        env = gym.make("CliffDescent-v0", **kwargs)
+        env.reset(seed=0)
+        for step in range(1, expected + 1):
+            _, _, terminated, truncated, _ = env.step(zero)
+            assert not terminated
+            assert truncated == (step == expected), f"step {step} under {kwargs}"
+        env.close()

@@ -207,15 +207,6 @@ def test_return_types(scenario: str) -> None:
     env.close()
 
 
-@pytest.mark.xfail(
-    reason="observation_space is built from base_scenario but SensorSuite clips to "
-    "sensor_bounds(self.scenario), the *sampled* episode: when randomize.width exceeds the base "
-    "width the anchor-position channels can leave observation_space (here anchor_r_y = 11.27 "
-    "against a high of 10.5 at reset; with default and time_limit_s=200, obs[21] = 12.517 > 12.5 "
-    "after ~790 steps of anchors driving apart)",
-    raises=AssertionError,
-    strict=True,
-)
 def test_observation_space_covers_randomized_width() -> None:
     env = CliffDescentEnv("default", width=2.0, randomize={"width": [11.0, 12.0]})
     for seed in range(3):

@@ -183,11 +183,6 @@ def test_sample_within_ranges(name: str) -> None:
     assert counts == set(range(lo, hi + 1))
 
 
-@pytest.mark.xfail(
-    reason="scenario.sample's docstring says the waypoints are 'sorted by x', but the code "
-    "keeps them in draw order (about 45% of the default scenario's draws are not sorted)",
-    strict=True,
-)
 def test_sampled_waypoints_sorted_by_x() -> None:
     base, rng = make_scenario("default"), np.random.default_rng(0)
     for _ in range(100):

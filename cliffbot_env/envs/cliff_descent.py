@@ -14,7 +14,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from cliffbot_env.scenario import Scenario, make_scenario, sample, scenario_from_dict
-from cliffbot_env.sensors import SensorSuite, sensor_bounds
+from cliffbot_env.sensors import SensorSuite, sensor_bounds, workspace_reach
 from cliffbot_env.sim import CONTROL_DT, Sim
 from cliffbot_env.task import Task
 
@@ -107,8 +107,11 @@ class CliffDescentEnv(gym.Env, EzPickle):
     ## Episode End
     Terminated on success (every waypoint reached, ``info["is_success"]``) or failure
     (``info["failure_reason"]``: ``tether_broken``, ``anchor_fell``, ``left_workspace``,
-    ``unsafe_region``). Truncated by the time limit (``max_episode_steps``, 600 = 60 s for v0;
-    without a ``TimeLimit`` wrapper the env truncates at the scenario's ``time_limit_s``).
+    ``unsafe_region``). Truncated when the scenario's ``time_limit_s`` runs out: each id is
+    registered with ``max_episode_steps`` equal to it (600 steps = 60 s for v0), so
+    ``TimeLimit`` and the env agree, and the raw env truncates too. The observation's time left
+    counts down the same budget. A smaller ``max_episode_steps`` truncates earlier; to lengthen
+    episodes raise the budget itself: ``gym.make(id, time_limit_s=90, max_episode_steps=900)``.
 
     ## Arguments
     ``gym.make("CliffDescent-v0", scenario="default", render_mode=None, **overrides)``:
@@ -138,10 +141,11 @@ class CliffDescentEnv(gym.Env, EzPickle):
         s = self.base_scenario
         self.action_space = spaces.Box(-1.0, 1.0, (len(ACTION_NAMES),), np.float32)
         lo, hi = sensor_bounds(s)
-        reach = abs(s.anchor_x) + s.length + s.width + 2 * s.margin
-        lo = np.concatenate([lo, [-reach, -reach, 0.0]]).astype(np.float32)
-        hi = np.concatenate([hi, [reach, reach, 1.0]]).astype(np.float32)
-        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        reach = workspace_reach(s)
+        self._bounds = (np.append(lo, [-reach, -reach, 0.0]), np.append(hi, [reach, reach, 1.0]))
+        self.observation_space = spaces.Box(
+            self._bounds[0].astype(np.float32), self._bounds[1].astype(np.float32)
+        )
         self._renderer = None
         self.sim: Sim | None = None
 
@@ -153,10 +157,8 @@ class CliffDescentEnv(gym.Env, EzPickle):
         self.scenario = sample(self.base_scenario, self.np_random)
         self.sim = Sim(self.scenario)
         self.task = Task(self.scenario, self.sim)
-        self.sensors = SensorSuite(self.scenario)
-        spec_steps = self.spec.max_episode_steps if self.spec is not None else None
-        self._self_truncate = not spec_steps
-        self._budget = spec_steps or round(self.scenario.time_limit_s / CONTROL_DT)
+        self.sensors = SensorSuite(self.scenario, self._bounds)
+        self._budget = round(self.scenario.time_limit_s / CONTROL_DT)
         self._steps = 0
         obs = self._observe()
         if self.render_mode == "human":
@@ -175,7 +177,7 @@ class CliffDescentEnv(gym.Env, EzPickle):
         self._steps += 1
         reward, terms = self.task.update()
         terminated = self.task.done or self.task.failure is not None
-        truncated = self._self_truncate and self._steps >= self._budget and not terminated
+        truncated = self._steps >= self._budget and not terminated
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
