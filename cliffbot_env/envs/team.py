@@ -1,0 +1,473 @@
+"""The cliff-descent team as three PettingZoo agents over the ``CliffDescent-v0`` simulation."""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+from pettingzoo import ParallelEnv
+from pettingzoo.utils.wrappers import BaseWrapper
+
+from cliffbot_env.envs.cliff_descent import ACTION_NAMES, TASK_NAMES, CliffDescentEnv, check_action
+from cliffbot_env.radio import Radio, RadioConfig
+from cliffbot_env.scenario import SENSOR_NAMES, Scenario
+from cliffbot_env.sensors import true_readings
+from cliffbot_env.sim import CONTROL_DT, Sim
+
+AGENTS = ("anchor_0", "anchor_1", "rappeller_0")
+# Each agent's slice of the joint action (names from ACTION_NAMES) ...
+AGENT_ACTIONS: dict[str, tuple[str, ...]] = {
+    "anchor_0": ("winch_l", "anchor_l_x", "anchor_l_y"),
+    "anchor_1": ("winch_r", "anchor_r_x", "anchor_r_y"),
+    "rappeller_0": ("drive_x", "drive_y"),
+}
+# ... and the sensors on its own body (names from SENSOR_NAMES), in observation order.
+AGENT_SENSORS: dict[str, tuple[str, ...]] = {
+    "anchor_0": ("phi_anchor_l", "beta_anchor_l", "length_l", "winch_speed_l", "tension_l",
+                 "anchor_l_x", "anchor_l_y"),
+    "anchor_1": ("phi_anchor_r", "beta_anchor_r", "length_r", "winch_speed_r", "tension_r",
+                 "anchor_r_x", "anchor_r_y"),
+    "rappeller_0": ("phi_rappeller_l", "beta_rappeller_l", "phi_rappeller_r", "beta_rappeller_r",
+                    "wheel_speed", "steer_cos", "steer_sin", "inclinometer"),
+}  # fmt: skip
+STATE_NAMES = (*SENSOR_NAMES, *TASK_NAMES, "pos_x", "pos_y", "vel_x", "vel_y")
+
+_N_SENSORS = len(SENSOR_NAMES)
+_N_TASK = len(TASK_NAMES)
+_N_CORE = _N_SENSORS + _N_TASK  # length of the single env's observation
+_TASK_COLS = list(range(_N_SENSORS, _N_CORE))
+
+
+def observation_names(agent: str) -> tuple[str, ...]:
+    """The channel names of ``agent``'s observation, in order (see :class:`CliffDescentTeamEnv`)."""
+    others = [a for a in AGENTS if a != agent]
+    names = [*AGENT_SENSORS[agent], *TASK_NAMES]
+    for other in others:
+        names += [f"{other}.{name}" for name in AGENT_SENSORS[other]]
+    return (*names, *(f"{other}.age" for other in others))
+
+
+class CliffDescentTeamEnv(ParallelEnv, EzPickle):
+    """
+    ## Description
+    The cliff-descent team of ``CliffDescent-v0`` (Mumm et al., "Planetary Cliff Descent Using
+    Cooperative Robots", Autonomous Robots 2004) as three cooperating agents, one per robot: two
+    anchors on the plateau, each with its winch and tether, and the rappeller on the cliff face.
+    Each robot reads its own sensors and knows the rest of the team's state only from what it
+    received over the radio (section 4.1, *Communicate*; :mod:`cliffbot_env.radio`). The same
+    simulation, scenarios, sensor noise, reward and episode end as ``CliffDescent-v0``: the env
+    drives one :class:`~cliffbot_env.envs.cliff_descent.CliffDescentEnv` and splits its joint
+    action and observation by robot. For the same scenario, seed and actions the trajectories,
+    rewards and end conditions are bit-identical to ``CliffDescent-v0`` fed the concatenated
+    joint action (tested over whole episodes).
+
+    ## Agents
+    ``possible_agents = ["anchor_0", "anchor_1", "rappeller_0"]``: the left anchor (winch at
+    ``y = 0``), the right anchor (``y = w``) and the rappeller. All three act at once; the physics
+    steps once per cycle (0.1 s), after all three actions. The team ends an episode together:
+    nobody is removed before the end, and after it ``agents`` is empty.
+
+    ## Action Space
+    ``Box(-1, 1, float32)`` per agent, rescaled inside the env as in ``CliffDescent-v0``. Finite
+    values outside [-1, 1] are clipped; the joint action is their concatenation re-ordered into
+    ``CliffDescent-v0``'s order (``ACTION_NAMES``).
+
+    | agent       | index | meaning                             | unit | range at +-1              |
+    |-------------|-------|-------------------------------------|------|---------------------------|
+    | anchor_0    | 0     | left winch speed (+ pays out)       | m/s  | +-``tether.winch_speed``  |
+    | anchor_0    | 1, 2  | left anchor desired velocity (x, y) | m/s  | +-``anchor.max_speed``    |
+    | anchor_1    | 0     | right winch speed (+ pays out)      | m/s  | +-``tether.winch_speed``  |
+    | anchor_1    | 1, 2  | right anchor velocity (x, y)        | m/s  | +-``anchor.max_speed``    |
+    | rappeller_0 | 0, 1  | rappeller desired velocity (x, y)   | m/s  | +-``rappeller.max_speed`` |
+
+    In ``CliffDescent-v0``'s joint action these are indices 2, 4, 5 (anchor_0), 3, 6, 7
+    (anchor_1) and 0, 1 (rappeller_0).
+
+    Fixed-winch scenarios (the lab) ignore the anchors' velocity entries.
+
+    ## Observation Space
+    ``Box(low, high, (27,), float32)`` per agent, finite bounds, values clipped into them. Each
+    observation is: the robot's own sensors (noisy, as the scenario says; drawn exactly as
+    ``CliffDescent-v0`` draws them, one call on the full sensor vector per cycle), the task, the
+    other two robots' own-sensor vectors as last received over the radio (in ``possible_agents``
+    order), and the age of the last message received from each. ``reach = |anchor_x| + length +
+    width + 2 margin``; bounds as in ``cliffbot_env.sensors.sensor_bounds``.
+
+    anchor_0 (anchor_1 is the same with the right tether, its own position, and anchor_0 in
+    place of anchor_1 in the team block):
+
+    | index | meaning                                               | unit | range               |
+    |-------|-------------------------------------------------------|------|---------------------|
+    | 0, 1  | own tether's phi, beta at the anchor gimbal           | rad  | +-pi, +-pi/2        |
+    | 2     | paid-out tether length (winch encoder)                | m    | 0 .. max_length     |
+    | 3     | winch speed (+ pays out)                              | m/s  | +-2 winch_speed     |
+    | 4     | tension (load cell, mean over the cycle)              | N    | 0 .. 2 breaking_force|
+    | 5, 6  | own position x, y                                     | m    | +-reach             |
+    | 7, 8  | current waypoint x, y                                 | m    | +-reach             |
+    | 9     | time left, fraction of the episode budget             | -    | 0 .. 1              |
+    | 10-16 | anchor_1's own sensors (its indices 0-6), as received |      | as anchor_1's       |
+    | 17-24 | rappeller_0's own sensors (its 0-7), as received      |      | as rappeller_0's    |
+    | 25    | age of the last message from anchor_1                 | s    | 0 .. age_max_s      |
+    | 26    | age of the last message from rappeller_0              | s    | 0 .. age_max_s      |
+
+    rappeller_0:
+
+    | index | meaning                                               | unit | range               |
+    |-------|-------------------------------------------------------|------|---------------------|
+    | 0, 1  | left tether's phi, beta at the rappeller gimbal       | rad  | +-pi, +-pi/2        |
+    | 2, 3  | right tether's phi, beta at the rappeller gimbal      | rad  | +-pi, +-pi/2        |
+    | 4     | wheel-encoder rim speed                               | m/s  | +-(4 max_speed + 1) |
+    | 5, 6  | cos, sin of the steering angle                        | -    | +-1.5               |
+    | 7     | inclinometer slope                                    | rad  | -0.1 .. pi/2        |
+    | 8, 9  | current waypoint x, y                                 | m    | +-reach             |
+    | 10    | time left, fraction of the episode budget             | -    | 0 .. 1              |
+    | 11-17 | anchor_0's own sensors (its indices 0-6), as received |      | as anchor_0's       |
+    | 18-24 | anchor_1's own sensors (its indices 0-6), as received |      | as anchor_1's       |
+    | 25    | age of the last message from anchor_0                 | s    | 0 .. age_max_s      |
+    | 26    | age of the last message from anchor_1                 | s    | 0 .. age_max_s      |
+
+    ``observation_names(agent)`` lists the channels by name; :meth:`merge_observations` rebuilds
+    ``CliffDescent-v0``'s 25-vector from the robots' own parts. With the default radio every
+    robot receives the others' readings of the same cycle (ages 0). Ages saturate at
+    ``age_max_s``, the longest episode at construction (``min(max_cycles * 0.1,
+    time_limit_s)`` s).
+
+    ## Radio
+    ``radio={"rate_hz": 10.0, "latency_s": 0.0, "dropout": 0.0}`` (the defaults: the paper's
+    clean 10 Hz link). The full model is in :mod:`cliffbot_env.radio`: broadcasts every
+    ``round(10 / rate_hz)`` cycles, delivery ``ceil(latency_s / 0.1)`` cycles after sending,
+    each sender-receiver link lost with probability ``dropout``; a lost message leaves the last
+    one in place and the age says how old it is. At reset the robots exchange their first
+    readings reliably (age 0), so with ``dropout=1`` the team state keeps those values for the
+    whole episode. Dropouts come from the radio's own generator seeded from the reset seed, never
+    from the env's ``np_random``: the sensor noise does not depend on the radio.
+
+    ## State
+    ``state()`` (``state_space``: ``Box((29,), float32)``, values clipped into it) is the full
+    team state for centralised critics and it holds **ground truth**: the noise-free sensor
+    values (indices 0-21, ``SENSOR_NAMES`` order, no bias, noise or dropout), the task (22-24:
+    waypoint x, y, time left) and the rappeller's true position (25-26, m) and velocity
+    (27-28, m/s, +-(``4 max_speed + 1 + sqrt(2 g reach)``)). Use it for critics only: a policy
+    that reads it sees what no robot can measure.
+
+    ## Rewards
+    Cooperative: every agent gets the team reward of ``CliffDescent-v0`` (the same float), the
+    sum of the terms of ``cliffbot_env.task`` reported in ``infos[agent]["reward_terms"]``.
+    There are no per-agent terms. ``infos[agent]`` carries the same metrics as
+    ``CliffDescent-v0``'s ``info`` (ground truth: position, tensions, ``is_success``,
+    ``failure_reason``, ...).
+
+    ## Starting State
+    As ``CliffDescent-v0``: the scenario's start at rest with both tethers holding it in static
+    equilibrium; randomised scenarios draw from the env's ``np_random``.
+
+    ## Episode End
+    For all agents at once. Terminated on success or failure (``infos[agent]["is_success"]``,
+    ``["failure_reason"]``); truncated after ``max_cycles`` cycles or when the scenario's time
+    budget ``time_limit_s`` runs out (the "time left" channel reaches 0), whichever comes first,
+    exactly as ``CliffDescent-v0`` under ``max_episode_steps``: ``max_cycles`` can shorten an
+    episode, ``time_limit_s`` lengthens it (``max_cycles=None``: the budget alone). The time
+    limit is a truncation, never a termination; a cycle that terminates is not also truncated.
+
+    ## Bad input
+    ``step`` raises ``ValueError`` naming the agent for a missing action, an action for an
+    unknown agent or after the episode ended, NaN or infinity, a wrong shape or a non-numeric
+    action. Nothing is silently ignored; only finite values outside [-1, 1] are clipped.
+
+    ## Arguments
+    ``CliffDescentTeamEnv(max_cycles=600, scenario="default", render_mode=None, radio=None,
+    **overrides)``: ``scenario`` and ``overrides`` as for ``CliffDescent-v0`` (a preset name, a
+    dict, a ``Scenario`` or a YAML path; scenario fields such as ``gravity="mars"``);
+    ``radio``: ``None``, a dict or a :class:`~cliffbot_env.radio.RadioConfig`;
+    ``render_mode``: ``"human"`` or ``"rgb_array"`` (the single-agent env's renderer).
+    Pickling (``EzPickle``) keeps the constructor arguments, not the episode: reset the copy.
+
+    ## Version History
+    - v0: initial release (cliffbot 0.1.0).
+    """
+
+    metadata = {
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "name": "cliff_descent_v0",
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        max_cycles: int | None = 600,
+        scenario: str | Mapping[str, Any] | Scenario | os.PathLike | None = "default",
+        render_mode: str | None = None,
+        radio: RadioConfig | Mapping[str, Any] | None = None,
+        **overrides: Any,
+    ) -> None:
+        EzPickle.__init__(self, max_cycles, scenario, render_mode, radio, **overrides)
+        if max_cycles is not None and (
+            isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or max_cycles < 1
+        ):
+            raise ValueError(f"max_cycles must be a positive int or None, got {max_cycles!r}")
+        self.max_cycles = max_cycles
+        self.radio_config = RadioConfig.make(radio)
+        self._core = CliffDescentEnv(scenario, render_mode, **overrides)
+        self.render_mode = render_mode
+        self.base_scenario = s = self._core.base_scenario
+        self.possible_agents = list(AGENTS)
+        self.agents: list[str] = []
+
+        col = {name: i for i, name in enumerate(SENSOR_NAMES)}
+        own = {a: [col[name] for name in AGENT_SENSORS[a]] for a in AGENTS}
+        self._own_cols = own
+        self._radio = Radio(self.radio_config, [own[a] for a in AGENTS])
+        # Index maps from a flat source vector to each agent's observation. Clean radio:
+        # source = [core observation (25) | 0] (the team block is this cycle's readings).
+        # Otherwise: [core (25) | known by robot 0, 1, 2 (3 x 22) | ages at robot 0, 1, 2 (3 x 3)].
+        n = len(AGENTS)
+        self._fast_index: dict[str, np.ndarray] = {}
+        self._radio_index: dict[str, np.ndarray] = {}
+        for r, agent in enumerate(AGENTS):
+            others = [k for k in range(n) if k != r]
+            team = [c for k in others for c in own[AGENTS[k]]]
+            head = own[agent] + _TASK_COLS
+            self._fast_index[agent] = np.array(head + team + [_N_CORE] * len(others), np.intp)
+            base_k, base_a = _N_CORE + r * _N_SENSORS, _N_CORE + n * _N_SENSORS + r * n
+            self._radio_index[agent] = np.array(
+                head + [base_k + c for c in team] + [base_a + k for k in others], np.intp
+            )
+        self._clean = self.radio_config.clean
+        self._index = self._fast_index if self._clean else self._radio_index
+        self._zero = np.zeros(1, np.float32)
+
+        budget = round(s.time_limit_s / CONTROL_DT)  # the single env's own time budget
+        budget = min(max_cycles, budget) if max_cycles else budget
+        self.age_max_s = float(np.float32(budget * CONTROL_DT))
+        core_space = self._core.observation_space
+        low = np.append(core_space.low, np.float32(0.0))
+        high = np.append(core_space.high, np.float32(self.age_max_s))
+        self.observation_spaces = {
+            a: spaces.Box(low[self._fast_index[a]], high[self._fast_index[a]], dtype=np.float32)
+            for a in AGENTS
+        }
+        self.action_spaces = {
+            a: spaces.Box(-1.0, 1.0, (len(AGENT_ACTIONS[a]),), np.float32) for a in AGENTS
+        }
+        # joint action entry j is entry i of agent a's action
+        where = {name: (a, i) for a in AGENTS for i, name in enumerate(AGENT_ACTIONS[a])}
+        self._joint_map = [(AGENTS.index(a), i) for a, i in (where[n] for n in ACTION_NAMES)]
+        self._shapes = {a: self.action_spaces[a].shape for a in AGENTS}
+
+        reach = abs(s.anchor_x) + s.length + s.width + 2 * s.margin
+        v_max = 4 * s.rappeller.max_speed + 1.0 + math.sqrt(2 * s.gravity * reach)
+        s_low = np.concatenate([core_space.low, [-reach, -reach, -v_max, -v_max]])
+        s_high = np.concatenate([core_space.high, [reach, reach, v_max, v_max]])
+        self.state_space = spaces.Box(
+            s_low.astype(np.float32), s_high.astype(np.float32), dtype=np.float32
+        )
+        self._state_low, self._state_high = self.state_space.low, self.state_space.high
+        self._radio_seeded = False
+        self._cycles = 0
+        self._limit: int | None = max_cycles
+        self._task = np.zeros(_N_TASK, np.float32)
+
+    # ------------------------------------------------------------------ spaces
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The observation space of ``agent`` (the same object on every call)."""
+        try:
+            return self.observation_spaces[agent]
+        except KeyError:
+            raise ValueError(self._unknown(agent)) from None
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """The action space of ``agent`` (the same object on every call)."""
+        try:
+            return self.action_spaces[agent]
+        except KeyError:
+            raise ValueError(self._unknown(agent)) from None
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The generator of the scenario draws and the sensor noise (the single env's)."""
+        return self._core.np_random
+
+    @property
+    def scenario(self) -> Scenario:
+        """The concrete scenario of the current episode (after :meth:`reset`)."""
+        return self._core.scenario
+
+    @property
+    def sim(self) -> Sim | None:
+        """The simulation of the current episode (``None`` before :meth:`reset`)."""
+        return self._core.sim
+
+    # ------------------------------------------------------------------ API
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        """Start an episode; returns per-agent observations and infos."""
+        self._limit = self.max_cycles
+        core_obs, info = self._core.reset(seed=seed, options=options)
+        self._radio.reset(
+            core_obs[:_N_SENSORS], seed, reseed=seed is not None or not self._radio_seeded
+        )
+        self._radio_seeded = True
+        self._cycles = 0
+        self.agents = list(AGENTS)
+        return self._observe(core_obs), self._infos(info)
+
+    def step(
+        self, actions: Mapping[str, Any]
+    ) -> tuple[
+        dict[str, np.ndarray],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        """One cycle: all agents' actions, one physics step, the radio exchange."""
+        joint = self.joint_action(actions)
+        core_obs, reward, terminated, truncated, info = self._core.step(joint)
+        self._cycles += 1
+        if self._limit is not None and self._cycles >= self._limit and not terminated:
+            truncated = True
+        if not self._clean:
+            self._radio.step(core_obs[:_N_SENSORS])
+        agents = self.agents
+        observations = self._observe(core_obs)
+        rewards = dict.fromkeys(agents, reward)
+        terminations = dict.fromkeys(agents, terminated)
+        truncations = dict.fromkeys(agents, truncated)
+        infos = self._infos(info)
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """The full team state with ground truth (see the class docstring, *State*)."""
+        sim = self._core.sim
+        if sim is None:
+            raise RuntimeError("call reset() before state()")
+        x = np.array(true_readings(sim) + [*self._task.tolist(), *sim.pos, *sim.vel])
+        return np.clip(x.astype(np.float32), self._state_low, self._state_high)
+
+    def render(self) -> np.ndarray | None:
+        """A frame from the single env's renderer (``None`` in ``"human"`` mode)."""
+        if self.render_mode is None:
+            warnings.warn(
+                "render() called without a render_mode; pass render_mode to the env",
+                stacklevel=2,
+            )
+            return None
+        return self._core.render()
+
+    def close(self) -> None:
+        """Close the renderer (safe to call twice)."""
+        self._core.close()
+
+    # ------------------------------------------------------------------ helpers
+    def validate_action(self, agent: str, action: Any) -> list[float]:
+        """``agent``'s action as clipped Python floats; ``ValueError`` naming the problem."""
+        if agent not in self._shapes:
+            raise ValueError(self._unknown(agent))
+        if type(action) is not np.ndarray or action.dtype.kind != "f":
+            try:
+                action = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"{agent} action {action!r} is not numeric: {e}") from None
+        return check_action(action, self._shapes[agent], who=f"{agent} action")
+
+    def joint_action(self, actions: Mapping[str, Any]) -> list[float]:
+        """The joint action in ``CliffDescent-v0``'s order from a full dict of agent actions."""
+        if self._core.sim is None:
+            raise RuntimeError("call reset() before step()")
+        live = self.agents
+        if type(actions) is dict and len(actions) == len(live) and live:
+            try:
+                values = [self.validate_action(a, actions[a]) for a in AGENTS]
+            except KeyError:
+                pass  # a key is missing or unknown: diagnose below
+            else:
+                return [values[k][i] for k, i in self._joint_map]
+        if not isinstance(actions, Mapping):
+            raise ValueError(f"actions must be a dict {{agent: action}}, got {type(actions)}")
+        for agent in actions:
+            if agent not in live:
+                if agent in self._shapes:
+                    raise ValueError(
+                        f"action for finished agent {agent!r}: the episode has ended, call reset()"
+                    )
+                raise ValueError(self._unknown(agent))
+        if not live:
+            raise RuntimeError("the episode has ended: call reset() before step()")
+        missing = [a for a in live if a not in actions]
+        if missing:
+            raise ValueError(f"missing action for agent(s) {', '.join(missing)}")
+        values = [self.validate_action(a, actions[a]) for a in AGENTS]
+        return [values[k][i] for k, i in self._joint_map]
+
+    def split_action(self, joint: Any) -> dict[str, np.ndarray]:
+        """Per-agent actions (float32) from a ``CliffDescent-v0`` joint action."""
+        j = np.asarray(joint, dtype=np.float32)
+        if j.shape != (len(ACTION_NAMES),):
+            raise ValueError(f"joint action has shape {j.shape}, expected ({len(ACTION_NAMES)},)")
+        return {
+            a: np.array([j[ACTION_NAMES.index(name)] for name in AGENT_ACTIONS[a]], np.float32)
+            for a in AGENTS
+        }
+
+    def merge_observations(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
+        """``CliffDescent-v0``'s observation (25 float32) from the robots' own sensor parts."""
+        out = np.empty(_N_CORE, np.float32)
+        for agent in AGENTS:
+            obs = observations[agent]
+            cols = self._own_cols[agent]
+            out[cols] = obs[: len(cols)]
+        out[_N_SENSORS:] = observations[AGENTS[0]][len(self._own_cols[AGENTS[0]]) :][:_N_TASK]
+        return out
+
+    def _observe(self, core_obs: np.ndarray) -> dict[str, np.ndarray]:
+        self._task = core_obs[_N_SENSORS:]
+        if self._clean:
+            src = np.concatenate((core_obs, self._zero))
+        else:
+            radio = self._radio
+            ages = np.minimum(radio.ages(), self.age_max_s)
+            src = np.concatenate((core_obs, radio.known.ravel(), ages.ravel().astype(np.float32)))
+        index = self._index
+        return {a: src[index[a]] for a in self.agents}
+
+    def _infos(self, info: dict[str, Any]) -> dict[str, dict[str, Any]]:
+        terms = info["reward_terms"]
+        return {a: {**info, "reward_terms": dict(terms)} for a in self.agents}
+
+    def _unknown(self, agent: Any) -> str:
+        return f"unknown agent {agent!r}; agents are {', '.join(AGENTS)}"
+
+
+class ActionCheckWrapper(BaseWrapper):
+    """AEC wrapper: checks each action when it is given, not when the cycle completes.
+
+    ``parallel_to_aec`` collects the actions of a cycle and steps the parallel env with the
+    last one, so a bad action would surface one or two calls late. This wrapper raises the
+    parallel env's ``ValueError`` (naming the agent) at the call that passes it, and
+    ``ValueError`` for an action other than ``None`` for a finished agent (PettingZoo's
+    converter would ``assert``). It takes the place of pistonball's ``ClipOutOfBoundsWrapper``
+    / ``AssertOutOfBoundsWrapper``: the env clips finite values itself, as ``CliffDescent-v0``.
+    """
+
+    def step(self, action: Any) -> None:
+        """Check ``action`` for the selected agent, then step."""
+        agent = self.agent_selection
+        if self.terminations.get(agent) or self.truncations.get(agent):
+            if action is not None:
+                raise ValueError(f"action for finished agent {agent!r}: pass None")
+        else:
+            self.unwrapped.validate_action(agent, action)
+        super().step(action)
+
+    def __str__(self) -> str:
+        return str(self.env)
