@@ -104,12 +104,14 @@ class Task:
                 self._set_leg()
                 d = self._distance()
         self._d = d
-        ratio = max(sim.peak_tension) / s.tether.f_max
+        p0, p1 = sim.peak_tension
+        ratio = (p0 if p0 > p1 else p1) / s.tether.f_max
         if ratio > self.peak_ratio:
             self.peak_ratio = ratio
         slack = 0
         if sim.slope_at(pos[0])[0] > SIN_STEEP:
-            slack = sum(t < SLACK_TENSION for t, b in zip(sim.tension, sim.broken) if not b)
+            (t0, t1), (b0, b1) = sim.tension, sim.broken
+            slack = (t0 < SLACK_TENSION and not b0) + (t1 < SLACK_TENSION and not b1)
             if slack:
                 self.slack_time += 0.1
         slip = sim.anchor_slip[0] + sim.anchor_slip[1]

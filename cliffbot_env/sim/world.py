@@ -51,6 +51,8 @@ class Sim:
         self.n_sub = s.substeps
         self.h = CONTROL_DT / s.substeps
         self._hm = self.h / r.mass
+        self._mg = r.mass * s.gravity
+        self._turn = r.steer_rate * CONTROL_DT
         self.time = 0.0
         self._slopes = slope_profile(s)[::-1]
         self._ea, self._lmin = s.tether.ea, s.tether.min_length
@@ -121,21 +123,24 @@ class Sim:
         t = self.scenario.tether
         return t.ea / max(self.length[i], t.min_length)
 
-    def _gains(self, i: int) -> tuple[float, float]:
-        """Stiffness and damping gains ``(K, B)`` of tether ``i`` for its implicit update.
+    def _gains(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Stiffness and damping gains ``(K_L, K_R), (B_L, B_R)`` for the implicit update.
 
-        Backward Euler on the line: ``F = k (s + h r') + b r'``, where the stretch rate at the
+        Backward Euler on a line: ``F = k (s + h r') + b r'``, where the stretch rate at the
         end of the substep ``r' = r* - (h / m) F`` is the rate ``r*`` predicted from the other
         forces (those of the previous substep) less the line's own pull. Solved for ``F``:
         ``F = (k s + c r*) / (1 + c h / m)`` with ``c = k h + b``, i.e. ``F = K s + B r*``.
         Stable at any substep for the stiff short lines of the lab, exactly ``k s`` at rest, and
         the explicit law as ``h -> 0``.
         """
-        length = self.length[i]
-        k = self._ea / (length if length > self._lmin else self._lmin)
-        c = k * self.h + self._bz * math.sqrt(k)
-        gain = 1.0 / (1.0 + c * self._hm)
-        return k * gain, c * gain
+        ea, lmin, h, bz, hm = self._ea, self._lmin, self.h, self._bz, self._hm
+        k0 = ea / max(self.length[0], lmin)
+        k1 = ea / max(self.length[1], lmin)
+        c0 = k0 * h + bz * math.sqrt(k0)
+        c1 = k1 * h + bz * math.sqrt(k1)
+        g0 = 1.0 / (1.0 + c0 * hm)
+        g1 = 1.0 / (1.0 + c1 * hm)
+        return (k0 * g0, k1 * g1), (c0 * g0, c1 * g1)
 
     def _static_length(self, i: int) -> float:
         """Paid-out length that holds the start position in static equilibrium (no wheel help)."""
@@ -183,53 +188,17 @@ class Sim:
         positive pays out); ``anchor_*``: desired anchor velocities (m/s). Commands beyond the
         limits are limited here, as the robots' low-level controllers would.
         """
-        s = self.scenario
-        rp, tp, ap = s.rappeller, s.tether, s.anchor
         h, n = self.h, self.n_sub
         body = self.body
-        m = rp.mass
+        m = self.scenario.rappeller.mass
         px, py = self.pos
-
-        # rappeller: steering toward the commanded direction, speed along the wheel heading
-        speed = math.hypot(drive_x, drive_y)
-        if speed > rp.max_speed:
-            speed = rp.max_speed
-        if speed > 1e-9:
-            err = math.remainder(math.atan2(drive_y, drive_x) - self.steer, math.tau)
-            turn = rp.steer_rate * CONTROL_DT
-            self.steer = math.remainder(self.steer + max(-turn, min(turn, err)), math.tau)
-            v_cmd = speed * max(0.0, math.cos(err - max(-turn, min(turn, err))))
-        else:
-            v_cmd = 0.0
-        ux, uy = math.cos(self.steer), math.sin(self.steer)
-        sin_a, cos_a = self.slope_at(px)
-        load = m * s.gravity * cos_a
-        bx, by = self._bumps.force_per_load(px, py) if s.bumps else (0.0, 0.0)
-        ext_x = m * s.gravity * sin_a + load * bx
-        ext_y = load * by
-        lim_along = rp.traction_mu * load
-        motor_limited = bool(v_cmd) and rp.motor_force < lim_along
-        if motor_limited:
-            lim_along = rp.motor_force
-        lim_across = rp.lateral_mu * load
-        froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
-
-        # winches and anchors: speed and acceleration limits, held within the step
-        # (the low-level controllers ramp speeds linearly through the step)
-        dv = tp.winch_accel * CONTROL_DT
-        ws = self.winch_speed
-        dws = [0.0, 0.0]
-        for i, cmd in ((0, winch_l), (1, winch_r)):
-            cmd = max(-tp.winch_speed, min(tp.winch_speed, cmd))
-            if self.length[i] <= tp.min_length and cmd < 0.0:
-                cmd = 0.0  # the drum stops short of the gimbal
-            dws[i] = max(-dv, min(dv, cmd - ws[i])) / n
+        v_cmd, ux, uy = self._steer(drive_x, drive_y)
+        ext_x, ext_y, lim_along, lim_across, froll, motor_limited = self._wheel_forces(v_cmd)
+        dws = self._winch_ramps(winch_l, winch_r)
         cmd_a = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry)
-
-        (k0, b0), (k1, b1) = self._gains(0), self._gains(1)
-        k, b = (k0, k1), (b0, b1)
-        live = [not self.broken[0], not self.broken[1]]
-        length = self.length
+        k, b = self._gains()
+        live = (not self.broken[0], not self.broken[1])
+        ws, length = self.winch_speed, self.length
         apos, avel = self.anchor_pos, self.anchor_vel
         paths = self.paths
         tsum = [0.0, 0.0]
@@ -237,7 +206,7 @@ class Sim:
         rim = 0.0
         slip_steps = 0
         traction = self._traction
-        am = ap.mass
+        am = self.scenario.anchor.mass
         fixed = self.fixed_anchors
         traction2 = traction * traction
 
@@ -362,18 +331,73 @@ class Sim:
         self.time += CONTROL_DT
         self.wheel_speed = rim / n
         self.slipping = slip_steps > n // 2
+        self._finish(live, tsum, tpeak, old)
+
+    def _finish(self, live, tsum, tpeak, old) -> None:
+        """Load cells, winch energy, breaking, tether wraps and falls after a step."""
+        n, breaking = self.n_sub, self.scenario.tether.breaking_force
         for i in (0, 1):
             if not live[i]:
                 self.tension[i] = self.peak_tension[i] = 0.0
                 continue
             self.tension[i] = tsum[i] / n
             self.peak_tension[i] = tpeak[i]
-            self.winch_energy += max(0.0, -self.tension[i] * ws[i]) * CONTROL_DT
-            if tpeak[i] > tp.breaking_force:
+            self.winch_energy += max(0.0, -self.tension[i] * self.winch_speed[i]) * CONTROL_DT
+            if tpeak[i] > breaking:
                 self.broken[i] = True
         self._update_wraps(old)
-        if max(apos[0][0], apos[1][0]) > 0.0:
+        if self.anchor_pos[0][0] > 0.0 or self.anchor_pos[1][0] > 0.0:
             self.anchor_fell = True
+
+    def _steer(self, drive_x: float, drive_y: float) -> tuple[float, float, float]:
+        """Steer toward the commanded direction; the wheel speed and heading ``(v, ux, uy)``.
+
+        The wheels turn at most ``steer_rate`` per step and drive at the commanded speed
+        times the cosine of the remaining steering error (0 while more than 90 deg off).
+        """
+        rp = self.scenario.rappeller
+        speed = math.hypot(drive_x, drive_y)
+        if speed > rp.max_speed:
+            speed = rp.max_speed
+        v_cmd = 0.0
+        if speed > 1e-9:
+            err = math.remainder(math.atan2(drive_y, drive_x) - self.steer, math.tau)
+            turn = self._turn
+            turn = err if -turn <= err <= turn else (turn if err > 0.0 else -turn)
+            self.steer = math.remainder(self.steer + turn, math.tau)
+            v_cmd = speed * max(0.0, math.cos(err - turn))
+        return v_cmd, math.cos(self.steer), math.sin(self.steer)
+
+    def _wheel_forces(self, v_cmd: float) -> tuple[float, float, float, float, float, bool]:
+        """Slope and bump forces on the rappeller and its wheels' limits for this step."""
+        s = self.scenario
+        rp = s.rappeller
+        px, py = self.pos
+        sin_a, cos_a = self.slope_at(px)
+        load = self._mg * cos_a
+        ext_x, ext_y = self._mg * sin_a, 0.0
+        if s.bumps:
+            bx, by = self._bumps.force_per_load(px, py)
+            ext_x, ext_y = ext_x + load * bx, load * by
+        lim_along = rp.traction_mu * load
+        motor_limited = bool(v_cmd) and rp.motor_force < lim_along
+        if motor_limited:
+            lim_along = rp.motor_force
+        froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
+        return ext_x, ext_y, lim_along, rp.lateral_mu * load, froll, motor_limited
+
+    def _winch_ramps(self, winch_l: float, winch_r: float) -> tuple[float, float]:
+        """Per-substep speed increments of the winches toward their limited commands."""
+        tp = self.scenario.tether
+        top, dv, n = tp.winch_speed, tp.winch_accel * CONTROL_DT, self.n_sub
+        out = []
+        for cmd, speed, length in zip((winch_l, winch_r), self.winch_speed, self.length):
+            cmd = top if cmd > top else (-top if cmd < -top else cmd)
+            if length <= tp.min_length and cmd < 0.0:
+                cmd = 0.0  # the drum stops short of the gimbal
+            d = cmd - speed
+            out.append((dv if d > dv else (-dv if d < -dv else d)) / n)
+        return out[0], out[1]
 
     def _contact_possible(self, px: float, py: float) -> bool:
         """Whether the rappeller can touch a rock within the next control step."""
@@ -388,22 +412,22 @@ class Sim:
 
     def _anchor_command_ramps(self, lx, ly, rx, ry) -> list[list[float]]:
         """Per anchor ``[vx, vy, dvx, dvy]``: last command and its per-substep ramp."""
-        ap = self.scenario.anchor
         if self.fixed_anchors:
             return []
+        ap = self.scenario.anchor
+        top, dv, n = ap.max_speed, ap.accel * CONTROL_DT, self.n_sub
         out = []
-        dv = ap.accel * CONTROL_DT
-        for i, (cx, cy) in enumerate(((lx, ly), (rx, ry))):
+        for i, cx, cy in ((0, lx, ly), (1, rx, ry)):
             sp = math.hypot(cx, cy)
-            if sp > ap.max_speed:
-                cx, cy = cx * ap.max_speed / sp, cy * ap.max_speed / sp
+            if sp > top:
+                cx, cy = cx * top / sp, cy * top / sp
             vx, vy = self._anchor_cmd[i]
             ddx, ddy = cx - vx, cy - vy
             dd = math.hypot(ddx, ddy)
             if dd > dv:
                 ddx, ddy = ddx * dv / dd, ddy * dv / dd
             self._anchor_cmd[i] = (vx + ddx, vy + ddy)
-            out.append([vx, vy, ddx / self.n_sub, ddy / self.n_sub])
+            out.append([vx, vy, ddx / n, ddy / n])
         return out
 
     def _update_wraps(self, old: tuple[float, float]) -> None:
