@@ -1,0 +1,26 @@
+# Hyperparameters of `cliffbot train --algo mappo`: decentralised shared actor (own
+# observation + robot-type one-hot), centralised critic on the agent-specific global state
+# (one-hot + own observation + state()). MAPPO's advice (Yu et al. 2022): value normalisation
+# instead of reward scaling, few epochs, few large minibatches, clip 0.2.
+default:
+  n_timesteps: 2000000      # team steps
+  n_envs: 8
+  normalize: {norm_obs: true, norm_reward: false}
+  value_norm: true
+  n_steps: 256              # rollouts of 2048 team steps = 6144 agent rows
+  n_minibatches: 4
+  n_epochs: 5
+  learning_rate: 5.0e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 10.0
+  net_arch: [64, 64]
+  activation_fn: tanh
+  log_std_init: 0.0
+  indicator: type
+
+CliffDescentField-v0:
+  gamma: 0.995

@@ -1,0 +1,24 @@
+# Hyperparameters of `cliffbot train --algo ppo`: one PPO policy commands the whole team
+# through the Gymnasium env (CliffDescent-v0's 25 observations -> 8 actions).
+# `default` applies everywhere; a section named after an env id or a scenario preset
+# overrides it (default < env id < scenario). Keys: see `cliffbot train --help`.
+default:
+  n_timesteps: 2000000      # team steps
+  n_envs: 8
+  normalize: {norm_obs: true, norm_reward: true}
+  n_steps: 256              # per env copy: rollouts of 2048 team steps
+  batch_size: 256
+  n_epochs: 10
+  learning_rate: 3.0e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  net_arch: [64, 64]
+  activation_fn: tanh
+  log_std_init: 0.0
+
+CliffDescentField-v0:       # 4000-step episodes on the 30 m field cliff
+  gamma: 0.995

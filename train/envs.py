@@ -1,0 +1,186 @@
+"""Building the training and evaluation environments of each route.
+
+``ppo`` trains on the Gymnasium env (``gym.make("cliffbot_env:<id>")``, the id form that
+survives SB3's forkserver ``SubprocVecEnv``); the multi-agent routes train on the PettingZoo env
+``cliffbot_env.cliff_descent_v0.parallel_env`` through :mod:`train.adapter`. For an env id the
+PettingZoo env gets the id's scenario and its ``max_episode_steps`` as ``max_cycles``, so both
+forms run the same episodes.
+"""
+
+from __future__ import annotations
+
+import functools
+import multiprocessing
+import signal
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+import cliffbot_env
+from train.adapter import RngAccess, RowLayout, RowsVecEnv, TeamRowsEnv
+from train.config import MULTI_AGENT, ConfigError, suggest
+
+ENV_IDS = tuple(cliffbot_env.VARIANTS)
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """Everything needed to build one env of a route (picklable for subprocesses)."""
+
+    route: str
+    env_id: str
+    scenario: str | None = None  # None: the env id's own
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    indicator: str = "type"
+
+    @property
+    def multi_agent(self) -> bool:
+        return self.route in MULTI_AGENT
+
+    @property
+    def with_state(self) -> bool:
+        return self.route == "mappo"
+
+    @property
+    def scenario_name(self) -> str:
+        """The scenario: ``--scenario`` or the env id's preset."""
+        return self.scenario or cliffbot_env.VARIANTS[self.env_id][0]
+
+    @property
+    def rows_per_team(self) -> int:
+        """Agent rows per team step (SB3 counts these as its timesteps)."""
+        return 3 if self.multi_agent else 1
+
+
+def check_env_id(env_id: str) -> str:
+    """``env_id`` if it is a cliffbot env id; otherwise ConfigError with "did you mean"."""
+    if env_id.startswith("cliffbot_env:"):
+        env_id = env_id.split(":", 1)[1]
+    if env_id not in cliffbot_env.VARIANTS:
+        raise ConfigError(
+            f"--env: unknown env id {env_id!r}{suggest(env_id, ENV_IDS)}; "
+            f"known: {', '.join(ENV_IDS)}"
+        )
+    return env_id
+
+
+STEP_LIMIT_KEYS = ("max_episode_steps", "max_cycles")
+
+
+def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
+    """The env's keyword arguments and its step limit (``max_episode_steps`` or ``max_cycles``
+    in ``env_kwargs``, either name for either form; default: the env id's)."""
+    kwargs = dict(spec.env_kwargs)
+    limit = cliffbot_env.VARIANTS[spec.env_id][1]
+    for key in STEP_LIMIT_KEYS:
+        if key in kwargs:
+            limit = kwargs.pop(key)
+            if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
+                raise ConfigError(f"--env-kwargs: {key} must be a positive integer, got {limit!r}")
+    if spec.scenario is not None:
+        kwargs["scenario"] = spec.scenario
+    return kwargs, limit
+
+
+def make_single(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
+    """The Gymnasium env of ``spec`` (with its TimeLimit), RNG access added."""
+    kwargs, limit = _scenario_kwargs(spec)
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    env = gym.make(f"cliffbot_env:{spec.env_id}", max_episode_steps=limit, **kwargs)
+    return RngAccess(env)
+
+
+def make_parallel(spec: EnvSpec, render_mode: str | None = None) -> Any:
+    """The PettingZoo ``ParallelEnv`` of ``spec`` (``max_cycles`` from the env id)."""
+    from cliffbot_env import cliff_descent_v0
+
+    kwargs, limit = _scenario_kwargs(spec)
+    kwargs.setdefault("scenario", cliffbot_env.VARIANTS[spec.env_id][0])
+    kwargs["max_cycles"] = limit
+    if render_mode is not None:
+        kwargs["render_mode"] = render_mode
+    return cliff_descent_v0.parallel_env(**kwargs)
+
+
+def make_team(spec: EnvSpec, render_mode: str | None = None) -> TeamRowsEnv:
+    """The PettingZoo env of ``spec`` as a :class:`TeamRowsEnv`."""
+    return TeamRowsEnv(make_parallel(spec, render_mode), spec.indicator, spec.with_state)
+
+
+def make_env(spec: EnvSpec) -> gym.Env:
+    """One training env: the route's env wrapped in SB3's ``Monitor`` (team episodes).
+
+    In a ``SubprocVecEnv`` worker, Ctrl-C is ignored: the main process catches it, saves a
+    checkpoint (which needs the workers alive) and closes them.
+    """
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    env = make_team(spec) if spec.multi_agent else make_single(spec)
+    return Monitor(env)
+
+
+class LeanDummyVecEnv(DummyVecEnv):
+    """``DummyVecEnv`` without its per-step deep copies (for flat Box observations).
+
+    SB3's ``DummyVecEnv.step_wait`` deep-copies the observation buffer and every info dict
+    each step: about 17 us of the ~80 us a cliffbot step costs there. Our envs return fresh
+    observation arrays and fresh info dicts every step, so nothing needs copying; the
+    semantics (autoreset, ``terminal_observation``, ``TimeLimit.truncated``) are SB3's.
+    """
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        obs_buf = np.empty_like(self.buf_obs[None])
+        rewards = np.empty(self.num_envs, np.float32)
+        dones = np.empty(self.num_envs, bool)
+        infos = []
+        for i, env in enumerate(self.envs):
+            obs, reward, terminated, truncated, info = env.step(self.actions[i])
+            done = terminated or truncated
+            info["TimeLimit.truncated"] = truncated and not terminated
+            if done:
+                info["terminal_observation"] = obs
+                obs, self.reset_infos[i] = env.reset()
+            obs_buf[i], rewards[i], dones[i] = obs, reward, done
+            infos.append(info)
+        self.buf_obs[None][:] = obs_buf
+        return obs_buf, rewards, dones, infos
+
+
+def make_vec_env(spec: EnvSpec, n_envs: int, vec_env: str = "dummy") -> VecEnv:
+    """``n_envs`` team copies as the VecEnv PPO trains on (agent rows for multi-agent)."""
+    fns = [functools.partial(make_env, spec) for _ in range(n_envs)]
+    if vec_env == "subproc":
+        venv: VecEnv = SubprocVecEnv(fns)
+    elif vec_env == "dummy":
+        venv = LeanDummyVecEnv(fns)
+    else:
+        raise ConfigError(f"--vec-env must be dummy or subproc, got {vec_env!r}")
+    if spec.multi_agent:
+        layout = venv.get_attr("layout", [0])[0]
+        return RowsVecEnv(venv, layout)
+    return venv
+
+
+def layout_of(spec: EnvSpec) -> RowLayout | None:
+    """The row layout of a multi-agent spec (``None`` for ``ppo``)."""
+    if not spec.multi_agent:
+        return None
+    env = make_team(spec)
+    try:
+        return env.layout
+    finally:
+        env.close()
+
+
+def check_spec(spec: EnvSpec) -> None:
+    """Build one env and reset it once: bad scenarios and kwargs fail here, in one line."""
+    env = make_team(spec) if spec.multi_agent else make_single(spec)
+    try:
+        env.reset(seed=0)
+    finally:
+        env.close()

@@ -1,0 +1,678 @@
+"""One training run: its folder, PPO, evaluation, checkpoints, resume and Ctrl-C.
+
+Run folder::
+
+    RUN/
+      config.yaml            resolved config (every hyperparameter, env, seed, budgets)
+      command.txt            the exact command line(s), the first one and each resume
+      versions.json          python, package versions, git commit (and whether dirty)
+      evaluations.jsonl      one line per evaluation: team steps, wall/training time,
+                             success rate (+ Wilson 95%), return, final error, per episode
+      controller.json        the behavior controller on the same seeds (when it exists)
+      summary.json           throughput (team steps/s), env-time fraction, final and best eval
+      learning_curve.png     success and return against team steps and wall time
+      progress*.csv          SB3's training log (one file per session)
+      tensorboard/           TensorBoard events (or under --tensorboard DIR/<run name>)
+      final/  best/          model.zip + vecnormalize.pkl (+ eval.json for best)
+      checkpoints/step_<team steps>/
+                             model.zip, vecnormalize.pkl, state.json (step counter, RNG
+                             states of python/numpy/torch and of every env, timers, bookkeeping)
+
+Budgets, frequencies and the step counter are in **team steps** (one 0.1 s control cycle of
+the whole team). For the multi-agent routes SB3 counts agent rows (3 per team step): its
+``num_timesteps`` is 3x ours, and its logs say so under ``time/total_timesteps``; we log
+``team/steps`` beside it.
+
+Evaluations and checkpoints happen at rollout boundaries (after an update): the first boundary
+at or after each multiple of ``eval_freq`` / ``save_freq``, plus one at the start (evaluation)
+and one at the end (both). ``--resume`` loads the latest checkpoint: weights, optimizer,
+VecNormalize statistics, step counter, timers and RNG states (python, numpy, torch and each
+env's generator, so the scenario stream continues instead of replaying the first seeds). The
+episodes that were in progress at the checkpoint restart (the simulator state is not saved):
+a resumed run is reproducible (the same checkpoint always continues the same way) but not
+bit-identical to an uninterrupted one. Ctrl-C saves a checkpoint first; a rollout in progress
+is discarded and its steps are not counted.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import json
+import os
+import platform
+import random
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+import yaml
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger, make_output_format
+from stable_baselines3.common.utils import LinearSchedule
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
+
+from train import evaluate as ev
+from train.adapter import RowNormalize
+from train.config import ConfigError
+from train.envs import EnvSpec, make_single, make_team, make_vec_env
+from train.load import CONFIG, MODEL, STATS, LoadError, load_model, load_stats
+from train.policies import ACTIVATIONS, TeamPolicy, TeamPPO
+
+PPO_KEYS = (
+    "learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range",
+    "clip_range_vf", "normalize_advantage", "ent_coef", "vf_coef", "max_grad_norm", "target_kl",
+)  # fmt: skip
+POLICY_KEYS = ("net_arch", "activation_fn", "ortho_init", "log_std_init")
+PACKAGES = (
+    "cliffbot", "stable-baselines3", "torch", "gymnasium", "pettingzoo", "numpy", "pymunk",
+    "pyyaml", "tensorboard",
+)  # fmt: skip
+REPO = Path(__file__).resolve().parents[1]
+
+
+# ----------------------------------------------------------------------------- helpers
+def spec_of(cfg: dict[str, Any]) -> EnvSpec:
+    """The env spec of a resolved config."""
+    return EnvSpec(
+        route=cfg["algo"],
+        env_id=cfg["env"],
+        scenario=cfg.get("scenario"),
+        env_kwargs=dict(cfg.get("env_kwargs") or {}),
+        indicator=cfg["hyperparams"].get("indicator", "type"),
+    )
+
+
+def _schedule(value: float | str) -> Any:
+    if isinstance(value, str) and value.startswith("lin_"):
+        return LinearSchedule(float(value[4:]), 0.0, 1.0)
+    return value
+
+
+def ppo_arguments(cfg: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """SB3 ``PPO`` keyword arguments and ``policy_kwargs`` from a resolved config."""
+    hp = cfg["hyperparams"]
+    kwargs = {k: hp[k] for k in PPO_KEYS if k in hp}
+    for key in ("learning_rate", "clip_range"):
+        if key in kwargs:
+            kwargs[key] = _schedule(kwargs[key])
+    kwargs["batch_size"] = cfg["batch_size"]
+    policy_kwargs: dict[str, Any] = {}
+    for key in POLICY_KEYS:
+        if key in hp:
+            policy_kwargs[key] = hp[key]
+    if "activation_fn" in policy_kwargs:
+        policy_kwargs["activation_fn"] = ACTIVATIONS[policy_kwargs["activation_fn"]]
+    if cfg["algo"] != "ppo":
+        layout = cfg["layout"]
+        policy_kwargs.update(
+            n_indicator=layout["n_indicator"],
+            indicator_types=layout["indicator_types"],
+            type_act_dims=layout["type_act_dims"],
+            actor_dim=layout["actor_dim"],
+            separate_roles=cfg["algo"] == "ppo-roles",
+            critic="state" if cfg["algo"] == "mappo" else "own",
+            value_norm=bool(hp.get("value_norm", cfg["algo"] == "mappo")),
+        )
+    return kwargs, policy_kwargs
+
+
+def normalize_arguments(cfg: dict[str, Any]) -> dict[str, Any]:
+    """``VecNormalize`` keyword arguments (defaults: normalise observations and rewards)."""
+    norm = {"norm_obs": True, "norm_reward": True, **cfg["hyperparams"].get("normalize", {})}
+    norm["gamma"] = cfg["hyperparams"].get("gamma", 0.99)
+    return norm
+
+
+def versions() -> dict[str, Any]:
+    """Python, platform, package versions and the git commit of the repository."""
+    out: dict[str, Any] = {"python": sys.version.split()[0], "platform": platform.platform()}
+    pkgs = {}
+    for name in PACKAGES:
+        try:
+            pkgs[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pkgs[name] = None
+    out["packages"] = pkgs
+    out["torch_threads"] = th.get_num_threads()
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=REPO, capture_output=True, text=True, timeout=10,
+        ).stdout.strip()  # fmt: skip
+        out["git_commit"] = commit or None
+        out["git_dirty"] = bool(dirty)
+    except (OSError, subprocess.SubprocessError):
+        out["git_commit"], out["git_dirty"] = None, None
+    return out
+
+
+def rng_state() -> dict[str, Any]:
+    """The global RNG states SB3 uses (python, numpy, torch) as JSON-able data."""
+    py = random.getstate()
+    name, keys, pos, has_gauss, cached = np.random.get_state()
+    return {
+        "python": [py[0], list(py[1]), py[2]],
+        "numpy": [name, keys.tolist(), int(pos), int(has_gauss), float(cached)],
+        "torch": base64.b64encode(th.get_rng_state().numpy().tobytes()).decode("ascii"),
+    }
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore :func:`rng_state`'s states."""
+    py = state["python"]
+    random.setstate((py[0], tuple(py[1]), py[2]))
+    name, keys, pos, has_gauss, cached = state["numpy"]
+    np.random.set_state((name, np.array(keys, dtype=np.uint32), pos, has_gauss, cached))
+    raw = np.frombuffer(base64.b64decode(state["torch"]), dtype=np.uint8).copy()
+    th.set_rng_state(th.from_numpy(raw))
+
+
+def latest_checkpoint(run_dir: Path) -> Path | None:
+    """The checkpoint with the most team steps that holds a model, stats and state."""
+    best: tuple[int, Path] | None = None
+    for d in (run_dir / "checkpoints").glob("step_*"):
+        if not (d / MODEL).exists() or not (d / "state.json").exists():
+            continue
+        try:
+            steps = int(d.name[5:])
+        except ValueError:
+            continue
+        if best is None or steps > best[0]:
+            best = (steps, d)
+    return None if best is None else best[1]
+
+
+def _atomic_dir(final: Path) -> Path:
+    tmp = final.parent / f".tmp-{final.name}-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    return tmp
+
+
+def _commit_dir(tmp: Path, final: Path) -> None:
+    if final.exists():
+        shutil.rmtree(final)
+    tmp.rename(final)
+
+
+class TimedVecEnv(VecEnvWrapper):
+    """Measures the wall time spent inside the environments (step and reset)."""
+
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
+        self.env_time = 0.0
+
+    def reset(self) -> Any:
+        t = time.perf_counter()
+        obs = self.venv.reset()
+        self.env_time += time.perf_counter() - t
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        t = time.perf_counter()
+        self.venv.step_async(actions)
+        self.env_time += time.perf_counter() - t
+
+    def step_wait(self) -> Any:
+        t = time.perf_counter()
+        out = self.venv.step_wait()
+        self.env_time += time.perf_counter() - t
+        return out
+
+
+def _fmt_time(seconds: float) -> str:
+    s = int(seconds)
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+# ----------------------------------------------------------------------------- the run
+class Trainer:
+    """Build (or resume) a run from a resolved config and train it to its budget."""
+
+    def __init__(
+        self,
+        cfg: dict[str, Any],
+        run_dir: Path,
+        resume: bool = False,
+        progress: bool = False,
+        verbose: int = 1,
+        tensorboard: str | None = None,
+    ) -> None:
+        self.cfg, self.run_dir, self.resume = cfg, Path(run_dir), resume
+        self.progress, self.verbose, self.tensorboard = progress, verbose, tensorboard
+        self.spec = spec_of(cfg)
+        self.rows = self.spec.rows_per_team
+        self.n_teams = cfg["n_envs"]
+        self.rollout_team_steps = cfg["hyperparams"].get("n_steps", 2048) * self.n_teams
+        self.evals: list[dict[str, Any]] = []
+        self.best: dict[str, Any] | None = None
+        self.controller: dict[str, Any] | None = None
+        self.train_time_prev = 0.0
+        self.eval_time = 0.0
+        self.save_time = 0.0
+        self.env_time_prev = 0.0
+        self.wall_prev = 0.0
+        self.next_eval = 0
+        self.next_save = cfg["save_freq"] or 0
+        self.env_rng: list[Any] = []
+        self.session_start_steps = 0
+        self._bar: Any = None
+
+    # ------------------------------------------------------------------ output
+    def say(self, text: str) -> None:
+        """A line for the user (through the progress bar when there is one)."""
+        if self.verbose < 1:
+            return
+        if self._bar is not None:
+            self._bar.write(text)
+        else:
+            print(text, flush=True)
+
+    @property
+    def team_steps(self) -> int:
+        return self.model.num_timesteps // self.rows
+
+    def train_time(self) -> float:
+        """Training wall time so far (all sessions), evaluation and saving excluded."""
+        now = time.perf_counter() - self.t0
+        return self.train_time_prev + now - self.eval_time - self.save_time
+
+    def env_fraction(self) -> float:
+        env = self.env_time_prev + self.timed.env_time
+        return env / max(self.train_time(), 1e-9)
+
+    # ------------------------------------------------------------------ setup
+    def _make_logger(self) -> Logger:
+        formats = []
+        suffix = "" if not self.resume else f".resume-{self.team_steps}"
+        formats.append(make_output_format("csv", str(self.run_dir), suffix))
+        tb_dir = self.run_dir / "tensorboard"
+        if self.tensorboard:
+            tb_dir = Path(self.tensorboard) / self.run_dir.name
+        try:
+            formats.append(make_output_format("tensorboard", str(tb_dir)))
+        except (AssertionError, ImportError):
+            self.say("note: tensorboard is not installed (pip install tensorboard): no TB logs")
+        if self.verbose >= 2:
+            formats.append(make_output_format("stdout", str(self.run_dir)))
+        return Logger(folder=str(self.run_dir), output_formats=formats)
+
+    def _build(self) -> None:
+        cfg = self.cfg
+        th.set_num_threads(cfg["threads"])
+        base = make_vec_env(self.spec, self.n_teams, cfg["vec_env"])
+        self.team_venv = base.venv if self.spec.multi_agent else base
+        self.timed = TimedVecEnv(base)
+        if self.resume:
+            ckpt = latest_checkpoint(self.run_dir)
+            if ckpt is None:
+                raise LoadError(f"run folder {str(self.run_dir)!r} has no complete checkpoint")
+            self.ckpt = ckpt
+            stats = load_stats(ckpt / STATS)
+            stats.set_venv(self.timed)
+            stats.training = True
+            self.venv = stats
+            self.model = load_model(ckpt / MODEL, cfg["algo"], cfg["device"], env=self.venv)
+            self._restore(ckpt)
+        else:
+            norm = normalize_arguments(cfg)
+            if self.spec.multi_agent:
+                layout = base.layout
+                self.venv = RowNormalize(self.timed, layout, **norm)
+            else:
+                self.venv = VecNormalize(self.timed, **norm)
+            kwargs, policy_kwargs = ppo_arguments(cfg)
+            cls, policy = (TeamPPO, TeamPolicy) if self.spec.multi_agent else (PPO, "MlpPolicy")
+            self.model = cls(
+                policy,
+                self.venv,
+                seed=cfg["seed"],
+                device=cfg["device"],
+                policy_kwargs=policy_kwargs,
+                verbose=0,
+                **kwargs,
+            )
+        self.model.set_logger(self._make_logger())
+
+    def _restore(self, ckpt: Path) -> None:
+        try:
+            state = json.loads((ckpt / "state.json").read_text())
+        except (OSError, ValueError) as e:
+            raise LoadError(
+                f"checkpoint state {str(ckpt / 'state.json')!r} is broken: {e}"
+            ) from None
+        self.model.num_timesteps = state["num_timesteps"]
+        t = state["timers"]
+        self.train_time_prev, self.env_time_prev, self.wall_prev = t["train"], t["env"], t["wall"]
+        self.next_eval, self.next_save = state["next_eval"], state["next_save"]
+        self.best = state.get("best")
+        # Re-seed the env copies once, derived from the seed and the step, (so generators
+        # that only reseed on a seeded reset, such as the radio's, are deterministic), then
+        # put the env generators back where they were: the scenario stream continues.
+        derived = (self.cfg["seed"] * 1_000_003 + state["num_timesteps"]) % (2**31)
+        self.team_venv.seed(derived)
+        self.team_venv.reset()
+        if state.get("env_rng"):
+            for i, s in enumerate(state["env_rng"][: self.n_teams]):
+                self.team_venv.env_method("set_rng_state", s, indices=[i])
+        set_rng_state(state["rng"])
+        evals_path = self.run_dir / "evaluations.jsonl"
+        if evals_path.exists():
+            lines = [json.loads(x) for x in evals_path.read_text().splitlines() if x.strip()]
+            self.evals = [e for e in lines if e["team_steps"] <= state["team_steps"]]
+            self._write_evals()
+        if (self.run_dir / "controller.json").exists():
+            self.controller = json.loads((self.run_dir / "controller.json").read_text()) or None
+
+    # ------------------------------------------------------------------ evaluation
+    def _act(self) -> Any:
+        model, venv, rows = self.model, self.venv, self.rows
+
+        def act(obs: np.ndarray) -> np.ndarray:
+            flat = obs.reshape(-1, obs.shape[-1]) if rows > 1 else obs
+            actions, _ = model.predict(venv.normalize_obs(flat), deterministic=True)
+            return actions.reshape(obs.shape[0], rows, -1) if rows > 1 else actions
+
+        return act
+
+    def eval_seeds(self) -> list[int]:
+        base = self.cfg["eval_seed"]
+        return list(range(base, base + self.cfg["eval_episodes"]))
+
+    def evaluate(self) -> dict[str, Any]:
+        """Evaluate the current policy on the fixed seeds; log, keep the best."""
+        t = time.perf_counter()
+        spec = self.spec
+        make = (lambda: make_team(spec)) if spec.multi_agent else (lambda: make_single(spec))
+        episodes = ev.run_episodes(make, self._act(), self.eval_seeds())
+        summary = ev.summarize(episodes)
+        entry = {
+            "team_steps": self.team_steps,
+            "sb3_timesteps": self.model.num_timesteps,
+            "train_time_s": round(self.train_time(), 3),
+            "wall_time_s": round(self.wall_prev + time.perf_counter() - self.t0, 3),
+            **summary,
+            "per_episode": episodes,
+        }
+        self.evals.append(entry)
+        self._write_evals()
+        for key in ("success_rate", "return_mean", "final_error_m_mean"):
+            self.model.logger.record(f"eval/{key}", summary[key])
+        improved = self.best is None or (summary["success_rate"], summary["return_mean"]) > (
+            self.best["success_rate"],
+            self.best["return_mean"],
+        )
+        if improved:
+            self.best = {k: entry[k] for k in ("team_steps", "success_rate", "return_mean")}
+            self._save_policy(self.run_dir / "best", extra={"eval": entry})
+        self.eval_time += time.perf_counter() - t
+        lo, hi = summary["success_ci95"]
+        self.say(
+            f"[{entry['team_steps']:>10,} team steps | {_fmt_time(entry['train_time_s'])} | "
+            f"{self.throughput():>6,.0f} team steps/s | env {100 * self.env_fraction():.0f}%] "
+            f"eval: success {100 * summary['success_rate']:.0f}% [{100 * lo:.0f}-{100 * hi:.0f}] "
+            f"return {summary['return_mean']:.1f} ± {summary['return_std']:.1f}  "
+            f"final error {summary['final_error_m_mean']:.2f} m" + (" *best" if improved else "")
+        )
+        return entry
+
+    def _write_evals(self) -> None:
+        with (self.run_dir / "evaluations.jsonl").open("w") as fh:
+            for e in self.evals:
+                fh.write(json.dumps(e) + "\n")
+
+    def throughput(self) -> float:
+        """Team steps per second of training wall time, this session."""
+        done = self.team_steps - self.session_start_steps
+        session = time.perf_counter() - self.t0 - self.eval_time - self.save_time
+        return done / max(session, 1e-9)
+
+    def controller_reference(self) -> None:
+        """The behavior controller on the evaluation seeds, once per run (if it exists)."""
+        if self.controller is not None or self.cfg["eval_episodes"] == 0:
+            return
+        t = time.perf_counter()
+        spec = self.spec
+        self.controller = ev.controller_level(lambda: make_single(spec), self.eval_seeds())
+        self.eval_time += time.perf_counter() - t
+        if self.controller is None:
+            return
+        (self.run_dir / "controller.json").write_text(json.dumps(self.controller, indent=1))
+        self.say(
+            f"behavior controller on the same seeds: success "
+            f"{100 * self.controller['success_rate']:.0f}%, return "
+            f"{self.controller['return_mean']:.1f}"
+        )
+
+    # ------------------------------------------------------------------ saving
+    def _save_policy(self, folder: Path, extra: dict[str, Any] | None = None) -> None:
+        tmp = _atomic_dir(folder)
+        self.model.save(tmp / MODEL)
+        self.venv.save(str(tmp / STATS))
+        for name, data in (extra or {}).items():
+            (tmp / f"{name}.json").write_text(json.dumps(data, indent=1))
+        _commit_dir(tmp, folder)
+
+    def checkpoint(self, reason: str) -> Path:
+        """Save a checkpoint of everything resume needs; returns its folder."""
+        t = time.perf_counter()
+        folder = self.run_dir / "checkpoints" / f"step_{self.team_steps:09d}"
+        state = {
+            "team_steps": self.team_steps,
+            "num_timesteps": self.model.num_timesteps,
+            "reason": reason,
+            "timers": {
+                "train": self.train_time(),
+                "env": self.env_time_prev + self.timed.env_time,
+                "wall": self.wall_prev + time.perf_counter() - self.t0,
+            },
+            "next_eval": self.next_eval,
+            "next_save": self.next_save,
+            "best": self.best,
+            "rng": rng_state(),
+            "env_rng": self.env_rng,
+        }
+        tmp = _atomic_dir(folder)
+        self.model.save(tmp / MODEL)
+        self.venv.save(str(tmp / STATS))
+        (tmp / "state.json").write_text(json.dumps(state))
+        _commit_dir(tmp, folder)
+        self.save_time += time.perf_counter() - t
+        return folder
+
+    def plot(self) -> None:
+        if not self.evals:
+            return
+        from train.plot import learning_curve
+
+        t = time.perf_counter()
+        title = f"{self.cfg['algo']} on {self.cfg['env']}"
+        if self.cfg.get("scenario"):
+            title += f" ({self.cfg['scenario']})"
+        title += f", seed {self.cfg['seed']}"
+        learning_curve(self.evals, self.run_dir / "learning_curve.png", title, self.controller)
+        self.save_time += time.perf_counter() - t
+
+    # ------------------------------------------------------------------ rollout hook
+    def on_rollout_start(self) -> None:
+        """Called after each update: evaluation and checkpoints when due."""
+        steps = self.team_steps
+        self.env_rng = self.team_venv.env_method("get_rng_state")
+        eval_freq, save_freq = self.cfg["eval_freq"], self.cfg["save_freq"]
+        if self.cfg["eval_episodes"] and eval_freq and steps >= self.next_eval:
+            if not self.evals or self.evals[-1]["team_steps"] != steps:
+                self.evaluate()
+            self.next_eval = (steps // eval_freq + 1) * eval_freq
+        if save_freq and steps >= self.next_save and steps > 0:
+            self.next_save = (steps // save_freq + 1) * save_freq
+            self.checkpoint("periodic")
+            self.plot()
+        logger = self.model.logger
+        logger.record("team/steps", steps)
+        logger.record("team/steps_per_s", self.throughput())
+        logger.record("team/env_time_fraction", self.env_fraction())
+
+    # ------------------------------------------------------------------ main
+    def run(self) -> dict[str, Any]:
+        """Train to the budget; returns the summary (also written to summary.json)."""
+        cfg = self.cfg
+        self.t0 = time.perf_counter()
+        self._build()
+        self.t0 = time.perf_counter()  # building is not training
+        self.session_start_steps = self.team_steps
+        budget = cfg["timesteps"]
+        if self.team_steps >= budget:
+            raise ConfigError(
+                f"run {str(self.run_dir)!r} is complete at {self.team_steps:,} team steps "
+                f"(budget {budget:,}); give -n N with N > {self.team_steps} to train on"
+            )
+        self._intro()
+        self.controller_reference()
+        callback = _Callback(self)
+        if self.progress:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=budget, initial=self.team_steps, unit=" team steps", dynamic_ncols=True
+            )
+        remaining_rows = (budget - self.team_steps) * self.rows
+        try:
+            self.model.learn(
+                total_timesteps=remaining_rows,
+                callback=callback,
+                reset_num_timesteps=not self.resume,
+                progress_bar=False,
+            )
+        except KeyboardInterrupt:
+            if callback.in_rollout:
+                self.model.num_timesteps = callback.rollout_start
+            if self._bar is not None:
+                self._bar.close()
+                self._bar = None
+            folder = self.checkpoint("interrupted")
+            self.plot()
+            self.say(
+                f"interrupted: checkpoint at {self.team_steps:,} team steps in {folder}; "
+                f"continue with: cliffbot train --resume {self.run_dir}"
+            )
+            self._close()
+            raise
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        if cfg["eval_episodes"] and (
+            not self.evals or self.evals[-1]["team_steps"] != self.team_steps
+        ):
+            self.evaluate()
+        self._save_policy(self.run_dir / "final")
+        self.checkpoint("final")
+        self.plot()
+        summary = self._summary()
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+        self.say(
+            f"done: {self.team_steps:,} team steps in {_fmt_time(summary['train_time_s'])} of "
+            f"training ({summary['team_steps_per_s']:,.0f} team steps/s this session, env time "
+            f"{100 * summary['env_time_fraction']:.0f}%); run folder {self.run_dir}"
+        )
+        self._close()
+        return summary
+
+    def _intro(self) -> None:
+        cfg = self.cfg
+        scen = cfg.get("scenario") or self.spec.scenario_name
+        rows = ""
+        if self.rows > 1:
+            total = cfg["timesteps"] * self.rows
+            rows = f"; SB3 counts {self.rows} agent rows per team step: {total:,} rows"
+        verb = "resuming" if self.resume else "training"
+        self.say(
+            f"cliffbot train: {verb} {cfg['algo']} on {cfg['env']} (scenario {scen}), seed "
+            f"{cfg['seed']}, {self.n_teams} env(s) ({cfg['vec_env']}), device {cfg['device']}"
+        )
+        start = f" from {self.team_steps:,}" if self.resume else ""
+        self.say(
+            f"  budget {cfg['timesteps']:,} team steps{start} (1 team step = one 0.1 s control "
+            f"cycle of all three robots{rows}); rollout {self.rollout_team_steps:,} team steps"
+        )
+        self.say(f"  run folder {self.run_dir}")
+
+    def _summary(self) -> dict[str, Any]:
+        final = self.evals[-1] if self.evals else None
+        return {
+            "algo": self.cfg["algo"],
+            "env": self.cfg["env"],
+            "team_steps": self.team_steps,
+            "sb3_timesteps": self.model.num_timesteps,
+            "train_time_s": round(self.train_time(), 2),
+            "eval_time_s_session": round(self.eval_time, 2),
+            "team_steps_per_s": round(self.throughput(), 1),
+            "env_time_fraction": round(self.env_fraction(), 4),
+            "final_eval": None
+            if final is None
+            else {k: v for k, v in final.items() if k != "per_episode"},
+            "best": self.best,
+            "controller": None
+            if self.controller is None
+            else {k: v for k, v in self.controller.items() if k != "per_episode"},
+        }
+
+    def _close(self) -> None:
+        with contextlib.suppress(Exception):
+            self.model.logger.close()
+        with contextlib.suppress(Exception):
+            self.venv.close()
+
+
+class _Callback(BaseCallback):
+    """Hooks the trainer into SB3's loop (rollout boundaries, progress, Ctrl-C bookkeeping)."""
+
+    def __init__(self, trainer: Trainer) -> None:
+        super().__init__(verbose=0)
+        self.trainer = trainer
+        self.in_rollout = False
+        self.rollout_start = 0
+
+    def _on_rollout_start(self) -> None:
+        self.trainer.on_rollout_start()
+        self.rollout_start = self.model.num_timesteps
+        self.in_rollout = True
+
+    def _on_rollout_end(self) -> None:
+        self.in_rollout = False
+
+    def _on_step(self) -> bool:
+        bar = self.trainer._bar
+        if bar is not None:
+            bar.update(self.trainer.n_teams)
+        return True
+
+
+# ----------------------------------------------------------------------------- run folders
+def write_run_files(run_dir: Path, cfg: dict[str, Any], command: str, resume: bool) -> None:
+    """config.yaml, command.txt (appended on resume) and versions.json."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with (run_dir / CONFIG).open("w") as fh:
+        fh.write("# Resolved config of this run (cliffbot train); every value used is here.\n")
+        yaml.safe_dump(cfg, fh, sort_keys=False)
+    mode = "a" if resume else "w"
+    with (run_dir / "command.txt").open(mode) as fh:
+        fh.write(("# resume\n" if resume else "") + command + "\n")
+    (run_dir / "versions.json").write_text(json.dumps(versions(), indent=1))
+
+
+def command_line(argv: list[str]) -> str:
+    """The command as typed: ``cd <cwd> && cliffbot train <args>``."""
+    return f"cd {shlex.quote(os.getcwd())} && cliffbot train {shlex.join(argv)}"
