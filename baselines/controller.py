@@ -1,0 +1,127 @@
+"""The paper's behavior-based controller as a policy for ``CliffDescent-v0``.
+
+:class:`BehaviorController` has Stable-Baselines3's ``predict`` signature, so it runs wherever an
+SB3 model does, ``evaluate_policy`` included::
+
+    import gymnasium as gym
+    import cliffbot_env
+    from baselines import BehaviorController
+
+    env = gym.make("CliffDescent-v0")
+    policy = BehaviorController(env.unwrapped.base_scenario)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs)
+
+It reads only the observation. From the scenario it takes what a team knows before the mission
+(:class:`baselines.params.TeamConfig`: masses, gravity, limits, tether properties, the a priori
+map), never per-episode randomised values: slope, anchor spacing and positions are measured.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from baselines.communicate import OBS_SIZE, snapshot
+from baselines.maintain_safe_heading import static_regions
+from baselines.params import TeamConfig, split_params
+from baselines.waypoint_navigation import Memory, TeamCommand, navigate
+
+
+class BehaviorController:
+    """The behavior hierarchy of Mumm et al. (2004), Fig. 3, as a team policy.
+
+    Args:
+        scenario: the scenario (a ``Scenario``, a preset name or ``None`` for ``default``) whose
+            a priori configuration the team knows.
+        anchor_placement: move the anchors by the section 6 sensitivity rules (off by default,
+            the paper's future work).
+        **params: any field of :class:`baselines.params.Params` (gains, thresholds, widths).
+
+    Per-episode memory (filters, catches, sub-goals) is kept per batch row and reset where
+    ``episode_start`` is true, and also when the observed time left jumps up (a reset the caller
+    did not announce).
+    """
+
+    def __init__(self, scenario: Any = None, *, anchor_placement: bool = False, **params: Any):
+        from cliffbot_env.scenario import make_scenario
+
+        self.scenario = make_scenario(scenario)
+        self.config = TeamConfig.from_scenario(self.scenario)
+        self.params = split_params(params)
+        self.anchor_placement = anchor_placement
+        self.regions = static_regions(self.config, self.params)
+        self._memory: list[Memory] = []
+        self._time_left: list[float] = []
+        self.last_commands: list[TeamCommand] = []
+
+    def reset(self) -> None:
+        """Forget every episode's memory."""
+        self._memory, self._time_left = [], []
+
+    def step(self, obs: np.ndarray, memory: Memory) -> tuple[TeamCommand, Memory]:
+        """One control step for one observation: ``(command in SI units, new memory)``.
+
+        Args:
+            obs: one observation (25,).
+            memory: the episode's memory (``Memory()`` at its start).
+        """
+        return navigate(
+            snapshot(obs), memory, self.config, self.params, self.regions, self.anchor_placement
+        )
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[Memory, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[Memory, ...]]:
+        """Actions for one observation (25,) or a batch (n, 25), as SB3's ``predict``.
+
+        Args:
+            observation: the observation(s).
+            state: the memories returned by the last call (one per row); ``None`` to use the
+                controller's own.
+            episode_start: per row, whether the episode has just begun (resets its memory).
+            deterministic: ignored (the controller is deterministic); kept for SB3.
+
+        Returns:
+            The action(s), shaped like the input's batch, and the new memories.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        batch = obs.reshape(1, -1) if single else obs
+        if batch.shape[1] != OBS_SIZE:
+            raise ValueError(f"observation has shape {obs.shape}, expected (25,) or (n, 25)")
+        n = len(batch)
+        memories = list(state) if state is not None else list(self._memory)
+        if len(memories) != n:
+            memories = [Memory() for _ in range(n)]
+            self._time_left = [np.inf] * n
+        if len(self._time_left) != n:
+            self._time_left = [np.inf] * n
+        starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
+        actions = np.zeros((n, 8), dtype=np.float32)
+        commands = []
+        for k in range(n):
+            left = float(batch[k, 24])
+            if starts.reshape(-1)[k] or left > self._time_left[k] + 1e-6:
+                memories[k] = Memory()
+            self._time_left[k] = left
+            command, memories[k] = self.step(batch[k], memories[k])
+            actions[k] = command.to_action(self.config)
+            commands.append(command)
+        self._memory = memories
+        self.last_commands = commands
+        out = tuple(memories)
+        return (actions[0] if single else actions), out
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """The action(s) for ``observation``, keeping memory internally.
+
+        Args:
+            observation: one observation (25,) or a batch (n, 25).
+        """
+        return self.predict(observation)[0]

@@ -1,0 +1,289 @@
+"""Motion to Goal (paper section 4.1, Appendix): where the rappeller is, and a heading to the goal.
+
+Position from the tether measurements (Appendix, Fig. 16), for anchors at ``a_L``, ``a_R``:
+
+* eq. 16 (angles): ``p = a_L + r_L (cos phi_L, sin phi_L) = a_R + r_R (cos phi_R, -sin phi_R)``,
+  two rays that meet at the rappeller (:func:`position_from_angles`);
+* eq. 15 (lengths): ``S_L = |p - a_L|``, ``S_R = |p - a_R|``, two circles
+  (:func:`position_from_lengths`), with the paid-out length corrected for the line's stretch,
+  ``S = L + T max(L, L_min) / EA`` (:func:`geometric_length`).
+
+:func:`estimate_position` combines them by weighted least squares (Gauss-Newton, Huber weights)
+over every reading of the tethers that are not caught: both ends' angles and the length. Angles
+alone fix the position poorly far down a narrow workspace (the rays become parallel); lengths
+alone poorly near the top (the circles become tangent); together they are well conditioned
+everywhere. A caught tether (its angles at the two ends differ, Avoid Tether Catch) bends round a
+rock: its anchor-end angle is left out, and its rappeller-end angle and its length past the
+corner are used from the corner Avoid Tether Catch estimated. With no usable reading the
+estimate is dead-reckoned from the wheel encoders. With noise-free readings every variant returns
+the true position.
+
+The estimate is filtered between steps and the angles calibrated in
+:mod:`baselines.estimation`.
+
+The behavior's output is a triangular heading membership centred on the goal direction
+(Fig. 6, middle right).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from baselines.communicate import TeamState
+from baselines.headings import triangle
+from baselines.params import DEG, Params, TeamConfig
+
+SIDE = (1.0, -1.0)  # eq. 16: phi_L from +x toward +y, phi_R from +x toward -y
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """An estimate of the rappeller's position.
+
+    Attributes:
+        x: down the slope (m).
+        y: across the slope (m).
+        source: ``"tethers"`` or ``"dead_reckoning"``.
+    """
+
+    x: float
+    y: float
+    source: str = "tethers"
+
+
+def tether_unit(phi: float, i: int) -> tuple[float, float]:
+    """Unit vector along tether ``i`` from its support toward the rappeller (eq. 16).
+
+    Args:
+        phi: the tether's in-plane angle (rad).
+        i: 0 for the left tether, 1 for the right.
+    """
+    return math.cos(phi), SIDE[i] * math.sin(phi)
+
+
+def tether_angle(x: float, y: float, ax: float, ay: float, i: int) -> float:
+    """Angle ``phi_i`` of a straight tether from ``(ax, ay)`` to ``(x, y)`` (eq. 16).
+
+    Args:
+        x: rappeller position down the slope (m).
+        y: rappeller position across (m).
+        ax: winch position down the slope (m).
+        ay: winch position across (m).
+        i: 0 for the left tether, 1 for the right.
+    """
+    return math.atan2(SIDE[i] * (y - ay), x - ax)
+
+
+def geometric_length(length: float, tension: float, config: TeamConfig) -> float:
+    """Length of the tether path (m) from the paid-out length and the load cell.
+
+    The line stretches by ``T / k`` with ``k = EA / max(L, L_min)`` (the simulator's line and a
+    real one alike); at 200 N and 2.5 m that is 2.5 cm, the lab's whole tolerance.
+
+    Args:
+        length: paid-out length (m).
+        tension: measured tension (N); negative readings count as zero.
+        config: the tether's EA and minimum length.
+    """
+    return length + max(tension, 0.0) * max(length, config.min_length) / config.ea
+
+
+def position_from_angles(
+    al: tuple[float, float], phi_l: float, ar: tuple[float, float], phi_r: float
+) -> tuple[float, float] | None:
+    """The rappeller where the two tether rays meet (eq. 16); ``None`` if they are parallel.
+
+    Args:
+        al: left winch position (m).
+        phi_l: left tether angle (rad).
+        ar: right winch position (m).
+        phi_r: right tether angle (rad).
+    """
+    ulx, uly = tether_unit(phi_l, 0)
+    urx, ury = tether_unit(phi_r, 1)
+    dx, dy = ar[0] - al[0], ar[1] - al[1]
+    det = -ulx * ury + urx * uly  # [u_L, -u_R] (r_L, r_R) = a_R - a_L
+    if abs(det) < 1e-9:
+        return None
+    r_l = (-dx * ury + urx * dy) / det
+    return al[0] + r_l * ulx, al[1] + r_l * uly
+
+
+def position_from_lengths(
+    al: tuple[float, float], s_l: float, ar: tuple[float, float], s_r: float
+) -> tuple[float, float] | None:
+    """The rappeller where the two length circles meet (eq. 15), on the down-slope side.
+
+    Of the two intersections the one below the line through the winches (larger ``x`` for
+    anchors level with each other) is the rappeller. ``None`` when the circles do not meet.
+
+    Args:
+        al: left winch position (m).
+        s_l: left tether length (m).
+        ar: right winch position (m).
+        s_r: right tether length (m).
+    """
+    dx, dy = ar[0] - al[0], ar[1] - al[1]
+    d = math.hypot(dx, dy)
+    if d < 1e-9:
+        return None
+    a = (s_l * s_l - s_r * s_r + d * d) / (2.0 * d)
+    h2 = s_l * s_l - a * a
+    if h2 < 0.0:
+        if h2 < -0.05 * s_l * s_l:
+            return None
+        h2 = 0.0
+    h = math.sqrt(h2)
+    mx, my = al[0] + a * dx / d, al[1] + a * dy / d
+    # the normal (dy, -dx) / d points down the slope for a left anchor at lower y
+    return mx + h * dy / d, my - h * dx / d
+
+
+def _readings(state, caught, supports, config, params) -> list[tuple]:
+    """``(kind, tether, value, sigma, origin x, origin y)`` rows of the readings the estimator
+    uses: a straight tether's two angles and length, from its anchor; a caught tether's angle
+    at the rappeller and its length past the corner, from a known corner."""
+    rows = []
+    sig_phi, sig_len = params.sigma_phi_deg * DEG, params.sigma_length
+    for i in (0, 1):
+        a = state.anchor(i)
+        path = geometric_length(a.length, a.tension, config)
+        if caught[i]:
+            c = supports[i]
+            if c is None:
+                continue
+            ox, oy, angles = c[0], c[1], (state.phi_rappeller(i),)
+            path -= math.hypot(c[0] - a.x, c[1] - a.y)
+        else:
+            ox, oy, angles = a.x, a.y, (a.phi_anchor, state.phi_rappeller(i))
+        if params.position_from != "lengths":
+            rows += [("phi", i, phi, sig_phi, ox, oy) for phi in angles]
+        if params.position_from != "angles" and path > 0.0:
+            rows.append(("len", i, path, sig_len, ox, oy))
+    return rows
+
+
+def _initial_guess(state, caught, rows, config, params):
+    if not any(caught):
+        al, ar = (state.left.x, state.left.y), (state.right.x, state.right.y)
+        if params.position_from == "angles":
+            p = position_from_angles(al, state.left.phi_anchor, ar, state.right.phi_anchor)
+        else:
+            p = position_from_lengths(
+                al,
+                geometric_length(state.left.length, state.left.tension, config),
+                ar,
+                geometric_length(state.right.length, state.right.tension, config),
+            )
+        if p is not None:
+            return p
+    for i in (0, 1):  # one tether: its angle and length from its origin (polar)
+        phis = [z for kind, j, z, _, _, _ in rows if kind == "phi" and j == i]
+        lens = [(z, ox, oy) for kind, j, z, _, ox, oy in rows if kind == "len" and j == i]
+        if lens:
+            d, ox, oy = lens[0]
+            ux, uy = tether_unit(phis[-1] if phis else state.phi_rappeller(i), i)
+            return ox + d * ux, oy + d * uy
+    return None
+
+
+def estimate_position(
+    state: TeamState,
+    caught: tuple[bool, bool],
+    previous: Estimate | None,
+    config: TeamConfig,
+    params: Params,
+    supports: tuple[Point | None, Point | None] = (None, None),
+    iterations: int = 8,
+) -> Estimate:
+    """The rappeller's position from the tether readings (Appendix eq. 15-16).
+
+    Args:
+        state: the team snapshot.
+        caught: per tether, whether it is caught on a rock (its anchor-end readings are then
+            skipped).
+        previous: last step's estimate, for dead reckoning when no tether can be used.
+        config: a priori tether properties (for the stretch correction).
+        params: ``position_from``, ``sigma_phi_deg``, ``sigma_length``, ``robust_k``.
+        supports: per tether, the corner it is caught on if known (Avoid Tether Catch's
+            estimate): its angle at the rappeller and its length past the corner still fix the
+            position.
+        iterations: Gauss-Newton iterations (2 unknowns; 3-4 converge to 1e-9 m).
+    """
+    rows = _readings(state, caught, supports, config, params)
+    guess = _initial_guess(state, caught, rows, config, params) if rows else None
+    if guess is None:
+        if previous is None:
+            return Estimate(float("nan"), float("nan"), "dead_reckoning")
+        vx, vy = state.rappeller.velocity
+        return Estimate(previous.x + vx * config.dt, previous.y + vy * config.dt, "dead_reckoning")
+    x, y = guess
+    k = params.robust_k
+    for _ in range(iterations):
+        h11 = h12 = h22 = g1 = g2 = 0.0
+        for kind, i, z, sigma, ox, oy in rows:
+            dx, dy = x - ox, y - oy
+            r2 = dx * dx + dy * dy
+            if r2 < 1e-12:
+                continue
+            if kind == "phi":
+                s = SIDE[i]
+                res = math.remainder(z - math.atan2(s * dy, dx), math.tau)
+                jx, jy = -s * dy / r2, s * dx / r2
+            else:
+                r = math.sqrt(r2)
+                res = z - r
+                jx, jy = dx / r, dy / r
+            e = abs(res) / sigma
+            w = (1.0 if e <= k else k / e) / (sigma * sigma)
+            h11 += w * jx * jx
+            h12 += w * jx * jy
+            h22 += w * jy * jy
+            g1 += w * jx * res
+            g2 += w * jy * res
+        det = h11 * h22 - h12 * h12
+        if det <= 1e-12 * max(h11 * h22, 1e-300):
+            break
+        step_x = (h22 * g1 - h12 * g2) / det
+        step_y = (h11 * g2 - h12 * g1) / det
+        x, y = x + step_x, y + step_y
+        if step_x * step_x + step_y * step_y < 1e-20:
+            break
+    return Estimate(x, y)
+
+
+def goal_heading(est: Estimate, goal: tuple[float, float]) -> tuple[float, float]:
+    """Heading (rad) and distance (m) from the estimated position to the goal.
+
+    Args:
+        est: the rappeller's estimated position.
+        goal: the goal (m).
+    """
+    dx, dy = goal[0] - est.x, goal[1] - est.y
+    return math.atan2(dy, dx), math.hypot(dx, dy)
+
+
+def goal_membership(heading: float, half_width_deg: float) -> np.ndarray:
+    """Motion to Goal's output: a triangle of the given half-width centred on ``heading``.
+
+    Args:
+        heading: direction to the goal (rad).
+        half_width_deg: the triangle's half-width (deg); 7.5 reproduces Fig. 6.
+    """
+    return triangle(heading, half_width_deg * DEG)
+
+
+def goal_speed(distance: float, config: TeamConfig, params: Params) -> float:
+    """Drive speed (m/s): cruise far from the goal, a linear ramp down within ``slow_radius``.
+
+    Args:
+        distance: distance to the goal (m).
+        config: the rappeller's top speed.
+        params: ``speed_frac``, ``slow_radius``, ``min_speed_frac``.
+    """
+    ramp = min(1.0, max(params.min_speed_frac, distance / params.slow_radius))
+    return config.max_speed * params.speed_frac * ramp
