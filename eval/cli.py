@@ -15,6 +15,8 @@ COMMANDS = {
     "bench": ("eval.bench", "environment steps per second against a peer env"),
     "play": ("eval.play", "render one episode of a simple policy to a GIF"),
     "train": ("train.cli", "train PPO policies (single- and multi-agent)"),
+    "eval": ("eval.benchmark", "benchmark policies against the behavior controller"),
+    "paper": ("eval.paper", "reproduce the paper's figures side by side"),
 }
 
 
