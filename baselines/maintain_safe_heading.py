@@ -245,7 +245,8 @@ def safe_heading_membership(
 def _hull(pts: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (monotone chain) of sorted unique points."""
 
-    def half(seq):
+    def half(seq: np.ndarray) -> list[np.ndarray]:
+        """One chain of the hull (lower for sorted points, upper for reversed)."""
         out: list[np.ndarray] = []
         for p in seq:
             while len(out) >= 2 and _cross(out[-2], out[-1], p) <= 0:

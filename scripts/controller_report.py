@@ -104,7 +104,11 @@ def table(rows: list[dict]) -> str:
 
 
 def placement_rows(seeds: range) -> list[dict]:
-    """Anchor placement off and on, on ``default`` and with Fig. 13's left-angle error."""
+    """Anchor placement off and on, on ``default`` and with Fig. 13's left-angle error.
+
+    Args:
+        seeds: the reset seeds.
+    """
     err = {"uniform": [-math.radians(10), math.radians(10)]}
     noisy = {"noise": {"phi_anchor_l": err, "phi_rappeller_l": err}}
     rows = []
