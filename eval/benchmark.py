@@ -1,0 +1,495 @@
+"""``cliffbot eval``: benchmark policies against the behavior controller on paired episodes.
+
+Examples::
+
+    cliffbot eval                                   # the standard suite, shipped policies
+    cliffbot eval --policies behavior random velocity-sync ppo:runs/ppo/run1 \\
+        --scenarios default rock_field scenarios/heldout_mars_ledge.yaml --episodes 50
+    cliffbot eval --policies behavior "ppo:runs/ppo/*_s*" --suite standard --out runs/eval/seeds
+
+(also ``python -m eval.benchmark ...``). Every policy meets the same episodes: episode ``i`` of
+a scenario resets with seed ``--seed + i``. The same command writes the same ``episodes.jsonl``,
+whatever ``--workers`` is. Output folder ``--out``:
+
+===========================  =================================================================
+``run.json``                 the configuration (a different one in the same folder is refused)
+``episodes.jsonl``           one row per episode (:data:`eval.episodes.ROW_KEYS`), sorted
+``trajectories.jsonl``       per-step position, tensions, anchors of the recorded episodes
+``summary.json``             the statistics (:func:`eval.report.summarize`) and the timing
+``report.md``                tables, plots (``plots/*.png``), links to videos (``videos/*.gif``)
+``*.partial.jsonl``          episodes finished so far; Ctrl-C keeps them and a rerun resumes
+===========================  =================================================================
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import os
+import shlex
+import sys
+import time
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
+from eval import plots, report
+from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, video_name
+from eval.policies import PolicyGroup, parse_policies, step_cost
+
+PROG = "cliffbot eval"
+REPO = Path(__file__).resolve().parents[1]
+FORMAT = 1  # version of the output folder's layout
+
+#: named scenario lists (``--suite``); YAML paths are relative to the repository
+SUITES: dict[str, tuple[str, ...]] = {
+    "standard": (
+        "default",  # nominal: the training distribution
+        "scenarios/heldout_sensor_bias.yaml",  # constant tether-angle bias (follower friction)
+        "rock_field",  # Fig. 5: rocks that catch a tether on the straight path
+        "slope_change_30",  # Fig. 15: 30 deg becoming 60 deg
+        "scenarios/heldout_mars_ledge.yaml",  # held out: a wide Mars cliff with a ledge
+    ),
+}
+DEFAULT_POLICIES = ("behavior", "random", "velocity-sync")
+DEFAULT_EPISODES = 20
+DEFAULT_SEED = 100_000  # far from training's evaluation seeds (10_000 + i), which pick best/
+
+
+# ----------------------------------------------------------------------------- configuration
+def resolve_scenario(spec: str) -> Scenario:
+    """A preset name or a YAML path (relative to the working folder, else to the repository)."""
+    is_path = spec.endswith((".yaml", ".yml")) or os.sep in spec or "/" in spec
+    if is_path and not os.path.isabs(spec) and not os.path.exists(spec):
+        candidate = REPO / spec
+        if candidate.exists():
+            return make_scenario(str(candidate))
+    return make_scenario(spec)
+
+
+def scenario_digest(s: Scenario) -> str:
+    """A short hash of every field of a scenario (a changed YAML is another configuration)."""
+    text = json.dumps(dataclasses.asdict(s), sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def default_policies() -> list[str]:
+    """The behavior controller, the two references, and every shipped pretrained policy."""
+    specs = list(DEFAULT_POLICIES)
+    try:
+        from eval.policies import _pretrained
+
+        if _pretrained():
+            specs.append("pretrained")
+    except (ImportError, ValueError):  # no train package or a broken pretrained folder
+        pass
+    return specs
+
+
+def build_config(
+    groups: Sequence[PolicyGroup],
+    scenarios: Sequence[tuple[str, Scenario]],
+    args: argparse.Namespace,
+) -> dict[str, Any]:
+    """What decides the results: two runs with the same config write the same episodes."""
+    return {
+        "format": FORMAT,
+        "policies": [
+            {"label": g.label, "members": list(g.members), "files": list(g.fingerprints)}
+            for g in groups
+        ],
+        "scenarios": [{"label": label, "digest": scenario_digest(s)} for label, s in scenarios],
+        "episodes": args.episodes,
+        "seed": args.seed,
+        "video": args.video,
+        "trajectories": args.trajectories,
+        "block": BLOCK,
+    }
+
+
+def _first_difference(old: dict[str, Any], new: dict[str, Any]) -> str:
+    for key in new:
+        if old.get(key) != new[key]:
+            return key
+    return next((k for k in old if k not in new), "format")
+
+
+class Output:
+    """The output folder: run.json, the partial files and the final files."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self.run = self.root / "run.json"
+        self.episodes = self.root / "episodes.jsonl"
+        self.trajectories = self.root / "trajectories.jsonl"
+        self.partial = self.root / "episodes.partial.jsonl"
+        self.partial_tracks = self.root / "trajectories.partial.jsonl"
+        self.summary = self.root / "summary.json"
+        self.report = self.root / "report.md"
+        self.plots = self.root / "plots"
+        self.videos = self.root / "videos"
+
+    def claim(self, config: dict[str, Any], command: str) -> bool:
+        """Take the folder for ``config``; ``True`` if it already holds this run (resume).
+
+        Raises:
+            ValueError: the folder holds another run's results, or results without run.json.
+        """
+        if self.run.exists():
+            try:
+                old = json.loads(self.run.read_text())
+                old_config, old_command = old["config"], old.get("command", "?")
+            except (ValueError, KeyError, TypeError):
+                raise ValueError(
+                    f"{self.run} is not a cliffbot eval run file; use another --out"
+                ) from None
+            if old_config != config:
+                raise ValueError(
+                    f"--out {str(self.root)!r} holds another run's results (its "
+                    f"{_first_difference(old_config, config)!r} differs; made by `{old_command}`): "
+                    "use another --out or delete that folder"
+                )
+            return True
+        ours = (self.episodes, self.partial, self.summary, self.report)
+        if any(p.exists() for p in ours):
+            raise ValueError(
+                f"--out {str(self.root)!r} holds results without a run.json: "
+                "use another --out or delete that folder"
+            )
+        self.root.mkdir(parents=True, exist_ok=True)
+        _atomic_write(self.run, json.dumps({"command": command, "config": config}, indent=1) + "\n")
+        return False
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def read_jsonl(paths: Iterable[Path]) -> list[dict[str, Any]]:
+    """Rows of JSON-lines files; a torn last line (a killed write) is skipped."""
+    rows = []
+    for p in paths:
+        if not p.exists():
+            continue
+        for line in p.read_text().splitlines():
+            try:
+                rows.append(json.loads(line))
+            except ValueError:
+                continue
+    return rows
+
+
+def _append(path: Path) -> Any:
+    """``path`` opened for appending, after ending a line torn by a kill, if any."""
+    torn = False
+    if path.exists() and path.stat().st_size:
+        with path.open("rb") as fh:
+            fh.seek(-1, os.SEEK_END)
+            torn = fh.read(1) != b"\n"
+    fh = path.open("a")
+    if torn:
+        fh.write("\n")
+    return fh
+
+
+def _key(row: dict[str, Any]) -> tuple[str, str, int]:
+    return (row["policy"], row["scenario"], int(row["seed"]))
+
+
+def _dumps(rows: Iterable[dict[str, Any]]) -> str:
+    return "".join(json.dumps(r) + "\n" for r in rows)
+
+
+# ----------------------------------------------------------------------------- the run
+def plan_units(
+    groups: Sequence[PolicyGroup],
+    scenarios: Sequence[tuple[str, Scenario]],
+    args: argparse.Namespace,
+    out: Output,
+) -> list[Unit]:
+    """Every unit of the benchmark, the expensive ones first (the cut never depends on workers)."""
+    seeds = [args.seed + i for i in range(args.episodes)]
+    record = tuple(seeds[: args.trajectories])
+    video = tuple(seeds[: args.video])
+    units = []
+    for g in groups:
+        for m, member in enumerate(g.members):
+            for label, spec in scenarios:
+                for b in range(0, len(seeds), BLOCK):
+                    block = tuple(seeds[b : b + BLOCK])
+                    vids = tuple(s for s in video if s in block) if m == 0 else ()
+                    units.append(
+                        Unit(
+                            policy=member,
+                            scenario=label,
+                            spec=spec,
+                            seeds=block,
+                            record=tuple(s for s in record if s in block) if m == 0 else (),
+                            video=vids,
+                            video_dir=str(out.videos),
+                            video_names=tuple(
+                                video_name(slug(g.label), slug(label), s) for s in vids
+                            ),
+                            cost=step_cost(member) * spec.time_limit_s,
+                        )
+                    )
+    return sorted(units, key=lambda u: -u.cost * len(u.seeds))
+
+
+def _needed(unit: Unit, rows: set, tracks: set, out: Output) -> bool:
+    for s in unit.seeds:
+        if (unit.policy, unit.scenario, s) not in rows:
+            return True
+    if any((unit.policy, unit.scenario, s) not in tracks for s in unit.record):
+        return True
+    return any(not (out.videos / n).exists() for n in unit.video_names)
+
+
+def _progress(total: int, initial: int, enabled: bool) -> Any:
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(
+        total=total, initial=initial, unit="ep", desc="episodes", dynamic_ncols=True,
+        disable=None if enabled else True, smoothing=0.05,
+    )  # fmt: skip
+
+
+def notes_for(scenarios: Sequence[tuple[str, Scenario]]) -> list[str]:
+    """Remarks the report should make about the scenarios."""
+    notes = []
+    for label, s in scenarios:
+        if s.randomize is None and not s.noise:
+            notes.append(
+                f"`{label}` has no randomisation and no sensor noise: every seed is the same "
+                "episode for a deterministic policy (its interval is then a point)."
+            )
+    return notes
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``cliffbot eval``."""
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Benchmark policies against the behavior controller on paired episodes.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="policies: behavior[:key=value,...], random, velocity-sync, ppo:PATH, "
+        "ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy folder or "
+        "model.zip; RUN1,RUN2 or a glob: training seeds pooled), pretrained\n"
+        "suites: " + ", ".join(f"{k} ({' '.join(v)})" for k, v in SUITES.items()),
+    )
+    p.add_argument(
+        "--policies",
+        nargs="+",
+        metavar="SPEC",
+        help="default: " + " ".join(DEFAULT_POLICIES) + " pretrained",
+    )
+    p.add_argument("--scenarios", nargs="+", metavar="NAME|YAML", help="presets or YAML files")
+    p.add_argument(
+        "--suite", choices=sorted(SUITES), help="a named scenario list (default: standard)"
+    )
+    p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help="seeds per scenario")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="episode i resets with seed + i")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local processes")
+    p.add_argument("--out", default="runs/eval", help="output folder")
+    p.add_argument("--video", type=int, default=1, metavar="K", help="GIFs per policy and scenario")
+    p.add_argument(
+        "--trajectories", type=int, default=3, metavar="K", help="seeds per scenario plotted"
+    )
+    p.add_argument(
+        "--backend", choices=BACKENDS, default="auto",
+        help="where episodes run: local processes, inline (this process), auto (inline if small)",
+    )  # fmt: skip
+    p.add_argument("--no-plots", action="store_true", help="tables only: no PNGs")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _check_args(args: argparse.Namespace) -> None:
+    if args.episodes < 1:
+        raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be at least 1, got {args.workers}")
+    for flag in ("video", "trajectories"):
+        if getattr(args, flag) < 0:
+            raise ValueError(f"--{flag} must be 0 or more, got {getattr(args, flag)}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be 0 or more, got {args.seed}")
+    if args.scenarios and args.suite:
+        raise ValueError("give --scenarios or --suite, not both")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``cliffbot eval``; returns the exit status.
+
+    Raises:
+        ValueError: bad input (unknown policy, broken model file, occupied ``--out``), in one
+            line; ``ScenarioError`` (a ``ValueError``) for an unknown scenario or key.
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    _check_args(args)
+    t0 = time.perf_counter()
+    labels = list(args.scenarios or SUITES[args.suite or "standard"])
+    if len(set(labels)) != len(labels):
+        raise ValueError("a scenario is listed twice")
+    scenarios = [(label, resolve_scenario(label)) for label in labels]
+    groups = parse_policies(args.policies or default_policies())
+    command = " ".join([PROG, *(shlex.quote(a) for a in argv)])
+    config = build_config(groups, scenarios, args)
+    out = Output(args.out)
+    out.claim(config, command)
+
+    rows = {_key(r): r for r in read_jsonl([out.episodes, out.partial])}
+    tracks = {_key(t): t for t in read_jsonl([out.trajectories, out.partial_tracks])}
+    units = plan_units(groups, scenarios, args, out)
+    todo = [u for u in units if _needed(u, set(rows), set(tracks), out)]
+    total = sum(len(u.seeds) for u in units)
+    before = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
+    if todo:
+        out.videos.mkdir(parents=True, exist_ok=True)
+    executor = make_executor(args.workers, todo, args.backend)
+    bar = _progress(total, before, not args.no_progress)
+    ran = {"episodes": 0, "steps": 0}
+    t_run = time.perf_counter()
+
+    with _append(out.partial) as fh_rows, _append(out.partial_tracks) as fh_tracks:
+
+        def on_episode(ep: Episode) -> None:
+            key = _key(ep.row)
+            if ep.trajectory is not None and key not in tracks:
+                fh_tracks.write(json.dumps(ep.trajectory) + "\n")
+                fh_tracks.flush()
+                tracks[key] = ep.trajectory
+            if key in rows:  # a rerun unit's episode that was already kept
+                return
+            fh_rows.write(json.dumps(ep.row) + "\n")
+            fh_rows.flush()
+            rows[key] = ep.row
+            ran["episodes"] += 1
+            ran["steps"] += ep.steps
+            if bar is not None:
+                bar.update(1)
+
+        try:
+            executor.run(todo, on_episode)
+        except KeyboardInterrupt:
+            if bar is not None:
+                bar.close()
+            kept = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
+            print(
+                f"{PROG}: interrupted; {kept} of {total} episodes kept in {out.root}: "
+                "run the same command again to resume",
+                file=sys.stderr,
+            )
+            return 130
+    if bar is not None:
+        bar.close()
+    wall = time.perf_counter() - t_run
+
+    wanted = {(u.policy, u.scenario, s) for u in units for s in u.seeds}
+    final_rows = [rows[k] for k in sorted(wanted)]
+    recorded = {(u.policy, u.scenario, s) for u in units for s in u.record}
+    final_tracks = [tracks[k] for k in sorted(recorded) if k in tracks]
+    _atomic_write(out.episodes, _dumps(final_rows))
+    _atomic_write(out.trajectories, _dumps(final_tracks))
+    out.partial.unlink(missing_ok=True)
+    out.partial_tracks.unlink(missing_ok=True)
+
+    summary = report.summarize(final_rows, groups, labels, seed=args.seed)
+    plot_files = (
+        []
+        if args.no_plots
+        else _plots(final_rows, final_tracks, summary, groups, labels, out, args)
+    )
+    videos = [
+        (g.label, label, s, f"videos/{video_name(slug(g.label), slug(label), s)}")
+        for g in groups
+        for label in labels
+        for s in (args.seed + i for i in range(min(args.video, args.episodes)))
+        if (out.videos / video_name(slug(g.label), slug(label), s)).exists()
+    ]
+    timing = {
+        "wall_s": wall,
+        "run_episodes": ran["episodes"],
+        "run_steps": ran["steps"],
+        "episodes_per_s": ran["episodes"] / wall if wall > 0 else 0.0,
+        "steps_per_s": ran["steps"] / wall if wall > 0 else 0.0,
+        "workers": executor.workers if todo else 0,
+        "resumed": before,
+        "cpu_count": os.cpu_count(),
+    }
+    timing["total_s"] = time.perf_counter() - t0
+    meta = {
+        "command": command,
+        "seed": args.seed,
+        "episodes": args.episodes,
+        "timing": timing,
+        "notes": notes_for(scenarios),
+    }
+    text = report.markdown(summary, meta, plot_files, videos)
+    timing["total_s"] = time.perf_counter() - t0
+    _atomic_write(out.summary, json.dumps({**summary, "run": meta}, indent=1) + "\n")
+    _atomic_write(out.report, text)
+    print(report.aggregate_table(summary))
+    print(
+        f"\n{len(final_rows)} episodes; {ran['episodes']} run in {wall:.1f} s "
+        f"({timing['episodes_per_s']:.2f} episodes/s); report: {out.report}"
+    )
+    return 0
+
+
+def _plots(
+    rows: list[dict[str, Any]],
+    tracks: list[dict[str, Any]],
+    summary: dict[str, Any],
+    groups: Sequence[PolicyGroup],
+    labels: Sequence[str],
+    out: Output,
+    args: argparse.Namespace,
+) -> list[tuple[str, str]]:
+    """Write the PNGs; ``(title, path relative to the report)`` of each."""
+    first_member = {g.members[0]: g.label for g in groups}
+    shown = [
+        dict(t, policy=first_member[t["policy"]]) for t in tracks if t["policy"] in first_member
+    ]
+    names = [g.label for g in groups]
+    faint = [g.label for g in groups if g.kind == "random"]
+    made = [
+        ("Interval estimates", plots.intervals(summary, out.plots / "intervals.png")),
+        (
+            "Performance profiles",
+            plots.profiles(rows, summary, out.plots / "profiles.png", args.seed),
+        ),
+        ("Final error per scenario", plots.strips(rows, summary, out.plots / "strips.png")),
+        (
+            "Trajectories over the cliff (Fig. 12 style)",
+            plots.trajectories(
+                shown, names, labels, out.plots / "trajectories.png", args.trajectories, faint
+            ),
+        ),
+        (
+            "Tether tensions (Fig. 4 style)",
+            plots.tensions(shown, names, labels, out.plots / "tensions.png", faint),
+        ),
+    ]
+    return [(title, os.path.relpath(p, out.root)) for title, p in made if p is not None]
+
+
+def cli(argv: Sequence[str] | None = None) -> int:
+    """``main`` with bad input printed as one line (exit status 2), for ``python -m``."""
+    try:
+        return main(argv)
+    except (ScenarioError, OSError, ValueError) as e:
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(cli())

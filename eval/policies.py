@@ -1,0 +1,332 @@
+"""Policy specs for the benchmark: parsing, validation and the batch interface the runner drives.
+
+A spec names one policy of ``cliffbot eval --policies``:
+
+=====================================  ===========================================================
+spec                                   policy
+=====================================  ===========================================================
+``behavior``                           the paper's controller (``baselines.BehaviorController``)
+``behavior:anchor_placement=true,...`` the same with options (any :class:`baselines.Params` field)
+``random``                             uniform actions in [-1, 1], seeded by the episode seed
+``velocity-sync``                      Velocity Sync alone toward the goal (a weak scripted
+                                       reference: :class:`eval.play.ScriptedPolicy`)
+``ppo:PATH``                           a trained run folder, policy folder or ``model.zip``
+``ppo-shared:PATH``, ``mappo:PATH``,   the multi-agent routes (the same ``PATH`` forms)
+``ppo-roles:PATH``
+``ppo:RUN1,RUN2,...`` or ``ppo:runs/*``  several training seeds evaluated as one policy
+``pretrained``                         every policy shipped in ``train/pretrained/``
+=====================================  ===========================================================
+
+Learned policies load through :func:`train.load_policy` (model, VecNormalize statistics with
+``training=False, norm_reward=False``, config). Multi-agent routes run on the joint env through
+:class:`train.load.LearnedPolicy`, which rebuilds each robot's observation exactly as the
+PettingZoo env builds it under the default (clean) radio, so every policy meets bit-identical
+episodes.
+
+The runner sees a policy through :class:`Policy`: :meth:`Policy.begin` when the episode in a
+batch slot starts (with its seed), :meth:`Policy.act` for a batch of observations.
+"""
+
+from __future__ import annotations
+
+import difflib
+import glob
+import hashlib
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from cliffbot_env.scenario import Scenario
+
+SCRIPTED = ("behavior", "random", "velocity-sync")
+LEARNED = ("ppo", "ppo-shared", "mappo", "ppo-roles")
+KINDS = (*SCRIPTED, *LEARNED, "pretrained")
+GLOB_CHARS = frozenset("*?[")
+
+
+class Policy(Protocol):
+    """What the episode runner needs from a policy: batched, with per-slot episode starts."""
+
+    def begin(self, slot: int, seed: int) -> None:
+        """The episode in batch slot ``slot`` starts now, reset with ``seed``."""
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        """Actions ``(n, 8)`` in [-1, 1] for observations ``(n, 25)`` of the slots ``slots``."""
+
+
+@dataclass(frozen=True)
+class PolicyGroup:
+    """One policy of the benchmark: its label and the member specs that are evaluated.
+
+    ``members`` holds one spec per training seed (one for scripted policies and single runs);
+    every member meets every episode, and the statistics pool them (intervals span seeds).
+    ``fingerprint`` identifies the files a learned member was loaded from (run.json).
+    """
+
+    label: str
+    kind: str
+    members: tuple[str, ...]
+    fingerprints: tuple[str, ...] = ()
+
+
+def _usage() -> str:
+    return (
+        "behavior[:key=value,...], random, velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, "
+        "ppo-roles:PATH (PATH: run folder, policy folder, model.zip; RUN1,RUN2 or a glob for "
+        "training seeds), pretrained"
+    )
+
+
+def split_spec(spec: str) -> tuple[str, str]:
+    """``(kind, argument)`` of a spec; ``ValueError`` naming an unknown kind."""
+    kind, _, arg = spec.partition(":")
+    kind = kind.strip()
+    if kind not in KINDS:
+        close = difflib.get_close_matches(kind, KINDS, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"unknown policy {spec!r}{hint}; policies are {_usage()}")
+    return kind, arg.strip()
+
+
+def parse_options(spec: str, arg: str) -> dict[str, Any]:
+    """``key=value,...`` of a behavior spec (values parsed with ``yaml.safe_load``)."""
+    import yaml
+
+    options: dict[str, Any] = {}
+    for item in filter(None, (s.strip() for s in arg.split(","))):
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ValueError(f"policy {spec!r}: option {item!r} must be key=value")
+        try:
+            options[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ValueError(
+                f"policy {spec!r}: cannot parse the value of {key.strip()!r}"
+            ) from None
+    return options
+
+
+def _expand_paths(spec: str, kind: str, arg: str) -> list[str]:
+    if not arg:
+        raise ValueError(f"policy {spec!r} needs a path: {kind}:PATH")
+    paths: list[str] = []
+    for part in filter(None, (s.strip() for s in arg.split(","))):
+        if GLOB_CHARS & set(part):
+            found = sorted(glob.glob(part))
+            if not found:
+                raise ValueError(f"policy {spec!r}: no run matches {part!r}")
+            paths += found
+        else:
+            paths.append(part)
+    paths = [p.rstrip("/") or p for p in paths]
+    if len(set(paths)) != len(paths):
+        raise ValueError(f"policy {spec!r} lists a run twice")
+    return paths
+
+
+def _pretrained() -> list[tuple[str, str]]:
+    """``(route, folder)`` of each shipped pretrained policy, sorted by folder name."""
+    from train import PRETRAINED
+    from train.load import CONFIG, load_config
+
+    if not PRETRAINED.is_dir():
+        return []
+    found = []
+    for d in sorted(PRETRAINED.iterdir()):
+        if d.is_dir() and (d / CONFIG).exists():
+            found.append((str(load_config(d / CONFIG)["algo"]), _display_path(d)))
+    return found
+
+
+def _display_path(path: Path) -> str:
+    """``path`` relative to the working folder when it lies below it, else absolute."""
+    try:
+        return os.path.relpath(path) if Path.cwd() in path.resolve().parents else str(path)
+    except ValueError:  # another drive
+        return str(path)
+
+
+def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
+    """The groups named by ``specs``, validated (learned policies are loaded once to check them).
+
+    Raises:
+        ValueError: an unknown kind or option, a missing or broken model file, a route that
+            does not match the run's config, or a policy listed twice.
+    """
+    groups: list[PolicyGroup] = []
+    for spec in specs:
+        spec = spec.strip()
+        kind, arg = split_spec(spec)
+        if kind == "pretrained":
+            if arg:
+                raise ValueError(f"policy {spec!r}: 'pretrained' takes no argument")
+            shipped = _pretrained()
+            if not shipped:
+                raise ValueError(
+                    "policy 'pretrained': no pretrained policies in train/pretrained/ "
+                    "(train one with `cliffbot train`, then pass ppo:RUN)"
+                )
+            for route, folder in shipped:
+                member = f"{route}:{folder}"
+                groups.append(PolicyGroup(member, route, (member,), (check_learned(member),)))
+            continue
+        if kind in LEARNED:
+            paths = _expand_paths(spec, kind, arg)
+            members = tuple(f"{kind}:{p}" for p in paths)
+            label = members[0] if len(members) == 1 else spec
+            prints = tuple(check_learned(m) for m in members)
+            groups.append(PolicyGroup(label, kind, members, prints))
+            continue
+        if kind == "behavior":
+            check_behavior(spec, parse_options(spec, arg))
+        elif arg:
+            raise ValueError(f"policy {spec!r}: {kind!r} takes no options")
+        groups.append(PolicyGroup(spec, kind, (spec,)))
+    labels = [g.label for g in groups]
+    members = [m for g in groups for m in g.members]
+    for name in (*labels, *members):
+        if labels.count(name) > 1 or members.count(name) > 1:
+            raise ValueError(f"policy {name!r} is listed twice")
+    return groups
+
+
+def check_behavior(spec: str, options: dict[str, Any]) -> None:
+    """Build the controller once with ``options`` so that a bad option fails here, in one line."""
+    try:
+        from baselines import BehaviorController
+    except ImportError as e:
+        raise ValueError(
+            f"policy {spec!r}: the behavior controller cannot be imported ({e})"
+        ) from e
+    try:
+        BehaviorController(None, **options)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"policy {spec!r}: {e}") from None
+
+
+def _policy_files(path: str) -> list[Path]:
+    from train.load import MODEL, STATS, find_policy_dir
+
+    p = Path(path)
+    d = find_policy_dir(p)
+    model = p if p.suffix == ".zip" else d / MODEL
+    return [f for f in (model, d / STATS) if f.exists()]
+
+
+def check_learned(member: str) -> str:
+    """Load a learned member once (one-line errors); returns the fingerprint of its files."""
+    kind, path = split_spec(member)
+    try:
+        from train import load_policy
+    except ImportError as e:
+        raise ValueError(f"policy {member!r}: the train package cannot be imported ({e})") from e
+    policy = load_policy(path)  # LoadError (a ValueError) names the file and the problem
+    if policy.algo != kind:
+        raise ValueError(
+            f"policy {member!r}: the run was trained with route {policy.algo!r}; "
+            f"use {policy.algo}:{path}"
+        )
+    digest = hashlib.sha256()
+    for f in _policy_files(path):
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- the policies
+class RandomPolicy:
+    """Uniform actions in [-1, 1]; slot ``k``'s generator is seeded with its episode's seed."""
+
+    def __init__(self) -> None:
+        self._rng: dict[int, np.random.Generator] = {}
+
+    def begin(self, slot: int, seed: int) -> None:
+        self._rng[slot] = np.random.default_rng([seed, 0x52414E44])  # "RAND": not the env's stream
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        return np.stack([self._rng[s].uniform(-1.0, 1.0, 8) for s in slots]).astype(np.float32)
+
+
+class VelocitySyncPolicy:
+    """Velocity Sync alone toward the goal: :class:`eval.play.ScriptedPolicy`, anchors still."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        from eval.play import ScriptedPolicy
+
+        self._policy = ScriptedPolicy(scenario)
+
+    def begin(self, slot: int, seed: int) -> None:
+        """Stateless: nothing to reset."""
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        return np.stack([self._policy(o) for o in obs])
+
+
+class BehaviorPolicy:
+    """The paper's controller, one instance (its per-episode memory) per batch slot."""
+
+    def __init__(self, scenario: Scenario, options: dict[str, Any]) -> None:
+        from baselines import BehaviorController
+
+        self._make = lambda: BehaviorController(scenario, **options)
+        self._slots: dict[int, Any] = {}
+
+    def begin(self, slot: int, seed: int) -> None:
+        self._slots[slot] = self._make()
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        start = np.array([False])
+        return np.stack(
+            [self._slots[s].predict(o, episode_start=start)[0] for s, o in zip(slots, obs)]
+        )
+
+
+class LearnedBatchPolicy:
+    """A trained policy (any route) on the joint observation, the whole batch in one call.
+
+    Torch runs on one thread so that results do not depend on the process it runs in.
+    """
+
+    def __init__(self, learned: Any) -> None:
+        self._learned = learned
+
+    def begin(self, slot: int, seed: int) -> None:
+        """Feed-forward policies keep no per-episode state."""
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        actions, _ = self._learned.predict(np.asarray(obs, np.float32), deterministic=True)
+        return np.asarray(actions, np.float32).reshape(len(slots), -1)
+
+
+_LOADED: dict[str, Any] = {}  # member spec -> LearnedPolicy, per process
+
+
+def make_policy(member: str, scenario: Scenario) -> Policy:
+    """The :class:`Policy` for one member spec on ``scenario`` (the a priori, unsampled one)."""
+    kind, arg = split_spec(member)
+    if kind == "random":
+        return RandomPolicy()
+    if kind == "velocity-sync":
+        return VelocitySyncPolicy(scenario)
+    if kind == "behavior":
+        return BehaviorPolicy(scenario, parse_options(member, arg))
+    if kind in LEARNED:
+        if member not in _LOADED:
+            import torch
+
+            from train import load_policy
+
+            torch.set_num_threads(1)
+            _LOADED[member] = load_policy(arg)
+        return LearnedBatchPolicy(_LOADED[member])
+    raise ValueError(f"policy {member!r} cannot be run directly; policies are {_usage()}")
+
+
+def step_cost(member: str) -> float:
+    """A rough relative cost of a member's step, to start the slow work first."""
+    kind, _ = split_spec(member)
+    return {"behavior": 2.0, "random": 0.7, "velocity-sync": 1.0}.get(kind, 1.2)

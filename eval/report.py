@@ -1,0 +1,355 @@
+"""From ``episodes.jsonl`` rows to ``summary.json`` and the tables of ``report.md``.
+
+:func:`summarize` computes, per policy and scenario and aggregated over scenarios: the success
+rate with its Wilson interval; the IQM of the final error (m and %) and of the return with
+stratified-bootstrap intervals; the probability of improvement over the behavior controller on
+paired episodes (return, final error); the normalised score (random = 0, behavior = 1); failure
+counts and the paper's other metrics. :func:`markdown` writes the report around the tables.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections import Counter
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from eval import stats
+
+MEAN_METRICS = (
+    "max_deviation_m", "time_s", "slack_time_s", "anchor_slip_m", "winch_energy_j",
+    "peak_tension_ratio",
+)  # fmt: skip
+SUM_METRICS = ("tether_catches", "catches_freed")
+
+
+def _seed(base: int, *parts: str) -> int:
+    """A bootstrap seed that depends only on the run's seed and what is estimated."""
+    return (base * 1_000_003 + zlib.crc32("|".join(parts).encode())) % 2**32
+
+
+def _num(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def _interval(ci: tuple[float, float]) -> list[float | None]:
+    return [_num(ci[0]), _num(ci[1])]
+
+
+def _values(rows: Sequence[dict], key: str) -> np.ndarray:
+    return np.array([np.nan if r[key] is None else r[key] for r in rows], np.float64)
+
+
+def references(groups: Sequence[Any]) -> tuple[str | None, str | None]:
+    """Labels of the normalisation references: (random, behavior), ``None`` where absent.
+
+    The plain ``behavior`` spec is preferred over a behavior with options.
+    """
+    behaviors = [g.label for g in groups if g.kind == "behavior"]
+    high = "behavior" if "behavior" in behaviors else (behaviors[0] if behaviors else None)
+    randoms = [g.label for g in groups if g.kind == "random"]
+    return (randoms[0] if randoms else None), high
+
+
+def summarize(
+    rows: Sequence[dict], groups: Sequence[Any], scenarios: Sequence[str], seed: int = 0
+) -> dict[str, Any]:
+    """Statistics of the benchmark (``summary.json``).
+
+    Args:
+        rows: the episodes (``episodes.jsonl`` rows).
+        groups: the :class:`eval.policies.PolicyGroup` s, in report order.
+        scenarios: the scenario labels, in report order.
+        seed: the run's seed (bootstrap intervals are seeded from it).
+    """
+    member_of = {m: g.label for g in groups for m in g.members}
+    by: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        by.setdefault((member_of[r["policy"]], r["scenario"]), []).append(r)
+    low_ref, high_ref = references(groups)
+
+    # normalisation references: IQM of the reference policies' returns, per scenario
+    refs: dict[str, tuple[float, float]] = {}
+    if low_ref and high_ref:
+        for s in scenarios:
+            lo = stats.iqm(_values(by.get((low_ref, s), []), "return"))
+            hi = stats.iqm(_values(by.get((high_ref, s), []), "return"))
+            refs[s] = (lo, hi)
+
+    def normalized(label: str, s: str) -> np.ndarray:
+        if s not in refs:
+            return np.array([])
+        return stats.normalize(_values(by.get((label, s), []), "return"), *refs[s])
+
+    def pairs(label: str, s: str, key: str, higher: bool) -> np.ndarray:
+        if high_ref is None or label == high_ref:
+            return np.array([])
+        ref = {r["seed"]: r[key] for r in by.get((high_ref, s), [])}
+        mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]
+        mine = [(a, b) for a, b in mine if a is not None and b is not None]
+        if not mine:
+            return np.array([])
+        a, b = zip(*mine)
+        return stats.improvement(a, b, higher_is_better=higher)
+
+    def cell(label: str, scen: Sequence[str], where: str) -> dict[str, Any]:
+        cell_rows = [r for s in scen for r in by.get((label, s), [])]
+        n = len(cell_rows)
+        wins = sum(bool(r["success"]) for r in cell_rows)
+        out: dict[str, Any] = {
+            "episodes": n,
+            "runs": next(len(g.members) for g in groups if g.label == label),
+            "successes": wins,
+            "success_rate": wins / n if n else None,
+            "success_ci95": _interval(stats.wilson_interval(wins, n)),
+        }
+        for key in ("final_error_m", "final_error_pct", "return"):
+            strata = [_values(by.get((label, s), []), key) for s in scen]
+            point, ci = stats.iqm_ci(strata, _seed(seed, label, where, key))
+            flat = np.concatenate(strata) if strata else np.array([])
+            flat = flat[np.isfinite(flat)]
+            out[key] = {
+                "iqm": _num(point),
+                "ci95": _interval(ci),
+                "mean": _num(float(flat.mean())) if flat.size else None,
+                "median": _num(float(np.median(flat))) if flat.size else None,
+            }
+        if refs:
+            strata = [normalized(label, s) for s in scen]
+            point, ci = stats.iqm_ci(strata, _seed(seed, label, where, "normalized"))
+            out["normalized_score"] = {"iqm": _num(point), "ci95": _interval(ci)}
+        else:
+            out["normalized_score"] = None
+        poi: dict[str, Any] | None = None
+        if high_ref is not None and label != high_ref:
+            poi = {}
+            for key, higher in (("return", True), ("final_error_m", False)):
+                strata = [pairs(label, s, key, higher) for s in scen]
+                point, ci = stats.probability_of_improvement(strata, _seed(seed, label, where, key))
+                poi[key] = {"p": _num(point), "ci95": _interval(ci)}
+        out["improvement_over_behavior"] = poi
+        out["failures"] = dict(
+            sorted(Counter(r["failure_reason"] or "none" for r in cell_rows).items())
+        )
+        out["means"] = {
+            k: _num(float(np.nanmean(_values(cell_rows, k)))) if n else None for k in MEAN_METRICS
+        }
+        out["peak_tension_ratio_max"] = (
+            _num(float(np.nanmax(_values(cell_rows, "peak_tension_ratio")))) if n else None
+        )
+        out["totals"] = {k: int(sum(r[k] for r in cell_rows)) for k in SUM_METRICS}
+        return out
+
+    labels = [g.label for g in groups]
+    per = {p: {s: cell(p, [s], s) for s in scenarios} for p in labels}
+    agg = {p: cell(p, scenarios, "all") for p in labels}
+    return {
+        "policies": labels,
+        "members": {g.label: list(g.members) for g in groups},
+        "scenarios": list(scenarios),
+        "references": {"random": low_ref, "behavior": high_ref},
+        "normalization": {
+            s: {"random": _num(lo), "behavior": _num(hi)} for s, (lo, hi) in refs.items()
+        },
+        "aggregate": agg,
+        "per_scenario": per,
+    }
+
+
+# ----------------------------------------------------------------------------- markdown
+def _f(x: float | None, digits: int = 3) -> str:
+    if x is None or not math.isfinite(x):
+        return "–"
+    if abs(x) < 1e-9:  # rounding noise of an exact 0 (e.g. a reference's own score)
+        return "0"
+    return f"{x:.{digits}g}" if abs(x) < 10**digits else f"{x:.0f}"
+
+
+def _ci(value: float | None, ci: Sequence[float | None], digits: int = 3) -> str:
+    if value is None:
+        return "–"
+    if ci[0] is None:
+        return _f(value, digits)
+    return f"{_f(value, digits)} [{_f(ci[0], digits)}, {_f(ci[1], digits)}]"
+
+
+def _pct(value: float | None, ci: Sequence[float | None]) -> str:
+    if value is None:
+        return "–"
+    lo, hi = ci
+    if lo is None:
+        return f"{100 * value:.0f}%"
+    return f"{100 * value:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def _stat_row(c: dict[str, Any]) -> list[str]:
+    norm = c["normalized_score"]
+    poi = c["improvement_over_behavior"]
+    return [
+        str(c["episodes"]) + (f" ({c['runs']} runs)" if c["runs"] > 1 else ""),
+        _pct(c["success_rate"], c["success_ci95"]),
+        _ci(c["final_error_m"]["iqm"], c["final_error_m"]["ci95"]),
+        _f(c["final_error_pct"]["iqm"]),
+        _ci(c["return"]["iqm"], c["return"]["ci95"]),
+        _ci(norm["iqm"], norm["ci95"], 2) if norm else "–",
+        _ci(poi["return"]["p"], poi["return"]["ci95"], 2) if poi else "–",
+        _ci(poi["final_error_m"]["p"], poi["final_error_m"]["ci95"], 2) if poi else "–",
+    ]
+
+
+STAT_HEAD = [
+    "episodes", "success [95% CI]", "final error m, IQM [95% CI]", "final error %, IQM",
+    "return, IQM [95% CI]", "normalised score, IQM [95% CI]", "P(return > behavior)",
+    "P(error < behavior)",
+]  # fmt: skip
+
+
+def table(head: Sequence[str], body: Sequence[Sequence[str]]) -> str:
+    """A GitHub markdown table."""
+    lines = ["| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in body]
+    return "\n".join(lines)
+
+
+def aggregate_table(summary: dict[str, Any]) -> str:
+    """Per policy, over all scenarios (the README's table)."""
+    body = [[f"`{p}`", *_stat_row(summary["aggregate"][p])] for p in summary["policies"]]
+    return table(["policy", *STAT_HEAD], body)
+
+
+def scenario_table(summary: dict[str, Any]) -> str:
+    """Per scenario and policy."""
+    body = []
+    for s in summary["scenarios"]:
+        for p in summary["policies"]:
+            body.append([f"`{s}`", f"`{p}`", *_stat_row(summary["per_scenario"][p][s])])
+    return table(["scenario", "policy", *STAT_HEAD], body)
+
+
+def metrics_table(summary: dict[str, Any]) -> str:
+    """The paper's other metrics per scenario and policy (means unless said)."""
+    head = [
+        "scenario", "policy", "max deviation m", "peak tension / F_max (max)", "slack s",
+        "anchor slip m", "catches / freed (total)", "winch energy J", "time s", "failures",
+    ]  # fmt: skip
+    body = []
+    for s in summary["scenarios"]:
+        for p in summary["policies"]:
+            c = summary["per_scenario"][p][s]
+            m, t = c["means"], c["totals"]
+            fails = ", ".join(f"{k} {v}" for k, v in c["failures"].items() if k != "none") or "–"
+            body.append([
+                f"`{s}`", f"`{p}`", _f(m["max_deviation_m"]),
+                f"{_f(m['peak_tension_ratio'])} ({_f(c['peak_tension_ratio_max'])})",
+                _f(m["slack_time_s"]), _f(m["anchor_slip_m"]),
+                f"{t['tether_catches']} / {t['catches_freed']}", _f(m["winch_energy_j"]),
+                _f(m["time_s"]), fails,
+            ])  # fmt: skip
+    return table(head, body)
+
+
+METHOD = """\
+- **Paired episodes.** Episode *i* of a scenario resets with seed `{seed} + i` for every policy:
+  the same cliff, start, waypoints and sensor noise. Rows: `episodes.jsonl`.
+- **Success rate**: Wilson score 95% interval (`scipy.stats.binomtest(...).proportion_ci`).
+- **IQM**: the interquartile mean, `scipy.stats.trim_mean(x, 0.25)`; its 95% interval is a
+  stratified percentile bootstrap (`scipy.stats.bootstrap`, {resamples} resamples, each scenario
+  resampled on its own: rliable's method). For a policy with several training runs, every run
+  meets every episode and the bootstrap resamples the pooled (run, episode) pairs, so the
+  interval spans training seeds too.
+- **Probability of improvement** over `{high}`: on each paired episode 1 if the policy did
+  better (higher return / lower final error), 1/2 on a tie, 0 otherwise; averaged per
+  scenario, then over scenarios; stratified bootstrap interval.
+- **Normalised score**: `(return - R_random) / (R_behavior - R_random)`, with `R` the IQM
+  return of `{low}` and `{high}` in the same scenario (so they score 0 and 1 there).
+- Final error is the distance from the rappeller to the last waypoint at the end, in m and in
+  % of the planned path length (the paper's "% of distance travelled"). A time-out counts as a
+  failure (`timeout`). Every metric is ground truth, never a sensor reading.
+- `–`: not defined (the reference policy is not in the run, or fewer than two episodes).
+"""
+
+
+def markdown(
+    summary: dict[str, Any],
+    meta: dict[str, Any],
+    plots: Sequence[tuple[str, str]],
+    videos: Sequence[tuple[str, str, int, str]],
+) -> str:
+    """The whole ``report.md``.
+
+    Args:
+        summary: :func:`summarize`'s output.
+        meta: ``command``, ``seed``, ``episodes``, timing (``wall_s``, ``run_episodes``,
+            ``episodes_per_s``, ``steps_per_s``, ``workers``, ``resumed``), ``notes``.
+        plots: ``(title, relative png path)``.
+        videos: ``(policy, scenario, seed, relative path)``.
+    """
+    low, high = summary["references"]["random"], summary["references"]["behavior"]
+    t = meta["timing"]
+    n_total = sum(summary["aggregate"][p]["episodes"] for p in summary["policies"])
+    run = (
+        f"{n_total} episodes ({len(summary['policies'])} policies x "
+        f"{len(summary['scenarios'])} scenarios x {meta['episodes']} seeds"
+        + (
+            ", several training runs pooled"
+            if any(len(m) > 1 for m in summary["members"].values())
+            else ""
+        )
+        + ")."
+    )
+    if t.get("run_episodes"):
+        speed = (
+            f" This invocation ran {t['run_episodes']} of them in {t['wall_s']:.1f} s on "
+            f"{t['workers']} worker{'s' if t['workers'] != 1 else ''}: "
+            f"**{t['episodes_per_s']:.2f} episodes/s** ({t['steps_per_s']:.0f} env steps/s)"
+        )
+        speed += (
+            f"; {t['resumed']} came from an earlier, interrupted run." if t.get("resumed") else "."
+        )
+    else:
+        speed = " All episodes were already on disk; only the report was rebuilt."
+    out = [
+        "# cliffbot benchmark",
+        "",
+        f"`{meta['command']}`",
+        "",
+        run + speed + f" Total time {t['total_s']:.1f} s (episodes, statistics, plots, videos).",
+        "",
+        "## All scenarios",
+        "",
+        aggregate_table(summary),
+        "",
+        "## Per scenario",
+        "",
+        scenario_table(summary),
+        "",
+        "## The paper's metrics",
+        "",
+        metrics_table(summary),
+        "",
+    ]
+    if meta.get("notes"):
+        out += ["Notes:", ""] + [f"- {n}" for n in meta["notes"]] + [""]
+    if plots:
+        out += ["## Plots", ""]
+        for title, path in plots:
+            out += [f"### {title}", "", f"![{title}]({path})", ""]
+    if videos:
+        out += ["## Videos", ""]
+        for policy, scenario, seed, path in videos:
+            out.append(f"- `{policy}` on `{scenario}`, seed {seed}: [{path}]({path})")
+        out.append("")
+    out += [
+        "## Method",
+        "",
+        METHOD.format(
+            seed=meta["seed"],
+            resamples=stats.N_RESAMPLES,
+            low=low or "random",
+            high=high or "behavior",
+        ),
+    ]
+    return "\n".join(out)

@@ -1,0 +1,188 @@
+"""Statistics of the benchmark, from maintained libraries (scipy), on plain arrays.
+
+* Success rates: the Wilson score interval (``scipy.stats.binomtest(...).proportion_ci``).
+* Interquartile mean (IQM): ``scipy.stats.trim_mean(x, 0.25)``, the mean of the middle 50%.
+* Intervals: the stratified bootstrap of rliable (Agarwal et al., "Deep RL at the edge of the
+  statistical precipice", NeurIPS 2021): each stratum (a scenario) is resampled on its own,
+  with replacement, and the statistic is computed on the pooled resample. ``scipy.stats.bootstrap``
+  does exactly that when it is given one sample per stratum (``paired=False``); percentile
+  intervals, as rliable's default.
+* Probability of improvement on paired episodes: per pair, 1 if the policy did better than the
+  reference on the same episode, 1/2 on a tie, 0 otherwise; averaged within each scenario, then
+  over scenarios (rliable averages over tasks the same way).
+* Normalised scores: ``(x - low) / (high - low)`` per scenario (random = 0, behavior = 1).
+* Performance profiles: the fraction of episodes whose score exceeds each threshold.
+
+Bootstraps take a seed: the same data give the same intervals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+import scipy.stats
+
+CONFIDENCE = 0.95
+N_RESAMPLES = 2000
+
+Interval = tuple[float, float]
+NAN_INTERVAL: Interval = (math.nan, math.nan)
+
+
+def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> Interval:
+    """The Wilson score interval of a success rate ``successes / n`` (``(nan, nan)`` for n = 0).
+
+    >>> [round(v, 4) for v in wilson_interval(7, 10)]
+    [0.3968, 0.8922]
+    """
+    if n <= 0:
+        return NAN_INTERVAL
+    ci = scipy.stats.binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
+    return (float(ci.low), float(ci.high))
+
+
+def iqm(x: Sequence[float] | np.ndarray) -> float:
+    """Interquartile mean: ``scipy.stats.trim_mean(x, 0.25)`` (``nan`` for no data).
+
+    >>> iqm([1, 2, 3, 4, 5, 6, 7, 8])
+    4.5
+    """
+    a = np.asarray(x, np.float64)
+    return float(scipy.stats.trim_mean(a, 0.25)) if a.size else math.nan
+
+
+def _clean(strata: Sequence[Sequence[float] | np.ndarray]) -> list[np.ndarray]:
+    out = []
+    for s in strata:
+        a = np.asarray(s, np.float64)
+        a = a[np.isfinite(a)]
+        if a.size:
+            out.append(a)
+    return out
+
+
+def stratified_bootstrap(
+    strata: Sequence[Sequence[float] | np.ndarray],
+    statistic: Callable[..., np.ndarray],
+    seed: int = 0,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile interval of ``statistic(*strata, axis=-1)``, resampling each stratum alone.
+
+    ``statistic`` must be vectorised (take an ``axis``), as ``scipy.stats.bootstrap`` wants. A
+    stratum with fewer than two values has no spread to resample: with any such stratum the
+    interval is ``nan``. Returns ``(low, high)`` (arrays for a vector-valued statistic).
+    """
+    data = [np.asarray(s, np.float64) for s in strata]
+    probe = np.asarray(statistic(*data, axis=-1), np.float64)
+    if not data or any(d.size < 2 for d in data):
+        return np.full(probe.shape, np.nan), np.full(probe.shape, np.nan)
+    res = scipy.stats.bootstrap(
+        tuple(data),
+        statistic,
+        n_resamples=n_resamples,
+        confidence_level=confidence,
+        method="percentile",
+        vectorized=True,
+        paired=False,
+        rng=np.random.default_rng(seed),
+    )
+    return np.asarray(res.confidence_interval.low), np.asarray(res.confidence_interval.high)
+
+
+def _pooled_iqm(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
+    return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)
+
+
+def iqm_ci(strata: Sequence[Sequence[float] | np.ndarray], seed: int = 0) -> tuple[float, Interval]:
+    """The IQM of the pooled strata and its stratified-bootstrap 95% interval.
+
+    Non-finite values are dropped; no data gives ``nan``.
+    """
+    data = _clean(strata)
+    if not data:
+        return math.nan, NAN_INTERVAL
+    point = float(_pooled_iqm(*data))
+    lo, hi = stratified_bootstrap(data, _pooled_iqm, seed)
+    return point, (float(lo), float(hi))
+
+
+def improvement(
+    x: Sequence[float], y: Sequence[float], higher_is_better: bool = True
+) -> np.ndarray:
+    """Per paired episode: 1 where ``x`` beats ``y``, 0.5 on a tie, 0 where it loses.
+
+    >>> improvement([2, 3, 4], [1, 3, 5]).tolist()
+    [1.0, 0.5, 0.0]
+    """
+    a, b = np.asarray(x, np.float64), np.asarray(y, np.float64)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples differ in length: {a.shape} vs {b.shape}")
+    if not higher_is_better:
+        a, b = -a, -b
+    return (a > b).astype(np.float64) + 0.5 * (a == b)
+
+
+def _mean_of_means(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.mean([np.mean(x, axis=axis) for x in xs], axis=0)
+
+
+def probability_of_improvement(
+    pairs: Sequence[Sequence[float] | np.ndarray], seed: int = 0
+) -> tuple[float, Interval]:
+    """Mean over strata of the mean of :func:`improvement` values, with its 95% interval.
+
+    ``pairs`` holds one array of per-pair values (0, 0.5, 1) per stratum (scenario).
+
+    >>> probability_of_improvement([[1.0, 0.5, 0.0], [1.0, 1.0]])[0]
+    0.75
+    """
+    data = _clean(pairs)
+    if not data:
+        return math.nan, NAN_INTERVAL
+    point = float(_mean_of_means(*data))
+    lo, hi = stratified_bootstrap(data, _mean_of_means, seed)
+    return point, (float(lo), float(hi))
+
+
+def normalize(x: Sequence[float] | np.ndarray, low: float, high: float) -> np.ndarray:
+    """``(x - low) / (high - low)``; all ``nan`` when the references coincide (no scale).
+
+    >>> normalize([0.0, 5.0, 10.0], 0.0, 10.0).tolist()
+    [0.0, 0.5, 1.0]
+    """
+    a = np.asarray(x, np.float64)
+    span = high - low
+    if not (math.isfinite(span) and abs(span) > 1e-9):
+        return np.full(a.shape, np.nan)
+    return (a - low) / span
+
+
+def performance_profile(
+    strata: Sequence[Sequence[float] | np.ndarray],
+    thresholds: np.ndarray,
+    seed: int = 0,
+    below: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fraction of pooled values above each threshold (``below``: at or under it), with bands.
+
+    Returns ``(fraction, low, high)``, one value per threshold; the bands are stratified
+    bootstrap 95% intervals.
+    """
+    data = _clean(strata)
+    taus = np.asarray(thresholds, np.float64)
+    if not data:
+        nan = np.full(taus.shape, np.nan)
+        return nan, nan, nan
+
+    def fraction(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
+        pooled = np.concatenate(xs, axis=axis)[..., None]
+        hit = pooled <= taus if below else pooled > taus
+        return np.moveaxis(hit.mean(axis=-2 if axis == -1 else axis), -1, 0)
+
+    point = fraction(*data)
+    lo, hi = stratified_bootstrap(data, fraction, seed)
+    return point, lo, hi
