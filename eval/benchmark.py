@@ -76,6 +76,37 @@ def scenario_digest(s: Scenario) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+#: the code that produces the episodes: a change there is another configuration
+CODE_PACKAGES = ("cliffbot_env", "baselines")
+CODE_MODULES = ("eval.play", "eval.episodes", "eval.policies", "train.load", "train.adapter")
+
+
+def code_digest() -> str:
+    """A short hash of the source files that decide the episodes (simulator, policies, runner).
+
+    Found without importing them; a package or module that is not there is left out.
+    """
+    import importlib.util
+
+    files: list[Path] = []
+    for name in CODE_PACKAGES:
+        spec = importlib.util.find_spec(name)
+        for folder in (spec.submodule_search_locations or []) if spec else []:
+            files += sorted(Path(folder).rglob("*.py"))
+    for name in CODE_MODULES:
+        try:
+            spec = importlib.util.find_spec(name)
+        except ImportError:
+            spec = None
+        if spec is not None and spec.origin:
+            files.append(Path(spec.origin))
+    digest = hashlib.sha256()
+    for f in files:
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def default_policies() -> list[str]:
     """The behavior controller, the two references, and every shipped pretrained policy."""
     specs = list(DEFAULT_POLICIES)
@@ -107,6 +138,7 @@ def build_config(
         "video": args.video,
         "trajectories": args.trajectories,
         "block": BLOCK,
+        "code": code_digest(),
     }
 
 
@@ -147,10 +179,12 @@ class Output:
                     f"{self.run} is not a cliffbot eval run file; use another --out"
                 ) from None
             if old_config != config:
+                key = _first_difference(old_config, config)
+                why = " (the simulator, controller or runner code changed)" if key == "code" else ""
                 raise ValueError(
-                    f"--out {str(self.root)!r} holds another run's results (its "
-                    f"{_first_difference(old_config, config)!r} differs; made by `{old_command}`): "
-                    "use another --out or delete that folder"
+                    f"--out {str(self.root)!r} holds another run's results (its {key!r} "
+                    f"differs{why}; made by `{old_command}`): use another --out or delete "
+                    "that folder"
                 )
             return True
         ours = (self.episodes, self.partial, self.summary, self.report)

@@ -270,6 +270,10 @@ def test_out_holding_another_run_is_refused(tiny: Path, tmp_path: Path) -> None:
     argv[argv.index("--episodes") + 1] = "4"
     with pytest.raises(ValueError, match="holds another run's results.*'episodes' differs"):
         main(argv)
+    with pytest.MonkeyPatch.context() as mp:  # the simulator or a policy changed since
+        mp.setattr("eval.benchmark.code_digest", lambda: "0123456789abcdef")
+        with pytest.raises(ValueError, match="'code' differs .the simulator"):
+            main([*TINY, "--out", str(tiny)])
     other = tmp_path / "other"
     other.mkdir()
     (other / "episodes.jsonl").write_text("{}\n")
