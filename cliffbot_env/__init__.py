@@ -25,7 +25,9 @@ import gymnasium as gym
 from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
 
 __version__ = "0.1.0"
-__all__ = ["Scenario", "ScenarioError", "make_scenario", "register_envs", "__version__"]
+__all__ = [
+    "Scenario", "ScenarioError", "make_env", "make_scenario", "register_envs", "__version__",
+]  # fmt: skip
 
 ENTRY = "cliffbot_env.envs.cliff_descent:CliffDescentEnv"
 from cliffbot_env.scenario import get_preset  # noqa: E402
@@ -53,3 +55,18 @@ def register_envs() -> None:
 
 
 register_envs()
+
+
+def make_env(scenario: object = "default", env_id: str = "CliffDescent-v0", **kwargs: object):
+    """``gym.make(env_id, scenario=scenario, **kwargs)`` with the scenario's own time budget.
+
+    ``CliffDescent-v0``'s ``TimeLimit`` is the default scenario's 600 steps; a scenario with a
+    longer ``time_limit_s`` (``field_cliff``: 400 s) would be cut there. This sets
+    ``max_episode_steps`` from the resolved scenario unless given.
+    """
+    from cliffbot_env.envs.cliff_descent import resolve_scenario
+
+    overrides = {k: v for k, v in kwargs.items() if k not in ("render_mode", "max_episode_steps")}
+    budget = resolve_scenario(scenario, overrides).time_limit_s
+    kwargs.setdefault("max_episode_steps", round(budget * 10))
+    return gym.make(env_id, scenario=scenario, **kwargs)

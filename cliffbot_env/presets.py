@@ -243,19 +243,25 @@ def field_cliff() -> Scenario:
 
 
 def rock_field() -> Scenario:
+    """A rock inside the triangle that the left tether sweeps on the straight path to the goal.
+
+    Driven straight, the left tether catches the rock's corner; the rock lies outside the
+    triangle of the anchors and the goal, so the catch can be relieved (Fig. 5: a sub-goal
+    toward the anchor with the uncaught tether) and the goal reached with both lines straight.
+    """
     return Scenario(
         name="rock_field",
         figure="Fig. 5",
-        description="Rocks between the anchors and the goal: a straight path catches a tether.",
+        description="A rock that the straight path's left tether catches; freeable on the way.",
         slope=((0.0, 60.0),),
         width=3.0,
         anchor_x=-0.5,
         length=5.0,
-        start=(1.0, 0.6),
+        start=(1.0, 0.4),
         waypoints=((3.0, 2.4),),
         waypoint_tolerance=0.1,
         time_limit_s=90.0,
-        rocks=(_square(1.5, 1.32, 0.08), _square(2.2, 2.2, 0.1)),
+        rocks=(_square(1.3, 0.95, 0.08),),
     )
 
 

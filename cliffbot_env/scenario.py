@@ -121,7 +121,7 @@ class Rappeller(_Checked):
     lateral_mu: float = _f(0.6, 0.0, 2.0, "transverse coefficient across the wheel heading")
     rolling_mu: float = _f(0.02, 0.0, 1.0, "Coulomb rolling resistance coefficient")
     max_speed: float = _f(0.1, 0.001, 2.0, "drive speed limit (m/s)")
-    motor_force: float = _f(60.0, 0.0, 1e5, "drive force limit of the motors (N)")
+    motor_force: float = _f(20.0, 0.0, 1e5, "drive force limit of the motors (N)")
     steer_rate: float = _f(3.0, 0.01, 100.0, "steering rate limit (rad/s)")
 
 
@@ -425,7 +425,8 @@ def sample(s: Scenario, rng: Any) -> Scenario:
     """A concrete scenario drawn from ``s.randomize`` with the generator ``rng`` (numpy).
 
     Without randomisation ``s`` itself is returned. Waypoints are drawn down the face, sorted by
-    ``x``, each leg at least 0.5 m long (redrawn up to 50 times).
+    ``x``, each leg at least 0.5 m long and each waypoint clear of the rocks by the rappeller's
+    radius, the waypoint tolerance and 5 cm (redrawn up to 50 times).
     """
     r = s.randomize
     if r is None:
@@ -443,10 +444,16 @@ def sample(s: Scenario, rng: Any) -> Scenario:
     if r.waypoints is not None:
         lo, hi = (r.waypoints, r.waypoints) if isinstance(r.waypoints, int) else r.waypoints
         count = int(rng.integers(lo, hi + 1))
-        for _try in range(50):  # redraw until every leg is at least 0.5 m
+        clearance = s.rappeller.radius + s.waypoint_tolerance + 0.05
+        for _try in range(50):  # redraw until legs are >= 0.5 m and waypoints clear of rocks
             points = sorted((u(*r.waypoint_x), width * u(*r.waypoint_y_frac)) for _ in range(count))
             legs = zip([(sx, sy), *points], points)
-            if all(math.dist(a, b) >= 0.5 for a, b in legs):
+            clear = all(
+                _distance_to_polygon(p, rock.vertices) > clearance
+                for p in points
+                for rock in s.rocks
+            )
+            if clear and all(math.dist(a, b) >= 0.5 for a, b in legs):
                 break
         changes["waypoints"] = tuple(points)
     if r.traction_mu is not None:
@@ -458,3 +465,17 @@ def sample(s: Scenario, rng: Any) -> Scenario:
             noise[name] = dataclasses.replace(noise.get(name, _NO_NOISE), bias=bias)
         changes["noise"] = tuple(noise.items())
     return dataclasses.replace(s, **changes)
+
+
+def _distance_to_polygon(p: Point, vertices: tuple[Point, ...]) -> float:
+    """Distance from ``p`` to a convex polygon (either winding), 0 inside."""
+    (px, py), edges = p, list(zip(vertices, vertices[1:] + vertices[:1]))
+    sides = [(bx - ax) * (py - ay) - (by - ay) * (px - ax) for (ax, ay), (bx, by) in edges]
+    if all(c >= 0.0 for c in sides) or all(c <= 0.0 for c in sides):
+        return 0.0
+    best = math.inf
+    for (ax, ay), (bx, by) in edges:
+        dx, dy = bx - ax, by - ay
+        t = max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy or 1.0)))
+        best = min(best, math.hypot(px - ax - t * dx, py - ay - t * dy))
+    return best
