@@ -44,9 +44,9 @@ def line_style(policies: Sequence[str], background: Sequence[str] = ()) -> dict[
         faint = p in background
         out[p] = {
             "color": col[p],
-            "ls": DASHES[i % len(DASHES)],
-            "lw": 0.9 if faint else 1.5,
-            "alpha": 0.45 if faint else 0.95,
+            "ls": "-" if faint else DASHES[i % len(DASHES)],
+            "lw": 0.8 if faint else 1.5,
+            "alpha": 0.5 if faint else 0.95,
             "zorder": 3 if faint else 4 + (len(policies) - i) * 0.01,
         }
     return out
