@@ -131,11 +131,12 @@ class Episode:
         seed: the reset seed.
         t: time (s), shape (n,).
         pos: ground-truth rappeller position (m), (n, 2).
-        est: the controller's position estimate (m), (n, 2); row 0 repeats row 1.
+        est: the controller's position estimate of each recorded position (m), (n, 2); the
+            last row repeats the one before when the episode ended without a new estimate.
         tension: true tensions, mean over each step (N), (n, 2).
         static: the sim's static tensions at the true position (N), (n, 2).
         anchors: anchor winch positions (m), (n, 2, 2).
-        force: the controller's static-force model, the larger tether (N), (n,); row 0 is 0.
+        force: the controller's static-force model at each position, larger tether (N), (n,).
         modes: arbitration winner of each step (n - 1 entries).
         arrivals: per reached waypoint ``{"waypoint", "time_s", "error_m", "error_pct"}``
             (error over that leg's length, the paper's "% of distance travelled").
@@ -247,8 +248,8 @@ def run_episode(
         first = False
         cmd = policy.last_commands[0]
         est = (cmd.estimate.x, cmd.estimate.y)
-        if len(rec["est"]) == 1:
-            rec["est"][0] = est
+        rec["est"][-1] = est  # the estimate of the position just recorded
+        rec["f"][-1] = cmd.force
         if math.isfinite(est[0]) and math.dist(est, wps[k]) <= tol:
             err = math.dist(sim.pos, wps[k])
             leg = max(math.dist(path[k], path[k + 1]), 1e-9)
@@ -267,7 +268,7 @@ def run_episode(
             break
         modes.append(cmd.mode)
         obs, _, terminated, truncated, info = env.step(action)
-        record((cmd.estimate.x, cmd.estimate.y), cmd.force)
+        record(est, cmd.force)  # placeholders until the next step's estimate
         leg_deviation = max(leg_deviation, segment_distance(sim.pos, path[k], path[k + 1]))
         deviation = max(deviation, path_distance(sim.pos, path))
         if terminated or truncated:

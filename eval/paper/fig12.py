@@ -71,7 +71,7 @@ def run(ctx: Context) -> FigureResult:
         if ax is not axes[0]:
             ax.set_ylabel("")
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, bbox_to_anchor=(0.5, -0.04))
+    fig.legend(handles, labels, loc="outside lower center", ncol=3)
     png = save(fig, ctx, "fig12.png")
     return FigureResult(
         key="fig12",

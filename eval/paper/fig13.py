@@ -142,6 +142,7 @@ def run(ctx: Context) -> FigureResult:
         errs, kpath = kinematic(preset, n_kin)
         paths[(trav, "kinematic")] = [kpath]
         results = {"kinematic": errs}
+        belief: dict[str, list[float]] = {}
         ol = [open_loop(preset, seed) for seed in range(n_sim)]
         results["sim open loop"] = [e for e, _ in ol]
         paths[(trav, "sim open loop")] = [p for _, p in ol[:3]]
@@ -151,6 +152,9 @@ def run(ctx: Context) -> FigureResult:
         ):
             eps = [run_episode(preset, config, seed) for seed in range(n_sim)]
             results[label] = [100 * ep.final_error_m / DISTANCE for ep in eps]
+            belief[label] = [
+                100 * float(np.median(np.hypot(*(ep.est - ep.pos).T))) / DISTANCE for ep in eps
+            ]
             paths[(trav, label)] = [ep.pos for ep in eps[:3]]
         for model, values in results.items():
             mean, sd = mean_sd(values)
@@ -164,6 +168,9 @@ def run(ctx: Context) -> FigureResult:
                     "final_error_pct_sd": round(sd, 3),
                     "final_error_pct_median": round(float(np.median(values)), 3),
                     "paper_final_error_pct": PAPER_PCT[trav],
+                    "median_estimate_error_pct_mean": (
+                        round(mean_sd(belief[model])[0], 3) if model in belief else None
+                    ),
                 }
             )
         ctx.tick("fig13")
@@ -286,12 +293,14 @@ def run(ctx: Context) -> FigureResult:
             "20 N motors stall against held lines and nothing moves (the paper's reason for "
             "Haul).",
             "Paper's controller (closed loop, position from the angles): the error is then "
-            "dominated by the position estimate, not by Velocity Sync. Triangulating from a "
-            "left angle that is 5° off on average (0° traverse) is ill-conditioned low in the "
-            "1 m wide lab workspace, where both tethers are within 17° of the fall line, so "
-            "the low traverse ends far off (its ordering is reversed); for the 90° traverse "
-            "the zero-mean error makes the estimate noisy, worst low in the workspace, as the "
-            "paper found.",
+            "dominated by the position estimate, not by Velocity Sync (the rows give the median "
+            "error of the estimate along the traverse). The controller stops at the first "
+            "estimate within 2 cm of the goal, so the final error is that estimate's error. "
+            "Triangulating from a left angle that is 5° off on average (0° traverse) is "
+            "ill-conditioned low in the 1 m wide lab workspace, where both tethers are within "
+            "17° of the fall line, so the low traverse ends far off (its ordering is reversed); "
+            "for the 90° traverse the zero-mean error makes the estimate noisy, worst low in "
+            "the workspace, as the paper found.",
             "Default controller: fusing the winch lengths and down-weighting a sticking angle "
             "removes the effect; every traverse ends within the 2 cm arrival tolerance "
             "(5% of 40 cm).",

@@ -26,8 +26,8 @@ unstable.
 
 **Our simulator.** Its lines are spring-dampers, not the paper's rigid dampers; the matching
 statement is that with the winches stopped and the wheel forces off, the mechanical energy
-(kinetic + elastic + gravitational) never rises. We push the rappeller at 0.1 m/s in random
-directions from several presets' start positions and track that energy for 20 s.
+(kinetic + elastic + gravitational) never rises. We push the rappeller at 0.1 m/s in 8
+directions from several presets' start positions and track that energy for 10 s.
 """
 
 from __future__ import annotations
@@ -182,9 +182,8 @@ def ode_trajectories(ctx: Context) -> tuple[list[dict], dict]:
 
 def sim_energy(ctx: Context) -> tuple[list[dict], dict]:
     """The simulator's mechanical energy with winches stopped, wheel forces off, after a push."""
-    rng = np.random.default_rng(7)
     cases = SIM_CASES[:1] if ctx.fast else SIM_CASES
-    pushes = 1 if ctx.fast else 3
+    pushes = 2 if ctx.fast else 8
     rows, traces = [], {}
     for preset in cases:
         base = resolve(preset, {"rappeller": WHEELS_OFF, "noise": {}})
@@ -193,11 +192,11 @@ def sim_energy(ctx: Context) -> tuple[list[dict], dict]:
             worst, lost = -math.inf, []
             for j in range(pushes):
                 sim = Sim(s)
-                ang = rng.uniform(-math.pi, math.pi)
+                ang = -math.pi + 2 * math.pi * j / pushes
                 sim.body.velocity = sim.vel = (0.1 * math.cos(ang), 0.1 * math.sin(ang))
                 kinetic0 = 0.5 * s.rappeller.mass * 0.01
                 values = [mechanical_energy(sim)]
-                for _ in range(200):
+                for _ in range(100):
                     sim.step(*(0.0,) * 8)
                     values.append(mechanical_energy(sim))
                 e = np.array(values)
@@ -306,13 +305,13 @@ def run(ctx: Context) -> FigureResult:
         f"With the printed sign of eq. 4-5 (F = −k dS) the energy grows {growth:.3g}-fold in "
         "5 s (k = 10 N s/m): the misprint, not the law, would be unstable.",
         "Simulator: traction_mu = lateral_mu = rolling_mu = 0, winches and anchors commanded "
-        "still, a 0.1 m/s push; E = rappeller and anchor kinetic + Σ ½ k_i stretch_i² − m g "
-        "sin α x, each preset at its own substeps and at 20. The linearly implicit line update "
-        "(docs/physics.md) is first order: in a step it can return a fraction of a percent of "
-        "the push's kinetic energy (largest on the long, 2 m lab line of sensor_90deg_low at "
-        "10 substeps); at 20 substeps every rise is round-off. The physics test "
-        "test_energy_never_rises_with_winches_stopped checks one position (1 m below the lab "
-        "anchors), where 10 substeps suffice.",
+        "still, a 0.1 m/s push in 8 directions; E = rappeller and anchor kinetic "
+        "+ Σ ½ k_i stretch_i² − m g sin α x, each preset at its own substeps and at 20. "
+        "The linearly implicit line update (docs/physics.md) is first order: in a step it "
+        f"can return up to {100 * sim_rise:.1g}% of the push's kinetic energy (largest on "
+        "the long, 2 m lab lines of sensor_90deg_low at 10 substeps); at 20 substeps every "
+        "rise is round-off. The physics test test_energy_never_rises_with_winches_stopped "
+        "checks one position (1 m below the lab anchors), where 10 substeps suffice.",
     ]
     return FigureResult(
         key="stability",
