@@ -169,9 +169,11 @@ def test_tether_unwraps_when_path_straightens() -> None:
 def test_energy_never_rises_with_winches_stopped(substeps: int, rise_tol: float) -> None:
     """Stopped winches, no wheel forces: kinetic + elastic + gravity energy only decays.
 
-    The line's damping dissipates; the first-order implicit update may overshoot by a
-    fraction of the initial kinetic energy at the default 5 substeps (measured 0.6%), and
-    not at all from 10 on.
+    The line's damping dissipates; the first-order implicit update (its predictor uses the
+    previous substep's forces) may overshoot by a fraction of the push's kinetic energy. Here,
+    with 1 m lines, 0.6% at 5 substeps and none from 10 on; with the lab's shorter, stiffer
+    lines more (``cliffbot paper``'s stability figure measures it), which is why the lab
+    presets run at 10 substeps. docs/physics.md gives the numbers.
     """
     s = dataclasses.replace(hanging(60.0, 1.0), substeps=substeps)
     sim = Sim(s)
