@@ -172,10 +172,16 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
 def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     from cliffbot_env import cliff_descent_v0
 
-    run = tmp_path / "run"
+    run, export = tmp_path / "run", tmp_path / "export"
     args = ["--algo", "ppo-roles", "-n", "64", *TINY, "--eval-episodes", "0"]
-    assert run_cli(*args, "--out", str(run)).returncode == 0
-    policy = load_policy(run)
+    r = run_cli(*args, "--out", str(run), "--export", str(export))
+    assert r.returncode == 0, r.stderr
+    assert {p.name for p in export.iterdir()} >= {"model.zip", "vecnormalize.pkl", "config.yaml"}
+    assert not (export / "checkpoints").exists()
+    (export / "stray.txt").write_text("x")
+    r = run_cli(*args, "--out", str(tmp_path / "run2"), "--export", str(export))
+    assert r.returncode == 2 and "not an exported policy" in r.stderr
+    policy = load_policy(export)
     par = cliff_descent_v0.parallel_env()
     observations, _ = par.reset(seed=1)
     core = par.merge_observations(observations)

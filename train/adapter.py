@@ -68,14 +68,17 @@ class RowLayout:
 
     @property
     def n_indicator(self) -> int:
+        """Number of indicator columns."""
         return len(self.types) if self.indicator == "type" else len(self.agents)
 
     @property
     def own_dim(self) -> int:
+        """Width of the own-observation block (the longest observation)."""
         return max(self.obs_dims)
 
     @property
     def act_dim(self) -> int:
+        """Width of a row's action (the longest action)."""
         return max(self.act_dims)
 
     @property
@@ -85,9 +88,11 @@ class RowLayout:
 
     @property
     def row_dim(self) -> int:
+        """Width of a row."""
         return self.actor_dim + self.state_dim
 
     def type_index(self, agent: str) -> int:
+        """The index of ``agent``'s robot type."""
         return self.types.index(agent_type(agent))
 
     def indicator_types(self) -> list[int]:
@@ -106,6 +111,7 @@ class RowLayout:
         return [dims[t] for t in range(len(self.types))]
 
     def indicator_row(self, agent: str) -> np.ndarray:
+        """``agent``'s indicator one-hot."""
         onehot = np.zeros(self.n_indicator, np.float32)
         k = self.type_index(agent) if self.indicator == "type" else self.agents.index(agent)
         onehot[k] = 1.0
@@ -121,6 +127,7 @@ class RowLayout:
         }
 
     def to_dict(self) -> dict[str, Any]:
+        """The layout as plain data (stored in the run's config.yaml)."""
         return {
             "agents": list(self.agents),
             "types": list(self.types),
@@ -208,10 +215,12 @@ class TeamRowsEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset the team env; returns the rows and the team info."""
         observations, infos = self.par.reset(seed=seed, options=options)
         return self._observe(observations), dict(infos[self.layout.agents[0]])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Step the team with one action row per agent (padding dropped)."""
         L = self.layout
         actions = {a: action[k, : L.act_dims[k]] for k, a in enumerate(L.agents)}
         observations, rewards, terms, truncs, infos = self.par.step(actions)
@@ -220,9 +229,11 @@ class TeamRowsEnv(gym.Env):
         return obs, float(rewards[first]), bool(terms[first]), bool(truncs[first]), infos[first]
 
     def render(self) -> Any:
+        """The team env's frame."""
         return self.par.render()
 
     def close(self) -> None:
+        """Close the env(s)."""
         self.par.close()
 
     # RNG access for checkpoints (in place: the team env exposes its generator read-only)
@@ -266,6 +277,7 @@ class RowsVecEnv(VecEnv):
         return obs.reshape(self.num_envs, -1)
 
     def reset(self) -> np.ndarray:
+        """Reset the team env; returns the rows and the team info."""
         obs = self.venv.reset()
         self.reset_infos = [
             dict(info) for info in self.venv.reset_infos for _ in range(self.n_agents)
@@ -273,9 +285,11 @@ class RowsVecEnv(VecEnv):
         return self._flat(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
+        """Send one action row per agent row."""
         self.venv.step_async(np.asarray(actions).reshape(self.n_teams, self.n_agents, -1))
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """Rows, per-row rewards and dones, per-row infos."""
         obs, rewards, dones, infos = self.venv.step_wait()
         n = self.n_agents
         rows: list[dict[str, Any]] = []
@@ -298,12 +312,15 @@ class RowsVecEnv(VecEnv):
         return self.venv.seed(seed)
 
     def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """Reset options for the team copies."""
         self.venv.set_options(options)
 
     def close(self) -> None:
+        """Close the env(s)."""
         self.venv.close()
 
     def get_images(self) -> Sequence[np.ndarray | None]:
+        """One frame per team copy."""
         return self.venv.get_images()
 
     def _teams(self, indices: VecEnvIndices) -> list[int]:
@@ -318,6 +335,7 @@ class RowsVecEnv(VecEnv):
         return [by_team[t] for t in teams]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set an attribute of each row's team env."""
         self.venv.set_attr(attr_name, value, sorted(set(self._teams(indices))))
 
     def env_method(
@@ -330,7 +348,10 @@ class RowsVecEnv(VecEnv):
         by_team = dict(zip(unique, values))
         return [by_team[t] for t in teams]
 
-    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None):
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """Whether each row's team env is wrapped in ``wrapper_class``."""
         teams = self._teams(indices)
         unique = sorted(set(teams))
         by_team = dict(zip(unique, self.venv.env_is_wrapped(wrapper_class, unique)))
@@ -359,6 +380,7 @@ class TypedRunningMeanStd(RunningMeanStd):
         return self.indicator_types[np.argmax(arr[..., : self.n_indicator], axis=-1)]
 
     def update(self, arr: np.ndarray) -> None:
+        """Add a batch of rows (``(..., row_dim)``) to the per-type statistics."""
         arr = arr.reshape(-1, arr.shape[-1])
         types = self.row_types(arr)
         for t, rms in enumerate(self.own):

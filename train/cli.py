@@ -57,13 +57,16 @@ REQUIRED = (
     "algo", "env", "seed", "timesteps", "n_envs", "vec_env", "eval_freq", "eval_episodes",
     "eval_seed", "save_freq", "device", "threads", "hyperparams", "batch_size",
 )  # fmt: skip
-RESUME_FLAGS = ("timesteps", "device", "threads", "verbose", "progress", "tensorboard")
+RESUME_FLAGS = (
+    "timesteps", "device", "threads", "verbose", "progress", "tensorboard", "export",
+)  # fmt: skip
 
 
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors suggest the closest flag or choice."""
 
     def error(self, message: str) -> NoReturn:
+        """Print the usage and ``message`` with a suggestion, exit with status 2."""
         flags = [s for a in self._actions for s in a.option_strings if s.startswith("--")]
         m = re.match(r"unrecognized arguments: (.*)", message)
         if m:
@@ -150,6 +153,12 @@ def build_parser() -> Parser:
         "--tensorboard", metavar="DIR", help="TensorBoard folder (default RUN_DIR/tensorboard)"
     )
     p.add_argument("-P", "--progress", action="store_true", help="show a progress bar")
+    p.add_argument(
+        "--export",
+        metavar="DIR",
+        help="after training, copy the final policy with its stats, config and curve to DIR "
+        "(how train/pretrained/* are made)",
+    )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
         "--out", metavar="RUN_DIR", help="run folder (default runs/<algo>/<env>_s<seed>_<k>)"
@@ -281,7 +290,8 @@ def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
         flags = ", ".join("--" + k.replace("_", "-") for k in changed)
         raise ConfigError(
             f"--resume continues the run with its own config.yaml; {flags} cannot change "
-            "(only -n/--timesteps, --device, --threads, -P, -v, --tensorboard); start a new run "
+            "(only -n/--timesteps, --device, --threads, -P, -v, --tensorboard, --export); start a "
+            "new run "
             "with --out to change them"
         )
     cfg = load_config(run_dir / CONFIG)
@@ -319,7 +329,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     try:
-        from train.run import Trainer, command_line, write_run_files
+        from train.run import Trainer, check_export_dir, command_line, write_run_files
 
         if args.resume:
             cfg, run_dir = _resume_config(args)
@@ -331,6 +341,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"--out: {str(run_dir)!r} already holds files; continue it with --resume "
                     "or choose another folder"
                 )
+        if args.export:
+            check_export_dir(Path(args.export))
         write_run_files(run_dir, cfg, command_line(argv), resume=bool(args.resume))
         trainer = Trainer(
             cfg,
@@ -341,6 +353,11 @@ def main(argv: list[str] | None = None) -> int:
             tensorboard=args.tensorboard,
         )
         trainer.run()
+        if args.export:
+            from train.run import export_policy
+
+            folder = export_policy(run_dir, Path(args.export))
+            print(f"exported the final policy to {folder}")
     except (ConfigError, ScenarioError) as e:
         print(f"{PROG}: error: {e}", file=sys.stderr)
         return 2

@@ -3,8 +3,9 @@
 ``ppo`` trains on the Gymnasium env (``gym.make("cliffbot_env:<id>")``, the id form that
 survives SB3's forkserver ``SubprocVecEnv``); the multi-agent routes train on the PettingZoo env
 ``cliffbot_env.cliff_descent_v0.parallel_env`` through :mod:`train.adapter`. For an env id the
-PettingZoo env gets the id's scenario and its ``max_episode_steps`` as ``max_cycles``, so both
-forms run the same episodes.
+PettingZoo env gets the id's scenario and the same step limit as ``max_cycles``, so both forms
+run the same episodes. The step limit is the scenario's ``time_limit_s`` at 10 Hz (so
+``--scenario field_cliff`` gets its 400 s), or ``max_episode_steps`` from ``--env-kwargs``.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 import cliffbot_env
+from cliffbot_env.sim import CONTROL_DT
 from train.adapter import RngAccess, RowLayout, RowsVecEnv, TeamRowsEnv
 from train.config import MULTI_AGENT, ConfigError, suggest
 
@@ -39,10 +41,12 @@ class EnvSpec:
 
     @property
     def multi_agent(self) -> bool:
+        """Whether the route trains on the PettingZoo env."""
         return self.route in MULTI_AGENT
 
     @property
     def with_state(self) -> bool:
+        """Whether rows carry ``state()`` (MAPPO's centralised critic)."""
         return self.route == "mappo"
 
     @property
@@ -69,13 +73,15 @@ def check_env_id(env_id: str) -> str:
 
 
 STEP_LIMIT_KEYS = ("max_episode_steps", "max_cycles")
+NOT_SCENARIO = ("scenario", "render_mode", "radio")  # env arguments that are not overrides
 
 
 def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
-    """The env's keyword arguments and its step limit (``max_episode_steps`` or ``max_cycles``
-    in ``env_kwargs``, either name for either form; default: the env id's)."""
+    """The env's keyword arguments and its step limit: ``max_episode_steps`` or ``max_cycles``
+    in ``env_kwargs`` (either name for either form), else the scenario's ``time_limit_s`` at
+    10 Hz (for an env id with its own scenario: the id's ``max_episode_steps``)."""
     kwargs = dict(spec.env_kwargs)
-    limit = cliffbot_env.VARIANTS[spec.env_id][1]
+    limit = None
     for key in STEP_LIMIT_KEYS:
         if key in kwargs:
             limit = kwargs.pop(key)
@@ -83,6 +89,12 @@ def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
                 raise ConfigError(f"--env-kwargs: {key} must be a positive integer, got {limit!r}")
     if spec.scenario is not None:
         kwargs["scenario"] = spec.scenario
+    if limit is None:  # the scenario's own budget, as cliffbot_env.make_env does
+        from cliffbot_env.envs.cliff_descent import resolve_scenario
+
+        overrides = {k: v for k, v in kwargs.items() if k not in NOT_SCENARIO}
+        scenario = resolve_scenario(spec.scenario_name, overrides)
+        limit = round(scenario.time_limit_s / CONTROL_DT)
     return kwargs, limit
 
 
@@ -134,6 +146,7 @@ class LeanDummyVecEnv(DummyVecEnv):
     """
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """Step every env, autoreset finished ones; no copies."""
         obs_buf = np.empty_like(self.buf_obs[None])
         rewards = np.empty(self.num_envs, np.float32)
         dones = np.empty(self.num_envs, bool)

@@ -62,9 +62,11 @@ class MaskedDiagGaussian(DiagGaussianDistribution):
         return self
 
     def log_prob(self, actions: th.Tensor) -> th.Tensor:
+        """Log-probability of ``actions`` summed over the unmasked entries."""
         return (self.distribution.log_prob(actions) * self.mask).sum(dim=-1)
 
     def entropy(self) -> th.Tensor:
+        """Entropy summed over the unmasked entries."""
         return (self.distribution.entropy() * self.mask).sum(dim=-1)
 
 
@@ -101,6 +103,7 @@ class ValueNorm(nn.Module):
 
     @property
     def std(self) -> float:
+        """The standard deviation of the value targets (never below sqrt(epsilon))."""
         return float(np.sqrt(float(self.var) + self.epsilon))
 
     def normalize(self, x: np.ndarray) -> np.ndarray:
@@ -256,6 +259,7 @@ class TeamPolicy(ActorCriticPolicy):
     def forward(
         self, obs: th.Tensor, deterministic: bool = False
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Actions, values and log-probabilities for a batch of rows (rollouts)."""
         x = self._rows(obs)
         dist = self._distribution(x)
         actions = dist.get_actions(deterministic=deterministic)
@@ -266,14 +270,17 @@ class TeamPolicy(ActorCriticPolicy):
     def evaluate_actions(
         self, obs: th.Tensor, actions: th.Tensor
     ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Values, log-probabilities and entropies of ``actions`` (PPO's update)."""
         x = self._rows(obs)
         dist = self._distribution(x)
         return self._values(x), dist.log_prob(actions), dist.entropy()
 
     def get_distribution(self, obs: th.Tensor) -> MaskedDiagGaussian:
+        """The action distribution for a batch of rows."""
         return self._distribution(self._rows(obs))
 
     def predict_values(self, obs: th.Tensor) -> th.Tensor:
+        """The (de-normalised) values of a batch of rows."""
         return self._values(self._rows(obs))
 
 
@@ -287,6 +294,7 @@ class TeamPPO(PPO):
     """
 
     def train(self) -> None:
+        """One PPO update, with the critic fitted to normalised targets under ValueNorm."""
         vn = getattr(self.policy, "value_norm", None)
         if vn is None:
             return super().train()

@@ -132,8 +132,8 @@ def normalize_arguments(cfg: dict[str, Any]) -> dict[str, Any]:
     return norm
 
 
-def versions() -> dict[str, Any]:
-    """Python, platform, package versions and the git commit of the repository."""
+def versions(threads: int | None = None) -> dict[str, Any]:
+    """Python, platform, package versions, torch threads and the repository's git commit."""
     out: dict[str, Any] = {"python": sys.version.split()[0], "platform": platform.platform()}
     pkgs = {}
     for name in PACKAGES:
@@ -142,7 +142,7 @@ def versions() -> dict[str, Any]:
         except metadata.PackageNotFoundError:
             pkgs[name] = None
     out["packages"] = pkgs
-    out["torch_threads"] = th.get_num_threads()
+    out["torch_threads"] = threads or th.get_num_threads()
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10
@@ -216,17 +216,20 @@ class TimedVecEnv(VecEnvWrapper):
         self.env_time = 0.0
 
     def reset(self) -> Any:
+        """Reset, timed."""
         t = time.perf_counter()
         obs = self.venv.reset()
         self.env_time += time.perf_counter() - t
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
+        """Send actions, timed."""
         t = time.perf_counter()
         self.venv.step_async(actions)
         self.env_time += time.perf_counter() - t
 
     def step_wait(self) -> Any:
+        """Wait for the step, timed."""
         t = time.perf_counter()
         out = self.venv.step_wait()
         self.env_time += time.perf_counter() - t
@@ -283,6 +286,7 @@ class Trainer:
 
     @property
     def team_steps(self) -> int:
+        """Team steps so far (SB3's ``num_timesteps`` over the rows per team step)."""
         return self.model.num_timesteps // self.rows
 
     def train_time(self) -> float:
@@ -291,6 +295,7 @@ class Trainer:
         return self.train_time_prev + now - self.eval_time - self.save_time
 
     def env_fraction(self) -> float:
+        """Fraction of the training wall time spent inside the environments."""
         env = self.env_time_prev + self.timed.env_time
         return env / max(self.train_time(), 1e-9)
 
@@ -389,6 +394,7 @@ class Trainer:
         return act
 
     def eval_seeds(self) -> list[int]:
+        """The fixed seeds of the evaluation episodes."""
         base = self.cfg["eval_seed"]
         return list(range(base, base + self.cfg["eval_episodes"]))
 
@@ -494,6 +500,7 @@ class Trainer:
         return folder
 
     def plot(self) -> None:
+        """Redraw ``learning_curve.png`` from the evaluations so far."""
         if not self.evals:
             return
         from train.plot import learning_curve
@@ -670,9 +677,46 @@ def write_run_files(run_dir: Path, cfg: dict[str, Any], command: str, resume: bo
     mode = "a" if resume else "w"
     with (run_dir / "command.txt").open(mode) as fh:
         fh.write(("# resume\n" if resume else "") + command + "\n")
-    (run_dir / "versions.json").write_text(json.dumps(versions(), indent=1))
+    (run_dir / "versions.json").write_text(json.dumps(versions(cfg.get("threads")), indent=1))
 
 
 def command_line(argv: list[str]) -> str:
     """The command as typed: ``cd <cwd> && cliffbot train <args>``."""
     return f"cd {shlex.quote(os.getcwd())} && cliffbot train {shlex.join(argv)}"
+
+
+#: what ``--export`` copies from a run folder (``final/`` files first)
+EXPORT_FILES = (
+    "final/" + MODEL, "final/" + STATS, CONFIG, "learning_curve.png", "summary.json",
+    "evaluations.jsonl", "controller.json", "versions.json", "command.txt",
+)  # fmt: skip
+
+
+def check_export_dir(folder: Path) -> None:
+    """``folder`` must be absent, empty or a previous export (nothing else is overwritten)."""
+    if not folder.exists():
+        return
+    if not folder.is_dir():
+        raise ConfigError(f"--export: {str(folder)!r} is a file, not a folder")
+    ours = {Path(f).name for f in EXPORT_FILES} | {"README.md"}
+    other = sorted(p.name for p in folder.iterdir() if p.name not in ours)
+    if other:
+        raise ConfigError(
+            f"--export: {str(folder)!r} holds files that are not an exported policy "
+            f"({', '.join(other[:3])}); choose an empty folder"
+        )
+
+
+def export_policy(run_dir: Path, folder: Path) -> Path:
+    """Copy a finished run's final policy, stats, config, curve and logs into ``folder``.
+
+    The result is a policy folder (:func:`train.load.load_policy` loads it) small enough to
+    commit: no checkpoints, no TensorBoard events, per-episode results kept.
+    """
+    check_export_dir(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in EXPORT_FILES:
+        src = run_dir / name
+        if src.exists():
+            shutil.copyfile(src, folder / Path(name).name)
+    return folder

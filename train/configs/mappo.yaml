@@ -3,14 +3,14 @@
 # (one-hot + own observation + state()). MAPPO's advice (Yu et al. 2022): value normalisation
 # instead of reward scaling, few epochs, few large minibatches, clip 0.2.
 default:
-  n_timesteps: 2000000      # team steps
-  n_envs: 8
+  n_timesteps: 1500000      # team steps
+  n_envs: 16
   normalize: {norm_obs: true, norm_reward: false}
   value_norm: true
-  n_steps: 256              # rollouts of 2048 team steps = 6144 agent rows
+  n_steps: 256              # per team copy: rollouts of 4096 team steps
   n_minibatches: 4
   n_epochs: 5
-  learning_rate: 5.0e-4
+  learning_rate: lin_5e-4   # linear decay to 0 over the budget
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -19,7 +19,7 @@ default:
   max_grad_norm: 10.0
   net_arch: [64, 64]
   activation_fn: tanh
-  log_std_init: 0.0
+  log_std_init: -0.5        # initial action noise std 0.61
   indicator: type
 
 CliffDescentField-v0:

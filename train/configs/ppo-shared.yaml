@@ -2,13 +2,13 @@
 # (PettingZoo env through train.adapter; each row: robot-type one-hot + own observation).
 # Sizes: n_steps is per team copy; batch_size counts agent rows (3 per team step).
 default:
-  n_timesteps: 2000000      # team steps
-  n_envs: 8
+  n_timesteps: 1500000      # team steps
+  n_envs: 16
   normalize: {norm_obs: true, norm_reward: true}
-  n_steps: 256              # rollouts of 2048 team steps = 6144 agent rows
-  batch_size: 768
+  n_steps: 256              # per team copy: rollouts of 4096 team steps
+  batch_size: 1536
   n_epochs: 10
-  learning_rate: 3.0e-4
+  learning_rate: lin_3e-4   # linear decay to 0 over the budget
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -17,7 +17,7 @@ default:
   max_grad_norm: 0.5
   net_arch: [64, 64]
   activation_fn: tanh
-  log_std_init: 0.0
+  log_std_init: -0.5        # initial action noise std 0.61
   indicator: type
 
 CliffDescentField-v0:

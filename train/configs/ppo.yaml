@@ -3,13 +3,13 @@
 # `default` applies everywhere; a section named after an env id or a scenario preset
 # overrides it (default < env id < scenario). Keys: see `cliffbot train --help`.
 default:
-  n_timesteps: 2000000      # team steps
-  n_envs: 8
+  n_timesteps: 1500000      # team steps
+  n_envs: 16
   normalize: {norm_obs: true, norm_reward: true}
-  n_steps: 256              # per env copy: rollouts of 2048 team steps
-  batch_size: 256
+  n_steps: 256              # per team copy: rollouts of 4096 team steps
+  batch_size: 512
   n_epochs: 10
-  learning_rate: 3.0e-4
+  learning_rate: lin_3e-4   # linear decay to 0 over the budget
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
@@ -18,7 +18,7 @@ default:
   max_grad_norm: 0.5
   net_arch: [64, 64]
   activation_fn: tanh
-  log_std_init: 0.0
+  log_std_init: -0.5        # initial action noise std 0.61
 
 CliffDescentField-v0:       # 4000-step episodes on the 30 m field cliff
   gamma: 0.995
