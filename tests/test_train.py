@@ -132,6 +132,7 @@ def test_resume_is_reproducible(tmp_path: Path) -> None:
 
     run = tmp_path / "run"
     args = ["--algo", "ppo-shared", "-n", "128", *TINY, "--eval-episodes", "0"]
+    args += ["--env-kwargs", "max_cycles=100", "radio.dropout=0.3"]  # radio RNG reseeded too
     assert run_cli(*args, "--out", str(run)).returncode == 0
     copy = tmp_path / "copy"
     shutil.copytree(run, copy)

@@ -99,8 +99,13 @@ def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
 
 
 def make_single(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
-    """The Gymnasium env of ``spec`` (with its TimeLimit), RNG access added."""
+    """The Gymnasium env of ``spec`` (with its TimeLimit), RNG access added.
+
+    PettingZoo-only arguments (``radio``) are dropped: the single-agent env is the team with
+    a perfect radio (how the behavior controller's reference level is measured).
+    """
     kwargs, limit = _scenario_kwargs(spec)
+    kwargs.pop("radio", None)
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
     env = gym.make(f"cliffbot_env:{spec.env_id}", max_episode_steps=limit, **kwargs)
