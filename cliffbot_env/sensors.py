@@ -86,12 +86,17 @@ def sensor_bounds(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return np.array(lo, dtype=np.float64), np.array(hi, dtype=np.float64)
 
 
+BLOCK = 64  # readings of noise drawn per generator call
+
+
 class SensorSuite:
     """Applies each channel's noise model (:class:`cliffbot_env.scenario.Noise`).
 
-    ``bounds`` (low, high) clip the readings, and any values appended after them by
-    :meth:`observe`; by default :func:`sensor_bounds` of ``s``. Give the bounds of the
-    observation space (built from the base scenario) so that readings always lie inside it.
+    Noise is drawn from the generator in blocks of :data:`BLOCK` readings (fewer calls, the
+    same stream for the same seed). ``bounds`` (low, high) clip the readings, and any values
+    appended after them by :meth:`observe`; by default :func:`sensor_bounds` of ``s``. Give
+    the bounds of the observation space (built from the base scenario) so that readings
+    always lie inside it.
     """
 
     def __init__(self, s: Scenario, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -106,20 +111,27 @@ class SensorSuite:
         self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
         self._drops = bool(self.dropout.any())
         self._last: np.ndarray | None = None
+        self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
 
     def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:
         n = len(SENSOR_NAMES)
         clipped = x[: len(self.low)]
         x = x[:n]
         x += self.offset
-        if self._gauss:
-            x += self.std * rng.standard_normal(n)
-        if self._uniform:
-            x += self.span * rng.random(n)
-        if self._drops:
-            lost = rng.random(n) < self.dropout
-            if self._last is not None:
-                x[lost] = self._last[lost]
+        if self._gauss or self._uniform or self._drops:
+            if self._row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
+                self._normal = rng.standard_normal((BLOCK, n)) * self.std if self._gauss else None
+                self._unit = rng.random((BLOCK, 2, n)) if self._uniform or self._drops else None
+                self._row = 0
+            row, self._row = self._row, self._row + 1
+            if self._gauss:
+                x += self._normal[row]
+            if self._uniform:
+                x += self.span * self._unit[row, 0]
+            if self._drops:
+                lost = self._unit[row, 1] < self.dropout
+                if self._last is not None:
+                    x[lost] = self._last[lost]
         np.minimum(clipped, self.high, out=clipped)
         np.maximum(clipped, self.low, out=clipped)
         if self._drops:

@@ -205,6 +205,7 @@ def test_inline_integration_equals_pymunk() -> None:
         fast.step(*cmd)
         solver.step(*cmd)
         assert fast.pos == solver.pos and fast.vel == solver.vel
+    fast.sync_body()
     assert tuple(fast.body.position) == tuple(solver.body.position)
 
 

@@ -23,9 +23,10 @@ Forces are ours, computed every substep in plain Python floats (the hot loop); p
 integrates the rappeller and resolves its contacts with the rocks. In a control step where no
 rock is within reach, no contact can occur and the hot loop applies pymunk's own semi-implicit
 Euler update inline (the same floating-point operations, bit for bit; a test holds it to
-pymunk), then writes the state back to the body: the solver is skipped only when it has
-nothing to solve. The anchors collide with nothing, so they are integrated here. Slope and
-bump forces are evaluated once per control step (the rappeller moves about 1 cm in one).
+pymunk) on ``pos`` and ``vel``, and the body is brought up to date before pymunk next steps
+(:meth:`Sim.sync_body`): the solver is skipped only when it has nothing to solve. The anchors
+collide with nothing, so they are integrated here. Slope and bump forces are evaluated once per
+control step (the rappeller moves about 1 cm in one).
 """
 
 from __future__ import annotations
@@ -66,6 +67,7 @@ class Sim:
         self.body.position = s.start
         self.pos = tuple(map(float, s.start))  # rappeller state as Python floats, for readers
         self.vel = (0.0, 0.0)
+        self._body_stale = False  # True while the body lags pos/vel (steps with no contact)
         self.space.add(self.body, pymunk.Circle(self.body, r.radius))
         self._vertices: list[tuple[float, float]] = []
         self._boxes = []
@@ -211,6 +213,8 @@ class Sim:
         traction2 = traction * traction
 
         contact = self._contact_possible(px, py)
+        if contact and self._body_stale:
+            self.sync_body()
         vx, vy = self.vel
         inv_m = 1.0 / m
         hm = h / m
@@ -321,9 +325,7 @@ class Sim:
         if contact:
             px, py = body.position
             vx, vy = body.velocity
-        else:
-            body.position = (px, py)
-            body.velocity = (vx, vy)
+        self._body_stale = not contact
         old = self.pos
         self.pos, self.vel = (px, py), (vx, vy)
         self._force_memory = (fprev, fbody)
@@ -398,6 +400,12 @@ class Sim:
             d = cmd - speed
             out.append((dv if d > dv else (-dv if d < -dv else d)) / n)
         return out[0], out[1]
+
+    def sync_body(self) -> None:
+        """Write ``pos`` and ``vel`` to the pymunk body (stale while no contact is possible)."""
+        self.body.position = self.pos
+        self.body.velocity = self.vel
+        self._body_stale = False
 
     def _contact_possible(self, px: float, py: float) -> bool:
         """Whether the rappeller can touch a rock within the next control step."""
