@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: install demo test lint bench clean
+.PHONY: install eval demo paper test lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
@@ -16,6 +16,12 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 install: $(STAMP)
+
+eval: $(STAMP)  ## the benchmark: pretrained policies vs the behavior controller, standard suite
+	$(VENV)/bin/cliffbot eval --out out/eval
+
+paper: $(STAMP)  ## reproduce the paper's figures side by side
+	$(VENV)/bin/cliffbot paper --out out/paper
 
 demo: $(STAMP)  ## render a demo episode and print its metrics
 	$(VENV)/bin/cliffbot play --scenario lab_triangle_60 --out out/demo.gif
