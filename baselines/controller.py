@@ -19,9 +19,12 @@ map), never per-episode randomised values: slope, anchor spacing and positions a
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import gymnasium as gym
 
 from baselines.communicate import OBS_SIZE, snapshot
 from baselines.maintain_safe_heading import static_regions
@@ -125,3 +128,20 @@ class BehaviorController:
             observation: one observation (25,) or a batch (n, 25).
         """
         return self.predict(observation)[0]
+
+
+def rollout(policy: BehaviorController, env: gym.Env, seed: int) -> dict:
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``.
+
+    Returns the final ``info`` plus ``"modes"``: how many steps each arbitration mode
+    (fusion, haul, singularity, ...) commanded the team.
+    """
+    obs, info = env.reset(seed=seed)
+    modes: dict[str, int] = {}
+    while True:
+        action, _ = policy.predict(obs)
+        mode = policy.last_commands[0].mode
+        modes[mode] = modes.get(mode, 0) + 1
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            return {**info, "modes": modes}

@@ -18,13 +18,11 @@ import math
 import sys
 import time
 
-import gymnasium as gym
 import numpy as np
 
-import cliffbot_env  # noqa: F401  (registers the envs)
-from baselines.controller import BehaviorController
+import cliffbot_env
+from baselines.controller import BehaviorController, rollout
 from cliffbot_env.presets import PRESETS
-from cliffbot_env.scenario import get_preset
 
 
 def run(preset: str, seeds: range, overrides: dict | None = None, **params) -> list[dict]:
@@ -36,21 +34,9 @@ def run(preset: str, seeds: range, overrides: dict | None = None, **params) -> l
         overrides: scenario overrides for ``gym.make``.
         **params: controller parameters (``anchor_placement`` included).
     """
-    steps = round(get_preset(preset).time_limit_s / 0.1)
-    env = gym.make("CliffDescent-v0", scenario=preset, max_episode_steps=steps, **(overrides or {}))
+    env = cliffbot_env.make_env(preset, **(overrides or {}))
     policy = BehaviorController(env.unwrapped.base_scenario, **params)
-    out = []
-    for seed in seeds:
-        obs, info = env.reset(seed=seed)
-        modes: dict[str, int] = {}
-        while True:
-            action, _ = policy.predict(obs)
-            mode = policy.last_commands[0].mode
-            modes[mode] = modes.get(mode, 0) + 1
-            obs, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
-                break
-        out.append({**info, "modes": modes, "seed": seed})
+    out = [{**rollout(policy, env, seed), "seed": seed} for seed in seeds]
     env.close()
     return out
 

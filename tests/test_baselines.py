@@ -14,11 +14,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import cliffbot_env  # noqa: F401  (registers the envs)
+import cliffbot_env
 from baselines.avoid_singularities import avoid_singularities, static_tensions, symmetric_force
 from baselines.avoid_tether_catch import CatchMemory, detect_catch
 from baselines.communicate import Radio, TeamState, snapshot, split_observation
-from baselines.controller import BehaviorController
+from baselines.controller import BehaviorController, rollout
 from baselines.fusion import centre_of_gravity, fuse
 from baselines.haul import HaulMemory, filter_gain, haul
 from baselines.headings import GRID
@@ -77,30 +77,15 @@ def state_at(p, **kw) -> TeamState:
     return snapshot(make_obs(p, **kw))
 
 
-def run_episode(policy: BehaviorController, env: gym.Env, seed: int) -> dict:
-    obs, info = env.reset(seed=seed)
-    modes: dict[str, int] = {}
-    while True:
-        action, _ = policy.predict(obs)
-        mode = policy.last_commands[0].mode
-        modes[mode] = modes.get(mode, 0) + 1
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            return {**info, "modes": modes}
-
-
 def make_env(preset: str) -> gym.Env:
     """``CliffDescent-v0`` on a preset, with the preset's own time budget."""
-    from cliffbot_env.scenario import get_preset
-
-    steps = round(get_preset(preset).time_limit_s / 0.1)
-    return gym.make("CliffDescent-v0", scenario=preset, max_episode_steps=steps)
+    return cliffbot_env.make_env(preset)
 
 
 def success_rate(preset: str, seeds: range, **params) -> tuple[float, list[dict]]:
     env = make_env(preset)
     policy = BehaviorController(env.unwrapped.base_scenario, **params)
-    infos = [run_episode(policy, env, s) for s in seeds]
+    infos = [rollout(policy, env, s) for s in seeds]
     env.close()
     return sum(i["is_success"] for i in infos) / len(infos), infos
 
@@ -341,7 +326,7 @@ def test_haul_hauls_a_weak_rappeller_over_the_bump() -> None:
         policy = BehaviorController(
             env.unwrapped.base_scenario, **({} if haul_on else {"haul_rel": 1e9})
         )
-        info = run_episode(policy, env, 0)
+        info = rollout(policy, env, 0)
         assert info["is_success"] is haul_on
         assert ("haul" in info["modes"]) is haul_on
 
@@ -480,7 +465,7 @@ def test_hard_success_rate() -> None:
     # a rock, reachable only by pressing against it); asserted >= 17/20 on CliffDescentHard-v0
     env = gym.make("CliffDescentHard-v0")
     policy = BehaviorController(env.unwrapped.base_scenario)
-    infos = [run_episode(policy, env, s) for s in range(20)]
+    infos = [rollout(policy, env, s) for s in range(20)]
     assert sum(i["is_success"] for i in infos) >= 17
 
 
