@@ -21,7 +21,9 @@ anchor_placement        section 6's sensitivity rules (optional)
 
 Helpers: ``params`` (every gain and threshold, and the a priori :class:`TeamConfig`),
 ``headings`` (the heading grid), ``estimation`` (filters and angle calibration),
-``tether_geometry`` (corners and sweeps), ``controller`` (the SB3-style policy).
+``tether_geometry`` (corners and sweeps), ``controller`` (the SB3-style team policy),
+``decentralised`` (:class:`~baselines.decentralised.DecentralisedController`: each robot of the
+PettingZoo env runs the controller on its own sensors and the radio's team state).
 """
 
 from baselines.controller import BehaviorController

@@ -509,3 +509,48 @@ def test_field_cliff_descent() -> None:
     # of 2,500 steps takes under a second, so it needs no slow mark
     success, infos = success_rate("field_cliff", range(2))
     assert success == 1.0, [i["final_error_m"] for i in infos]
+
+
+# ------------------------------------------------------------------ decentralised form
+@pytest.mark.parametrize("scenario", ["default", "rock_field"])
+def test_decentralised_form_commands_the_team_forms_actions(scenario: str) -> None:
+    """Each robot on its own PettingZoo view (clean radio) = the team policy, whole episodes."""
+    from baselines.decentralised import DecentralisedController
+    from cliffbot_env import cliff_descent_v0
+
+    env = cliffbot_env.make_env(scenario)
+    cycles = env.spec.max_episode_steps
+    team_env = cliff_descent_v0.parallel_env(scenario=scenario, max_cycles=cycles)
+    team = BehaviorController(env.unwrapped.base_scenario)
+    robots = DecentralisedController(env.unwrapped.base_scenario)
+    obs, _ = env.reset(seed=3)
+    observations, _ = team_env.reset(seed=3)
+    start = True
+    while True:
+        joint, _ = team.predict(obs, episode_start=np.array([start]))
+        start = False
+        actions = robots.act(observations)
+        expected = team_env.split_action(joint)
+        for agent, action in actions.items():
+            assert np.array_equal(action, expected[agent]), agent
+        obs, _, terminated, truncated, info = env.step(joint)
+        observations, _, _, _, infos = team_env.step(actions)
+        assert infos["rappeller_0"]["position"] == info["position"]
+        if terminated or truncated:
+            break
+    assert info["is_success"] and not team_env.agents
+
+
+def test_decentralised_form_runs_on_a_faulty_radio() -> None:
+    """With latency and dropout each robot acts on stale team state; the team still works."""
+    from baselines.decentralised import DecentralisedController
+    from cliffbot_env import cliff_descent_v0
+
+    team_env = cliff_descent_v0.parallel_env(
+        scenario="default", radio={"latency_s": 0.2, "dropout": 0.2}
+    )
+    robots = DecentralisedController(cliffbot_env.make_scenario("default"))
+    observations, _ = team_env.reset(seed=1)
+    while team_env.agents:
+        observations, _, _, _, infos = team_env.step(robots.act(observations))
+    assert np.isfinite(infos["rappeller_0"]["final_error_m"])
