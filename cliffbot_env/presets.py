@@ -117,7 +117,7 @@ def _lab(name: str, alpha: float, start, waypoints, figure: str, **kw) -> Scenar
         waypoint_tolerance=0.02,
         time_limit_s=60.0,
         anchor=FIXED,
-        substeps=10,  # short, stiff lab lines: 4 mm of 40-substep paths (scripts/convergence.py)
+        substeps=10,  # short, stiff lab lines: 4.4 mm of 40-substep paths (scripts/convergence.py)
         rappeller=kw.pop("rappeller", None) or _lab_rappeller(),
         **kw,
     )
