@@ -25,6 +25,7 @@ Point = tuple[float, float]
 Range = tuple[float, float]
 
 GRAVITY = {"earth": 9.81, "mars": 3.71, "moon": 1.62}
+MIN_SUBSTEPS = 3  # fewer are unstable (energy grows many-fold: docs/physics.md)
 
 
 class ScenarioError(ValueError):
@@ -122,6 +123,9 @@ class Rappeller(_Checked):
     rolling_mu: float = _f(0.02, 0.0, 1.0, "Coulomb rolling resistance coefficient")
     max_speed: float = _f(0.1, 0.001, 2.0, "drive speed limit (m/s)")
     motor_force: float = _f(20.0, 0.0, 1e5, "drive force limit of the motors (N)")
+    brake_force: float = _f(
+        200.0, 0.0, 1e5, "holding/braking force of the wheels (N), when braked or overspeeding"
+    )
     steer_rate: float = _f(3.0, 0.01, 100.0, "steering rate limit (rad/s)")
 
 
@@ -136,7 +140,10 @@ class Tether(_Checked):
     breaking_force: float = _f(500.0, 1.0, 1e7, "the line parts above this tension (N)")
     winch_speed: float = _f(0.2, 0.001, 10.0, "winch speed limit (m/s)")
     winch_accel: float = _f(1.0, 0.001, 100.0, "winch acceleration limit (m/s^2)")
-    max_length: float = _f(60.0, 0.1, 1000.0, "tether on the drum (m)")
+    max_length: float = _f(60.0, 0.1, 1000.0, "tether on the drum (m): payout stops there")
+    winch_force: float = _f(
+        250.0, 0.0, 1e7, "rated pull (N): a winch cannot reel in against more tension"
+    )
 
 
 @dataclass(frozen=True)
@@ -209,7 +216,10 @@ class Scenario:
     unsafe: tuple[Region, ...] = ()
     noise: tuple[tuple[str, Noise], ...] = ()
     randomize: Randomization | None = None
-    substeps: int = _f(5, 1, 1000, "physics substeps per 0.1 s control step")
+    substeps: int = _f(5, MIN_SUBSTEPS, 1000, "physics substeps per 0.1 s control step")
+    snatch_substeps: int = _f(
+        250, 0, 10000, "substeps of a control step in which a slack line can go taut (0: off)"
+    )
 
     def __post_init__(self) -> None:
         _validate(self, self.name if self.name != "custom" else "scenario")

@@ -17,6 +17,8 @@ failure      ``-w`` once, when the episode ends in failure
 ``final_error_pct`` is the final error over the planned path length, the paper's "% of
 distance travelled" (section 7: 3.6 cm over the 50 cm leg is 7.2%).
 
+Success (``info["is_success"]``) is every waypoint reached with no failure: a tether that parts
+in the step that reaches the last waypoint makes the episode a failure.
 Failures (``info["failure_reason"]``): ``tether_broken``, ``anchor_fell``, ``left_workspace``,
 ``unsafe_region``, ``unstable`` (non-finite state; never seen, guarded anyway).
 All metrics come from ground truth, never from the sensors.
@@ -74,7 +76,13 @@ class Task:
 
     @property
     def done(self) -> bool:
+        """Every waypoint reached (the episode ends; a success only without a failure)."""
         return self.index >= len(self.s.waypoints)
+
+    @property
+    def success(self) -> bool:
+        """Every waypoint reached and no failure: a failure in the same step wins."""
+        return self.done and self.failure is None
 
     def _set_leg(self) -> None:
         i = min(self.index, len(self.s.waypoints) - 1)

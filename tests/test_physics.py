@@ -159,8 +159,10 @@ def test_tether_wraps_and_length_is_polyline() -> None:
 def test_tether_unwraps_when_path_straightens() -> None:
     sim = caught()
     assert sim.paths[0].corners
-    for _ in range(200):  # drive back the way it came
-        sim.step(0.0, -0.08, 0.0, 0.05, 0, 0, 0, 0)
+    # drive back the way it came, the left winch paying out a little: with the friction
+    # ellipse the wheels cannot both hold the caught line's sideways pull and drive against it
+    for _ in range(200):
+        sim.step(0.0, -0.08, 0.02, 0.05, 0, 0, 0, 0)
     assert not sim.paths[0].corners
     assert sim.paths[0].frees >= 1
 

@@ -209,7 +209,7 @@ class CliffDescentEnv(gym.Env, EzPickle):
     def _info(self, reward: float, terms: dict[str, float]) -> dict[str, Any]:
         info = self.task.metrics()
         info["reward_terms"] = terms
-        info["is_success"] = self.task.done
+        info["is_success"] = self.task.success
         info["failure_reason"] = self.task.failure
         return info
 

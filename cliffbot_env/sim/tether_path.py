@@ -6,9 +6,11 @@ frictionless pulleys, so the tension is the same along the whole path; the rappe
 along its last segment and the anchor along its first. The angle at the anchor and the angle at
 the rappeller then differ: that is how the paper detects a catch.
 
-Wrapping is updated once per control step from the rappeller's motion: a rock vertex swept by
-the last segment (inside the triangle support, old position, new position) becomes a corner;
-a corner is released when the path straightens there (the turn at it changes sign).
+Wrapping is updated once per control step from the motion of both ends: a rock vertex swept by
+the first segment as the anchor moves (inside the triangle first point, old anchor, new anchor)
+or by the last segment as the rappeller moves (inside the triangle support, old position, new
+position) becomes a corner; a corner is released when the path straightens there (the turn at
+it changes sign). :meth:`TetherPath.lay` wraps a line whose straight start crosses a rock.
 """
 
 from __future__ import annotations
@@ -53,14 +55,19 @@ class TetherPath:
 
     def update(
         self,
-        ax: float,
-        ay: float,
+        old_anchor: Point,
+        anchor: Point,
         old: Point,
         new: Point,
         vertices: list[Point],
         boxes: list[tuple[float, float, float, float, int, int]],
     ) -> None:
-        """Release straightened corners, then catch the vertices swept from ``old`` to ``new``."""
+        """Follow the anchor from ``old_anchor`` to ``anchor`` (pivoting on the first point),
+        then the rappeller from ``old`` to ``new``: release straightened corners at each end,
+        then catch the vertices its segment swept."""
+        if old_anchor != anchor:
+            self._follow_anchor(old_anchor, anchor, old, vertices, boxes)
+        ax, ay = anchor
         nx, ny = new
         ox, oy = old
         while self.corners:
@@ -90,6 +97,52 @@ class TetherPath:
             t = c0 / (c0 - c1) if c0 != c1 else 1.0
             ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
         self._refresh_fixed()
+
+    def _follow_anchor(self, old_anchor, anchor, rappeller, vertices, boxes) -> None:
+        """The anchor's end: the mirror of the rappeller's (corners taken at the front)."""
+        ox, oy = old_anchor
+        nx, ny = anchor
+        while self.corners:
+            cx, cy = self.corners[0]
+            fx, fy = self.corners[1] if len(self.corners) > 1 else rappeller
+            c1 = _cross(nx, ny, cx, cy, fx, fy)
+            if c1 * self.signs[0] >= 0.0:
+                break
+            self.corners.pop(0)
+            self.signs.pop(0)
+            self.frees += 1
+            c0 = _cross(ox, oy, cx, cy, fx, fy)
+            t = c0 / (c0 - c1) if c0 != c1 else 0.0
+            ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
+        for _ in range(8):
+            fx, fy = self.first(*rappeller)
+            hit = self._first_swept(fx, fy, ox, oy, nx, ny, vertices, boxes)
+            if hit is None:
+                break
+            vx, vy = hit
+            self.corners.insert(0, hit)
+            self.signs.insert(0, math.copysign(1.0, _cross(nx, ny, vx, vy, fx, fy)))
+            self.catches += 1
+            c0, c1 = _cross(fx, fy, vx, vy, ox, oy), _cross(fx, fy, vx, vy, nx, ny)
+            t = c0 / (c0 - c1) if c0 != c1 else 1.0
+            ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
+
+    def lay(self, anchor: Point, start: Point, rocks: list[list[Point]], vertices, boxes) -> None:
+        """Lay the line of a start whose straight path crosses a rock around it.
+
+        The line is laid as if the rappeller had been lowered straight down the face from the
+        anchor's level to its start: its end sweeps from ``(anchor x, start y)`` to ``start``
+        and catches the corners on the way. A straight path clear of the rocks stays straight.
+        """
+        if not any(segment_crosses_polygon(anchor, start, hull) for hull in rocks):
+            return
+        (ax, _), (sx, sy) = anchor, start
+        prev = (ax, sy)
+        for j in range(1, 41):
+            cur = (ax + (sx - ax) * j / 40, sy)
+            self.update(anchor, anchor, prev, cur, vertices, boxes)
+            prev = cur
+        self.catches = self.frees = 0  # laid so before the episode: not catches of it
 
     @staticmethod
     def _first_swept(sx, sy, ox, oy, nx, ny, vertices, boxes) -> Point | None:
@@ -121,3 +174,18 @@ class TetherPath:
     def _refresh_fixed(self) -> None:
         c = self.corners
         self.fixed_length = sum(math.dist(c[i], c[i + 1]) for i in range(len(c) - 1))
+
+
+def segment_crosses_polygon(a: Point, b: Point, hull: list[Point]) -> bool:
+    """Whether the segment ``a b`` passes through the inside of a convex polygon."""
+    n = len(hull)
+    for j in range(n):
+        p, q = hull[j], hull[(j + 1) % n]
+        d1, d2 = _cross(*a, *b, *p), _cross(*a, *b, *q)
+        d3, d4 = _cross(*p, *q, *a), _cross(*p, *q, *b)
+        if d1 * d2 < 0.0 and d3 * d4 < 0.0:
+            return True
+    # no proper crossing: inside only if the midpoint is (an edge-to-edge chord crosses two edges)
+    mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
+    sides = [_cross(*hull[j], *hull[(j + 1) % n], mx, my) for j in range(n)]
+    return all(c > 0.0 for c in sides) or all(c < 0.0 for c in sides)

@@ -41,6 +41,7 @@ from cliffbot_env.sim.tether_path import TetherPath
 
 CONTROL_DT = 0.1  # s, the paper's 10 Hz
 SLACK_TENSION = 0.5  # N, below this a tether counts as slack
+_NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
 
 
 class Sim:
@@ -51,7 +52,6 @@ class Sim:
         r, a = s.rappeller, s.anchor
         self.n_sub = s.substeps
         self.h = CONTROL_DT / s.substeps
-        self._hm = self.h / r.mass
         self._mg = r.mass * s.gravity
         self._turn = r.steer_rate * CONTROL_DT
         self.time = 0.0
@@ -87,13 +87,22 @@ class Sim:
         self._traction = a.traction_mu * a.mass * s.gravity
         self.fixed_anchors = a.max_speed == 0.0
         self.paths = [TetherPath(), TetherPath()]
+        for i in (0, 1):  # a start whose straight line crosses a rock starts wrapped
+            hulls = [self._vertices[a:b] for *_, a, b in self._boxes]
+            self.paths[i].lay(
+                tuple(self.anchor_pos[i]), self.pos, hulls, self._vertices, self._boxes
+            )
         self.tension = [0.0, 0.0]  # N, mean over the last control step (load cells)
         self.peak_tension = [0.0, 0.0]  # N, max over the last control step's substeps
         self.broken = [not s.tethered, not s.tethered]
         self.winch_speed = [0.0, 0.0]  # m/s, + pays out
-        self.winch_energy = 0.0  # J of positive work by the winch motors
+        self._winch_work = (0.0, 0.0)  # J: (motoring, braking) work of both winches
+        self._winch_force = s.tether.winch_force
+        self._ringing = 0  # steps left at snatch_substeps after a line went taut
+        self.substeps_last = s.substeps  # substeps of the last control step
         self.length = [self._static_length(i) for i in (0, 1)]
         self.tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
+        self._stretch = [self.path_length(i) - self.length[i] for i in (0, 1)]  # last substep
         # last substep's tether forces and total force on the rappeller (implicit predictor)
         self._force_memory: tuple[list[float], tuple[float, float]] = (list(self.tension), (0, 0))
 
@@ -125,7 +134,7 @@ class Sim:
         t = self.scenario.tether
         return t.ea / max(self.length[i], t.min_length)
 
-    def _gains(self) -> tuple[tuple[float, float], tuple[float, float]]:
+    def _gains(self, h: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """Stiffness and damping gains ``(K_L, K_R), (B_L, B_R)`` for the implicit update.
 
         Backward Euler on a line: ``F = k (s + h r') + b r'``, where the stretch rate at the
@@ -135,7 +144,7 @@ class Sim:
         Stable at any substep for the stiff short lines of the lab, exactly ``k s`` at rest, and
         the explicit law as ``h -> 0``.
         """
-        ea, lmin, h, bz, hm = self._ea, self._lmin, self.h, self._bz, self._hm
+        ea, lmin, bz, hm = self._ea, self._lmin, self._bz, h / self.scenario.rappeller.mass
         k0 = ea / max(self.length[0], lmin)
         k1 = ea / max(self.length[1], lmin)
         c0 = k0 * h + bz * math.sqrt(k0)
@@ -189,22 +198,33 @@ class Sim:
         ``drive_*``: desired rappeller velocity (m/s); ``winch_*``: desired payout speed (m/s,
         positive pays out); ``anchor_*``: desired anchor velocities (m/s). Commands beyond the
         limits are limited here, as the robots' low-level controllers would.
+
+        A step in which a slack line may go taut (a snatch) runs ``snatch_substeps`` substeps
+        instead of ``substeps``, as do the steps while the line rings after one, so that the
+        peak tension (and whether the line parts) does not depend on the substep count.
         """
-        h, n = self.h, self.n_sub
+        n = self._substeps_for_step()
+        h = CONTROL_DT / n
         body = self.body
         m = self.scenario.rappeller.mass
         px, py = self.pos
         v_cmd, ux, uy = self._steer(drive_x, drive_y)
-        ext_x, ext_y, lim_along, lim_across, froll, motor_limited = self._wheel_forces(v_cmd)
-        dws = self._winch_ramps(winch_l, winch_r)
-        cmd_a = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry)
-        k, b = self._gains()
+        ext_x, ext_y, motor, brake, inv_along, inv_across, froll = self._wheel_forces(v_cmd)
+        dws = self._winch_ramps(winch_l, winch_r, n)
+        cmd_a = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry, n)
+        k, b = self._gains(h)
         live = (not self.broken[0], not self.broken[1])
         ws, length = self.winch_speed, self.length
+        stalled = [False, False]  # winch stopped for the rest of the step (drum, floor, pull)
+        lmin, lmax, pull = self._lmin, self.scenario.tether.max_length, self._winch_force
         apos, avel = self.anchor_pos, self.anchor_vel
+        old_anchors = [tuple(a) for a in apos]
         paths = self.paths
         tsum = [0.0, 0.0]
         tpeak = [0.0, 0.0]
+        stretch_end = self._stretch
+        went_taut = False
+        motoring, braking = self._winch_work
         rim = 0.0
         slip_steps = 0
         traction = self._traction
@@ -249,6 +269,8 @@ class Sim:
                         ex0, ey0 = -ex, -ey
                     stretch = d + d0 + path.fixed_length - length[i]
                     if stretch > 0.0:
+                        if stretch_end[i] <= 0.0:
+                            went_taut = True
                         avx, avy = avel[i]
                         if d0:
                             rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - ws[i]
@@ -264,6 +286,7 @@ class Sim:
                             if f > tpeak[i]:
                                 tpeak[i] = f
                             tsum[i] += f
+                    stretch_end[i] = stretch
                     fprev[i] = f
                 # anchor: rigid at its commanded velocity unless the pull beats its traction
                 if not fixed:
@@ -286,33 +309,52 @@ class Sim:
                     avel[i][0], avel[i][1] = avx, avy
                     apos[i][0] += avx * h
                     apos[i][1] += avy * h
-                ws[i] += dws[i]
-                length[i] += ws[i] * h
+                # winch: ramps toward its command; stops at the drum's end, at the floor, and
+                # when reeling in against more than its rated pull (its brake then holds)
+                if stalled[i]:
+                    continue
+                w = ws[i] + dws[i]
+                if w < 0.0 and f > pull:
+                    stalled[i], ws[i] = True, 0.0
+                    continue
+                L = length[i] + w * h
+                if L > lmax and w > 0.0:
+                    L, w, stalled[i] = lmax, 0.0, True
+                elif L < lmin and w < 0.0:
+                    L, w, stalled[i] = (length[i] if length[i] < lmin else lmin), 0.0, True
+                if f:
+                    if w < 0.0:
+                        motoring -= f * w * h
+                    else:
+                        braking += f * w * h
+                ws[i], length[i] = w, L
 
-            # wheels: the force that reaches the command this substep, within traction
+            # wheels: the force that reaches the command this substep, within the actuator
+            # (motor when driving, brake when holding or overspeeding) and the friction ellipse
             vu = vx * ux + vy * uy
             vt = vy * ux - vx * uy
             fu = fx * ux + fy * uy + froll
             ft = fy * ux - fx * uy
             drive = m * (v_cmd - vu) / h - fu
-            slipped = True
-            if drive > lim_along:
-                drive = lim_along
-            elif drive < -lim_along:
-                drive = -lim_along
-            else:
-                slipped = False
-            slip_steps += slipped
             side = -m * vt / h - ft
-            if side > lim_across:
-                side = lim_across
-            elif side < -lim_across:
-                side = -lim_across
+            limited = False
+            cap = motor if drive > 0.0 and v_cmd else brake
+            if drive > cap:
+                drive, limited = cap, True
+            elif drive < -cap:
+                drive, limited = -cap, True
+            q = (drive * inv_along) ** 2 + (side * inv_across) ** 2
+            slipped = q > 1.0  # outside the ellipse: the wheels slip, along its boundary
+            if slipped:
+                q = 1.0 / math.sqrt(q)
+                drive *= q
+                side *= q
+            slip_steps += slipped or limited
             fu += drive
             fx = fu * ux - (ft + side) * uy
             fy = fu * uy + (ft + side) * ux
             # encoders: slipping wheels spin at the command; otherwise they roll with the body
-            rim += v_cmd if (slipped and not motor_limited) else vu + h * fu / m
+            rim += v_cmd if slipped else vu + h * fu / m
             if contact:
                 body.force = (fx, fy)
                 space_step(h)
@@ -329,25 +371,68 @@ class Sim:
         old = self.pos
         self.pos, self.vel = (px, py), (vx, vy)
         self._force_memory = (fprev, fbody)
+        self._winch_work = (motoring, braking)
+        self._ringing = self.RING_STEPS if went_taut else max(0, self._ringing - 1)
+        self.substeps_last = n
 
         self.time += CONTROL_DT
         self.wheel_speed = rim / n
         self.slipping = slip_steps > n // 2
-        self._finish(live, tsum, tpeak, old)
+        self._finish(live, tsum, tpeak, old, old_anchors, n)
 
-    def _finish(self, live, tsum, tpeak, old) -> None:
-        """Load cells, winch energy, breaking, tether wraps and falls after a step."""
-        n, breaking = self.n_sub, self.scenario.tether.breaking_force
+    RING_STEPS = 2  # steps after a line goes taut that still run at ``snatch_substeps``
+    SNATCH_HORIZON = 2 * CONTROL_DT  # s ahead that a slack line is watched for going taut
+
+    @property
+    def winch_energy(self) -> float:
+        """J of work done by the winch motors reeling in under tension (motoring)."""
+        return self._winch_work[0]
+
+    @property
+    def winch_braking_energy(self) -> float:
+        """J absorbed by the winches paying out under tension (braking), e.g. in a descent."""
+        return self._winch_work[1]
+
+    def _substeps_for_step(self) -> int:
+        """``snatch_substeps`` while a slack line can go taut within two steps, or rings.
+
+        Two steps: the free fall before a snatch must be integrated finely too, or the line
+        catches a rappeller that fell a little too fast (first order in the substep).
+        """
+        n, fine = self.n_sub, self.scenario.snatch_substeps
+        if fine <= n:
+            return n
+        if self._ringing:
+            return fine
+        s = self.scenario
+        vx, vy = self.vel
+        speed = math.hypot(vx, vy)
+        # a bound on the line ends' relative acceleration (the wheels only brake a fall)
+        acc = s.gravity + sum(self.tension) / s.rappeller.mass
+        acc += s.tether.winch_accel + s.anchor.accel
+        horizon = self.SNATCH_HORIZON
+        for i in (0, 1):
+            st = self._stretch[i]
+            if self.broken[i] or st > 0.0:
+                continue
+            ax, ay = self.anchor_vel[i]
+            rel = speed + math.hypot(ax, ay) + abs(self.winch_speed[i])
+            if -st < rel * horizon + 0.5 * acc * horizon * horizon:
+                return fine
+        return n
+
+    def _finish(self, live, tsum, tpeak, old, old_anchors, n) -> None:
+        """Load cells, breaking, tether wraps and falls after a step."""
+        breaking = self.scenario.tether.breaking_force
         for i in (0, 1):
             if not live[i]:
                 self.tension[i] = self.peak_tension[i] = 0.0
                 continue
             self.tension[i] = tsum[i] / n
             self.peak_tension[i] = tpeak[i]
-            self.winch_energy += max(0.0, -self.tension[i] * self.winch_speed[i]) * CONTROL_DT
             if tpeak[i] > breaking:
                 self.broken[i] = True
-        self._update_wraps(old)
+        self._update_wraps(old, old_anchors)
         if self.anchor_pos[0][0] > 0.0 or self.anchor_pos[1][0] > 0.0:
             self.anchor_fell = True
 
@@ -370,8 +455,14 @@ class Sim:
             v_cmd = speed * max(0.0, math.cos(err - turn))
         return v_cmd, math.cos(self.steer), math.sin(self.steer)
 
-    def _wheel_forces(self, v_cmd: float) -> tuple[float, float, float, float, float, bool]:
-        """Slope and bump forces on the rappeller and its wheels' limits for this step."""
+    def _wheel_forces(self, v_cmd: float) -> tuple[float, ...]:
+        """Slope and bump forces on the rappeller and its wheels' limits for this step.
+
+        Returns ``(ext_x, ext_y, motor, brake, 1 / traction, 1 / lateral, rolling)``: the
+        actuator limits along the heading (motor when driving forward, brake when holding or
+        overspeeding), the inverse axes of the friction ellipse
+        ``(F_along / mu_t N)^2 + (F_across / mu_l N)^2 <= 1`` and the rolling resistance.
+        """
         s = self.scenario
         rp = s.rappeller
         px, py = self.pos
@@ -381,22 +472,21 @@ class Sim:
         if s.bumps:
             bx, by = self._bumps.force_per_load(px, py)
             ext_x, ext_y = ext_x + load * bx, load * by
-        lim_along = rp.traction_mu * load
-        motor_limited = bool(v_cmd) and rp.motor_force < lim_along
-        if motor_limited:
-            lim_along = rp.motor_force
+        along, across = rp.traction_mu * load, rp.lateral_mu * load
+        inv_along = 1.0 / along if along > 0.0 else _NO_GRIP
+        inv_across = 1.0 / across if across > 0.0 else _NO_GRIP
         froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
-        return ext_x, ext_y, lim_along, rp.lateral_mu * load, froll, motor_limited
+        return ext_x, ext_y, rp.motor_force, rp.brake_force, inv_along, inv_across, froll
 
-    def _winch_ramps(self, winch_l: float, winch_r: float) -> tuple[float, float]:
+    def _winch_ramps(self, winch_l: float, winch_r: float, n: int) -> tuple[float, float]:
         """Per-substep speed increments of the winches toward their limited commands."""
         tp = self.scenario.tether
-        top, dv, n = tp.winch_speed, tp.winch_accel * CONTROL_DT, self.n_sub
+        top, dv = tp.winch_speed, tp.winch_accel * CONTROL_DT
         out = []
         for cmd, speed, length in zip((winch_l, winch_r), self.winch_speed, self.length):
             cmd = top if cmd > top else (-top if cmd < -top else cmd)
-            if length <= tp.min_length and cmd < 0.0:
-                cmd = 0.0  # the drum stops short of the gimbal
+            if (length <= tp.min_length and cmd < 0.0) or (length >= tp.max_length and cmd > 0.0):
+                cmd = 0.0  # the drum stops short of the gimbal, and at its end
             d = cmd - speed
             out.append((dv if d > dv else (-dv if d < -dv else d)) / n)
         return out[0], out[1]
@@ -418,12 +508,12 @@ class Sim:
             for x0, y0, x1, y1, _, _ in self._boxes
         )
 
-    def _anchor_command_ramps(self, lx, ly, rx, ry) -> list[list[float]]:
+    def _anchor_command_ramps(self, lx, ly, rx, ry, n: int) -> list[list[float]]:
         """Per anchor ``[vx, vy, dvx, dvy]``: last command and its per-substep ramp."""
         if self.fixed_anchors:
             return []
         ap = self.scenario.anchor
-        top, dv, n = ap.max_speed, ap.accel * CONTROL_DT, self.n_sub
+        top, dv = ap.max_speed, ap.accel * CONTROL_DT
         out = []
         for i, cx, cy in ((0, lx, ly), (1, rx, ry)):
             sp = math.hypot(cx, cy)
@@ -438,13 +528,13 @@ class Sim:
             out.append([vx, vy, ddx / n, ddy / n])
         return out
 
-    def _update_wraps(self, old: tuple[float, float]) -> None:
+    def _update_wraps(self, old: tuple[float, float], old_anchors: list) -> None:
         if not self._vertices:
             return
         new = self.pos
         for i in (0, 1):
-            ax, ay = self.anchor_pos[i]
-            self.paths[i].update(ax, ay, old, new, self._vertices, self._boxes)
+            anchor = tuple(self.anchor_pos[i])
+            self.paths[i].update(old_anchors[i], anchor, old, new, self._vertices, self._boxes)
 
     # ----------------------------------------------------------------- state queries
     def in_unsafe_region(self) -> bool:
