@@ -25,7 +25,6 @@ Point = tuple[float, float]
 Range = tuple[float, float]
 
 GRAVITY = {"earth": 9.81, "mars": 3.71, "moon": 1.62}
-MIN_SUBSTEPS = 3  # fewer are unstable (energy grows many-fold: docs/physics.md)
 
 
 class ScenarioError(ValueError):
@@ -216,7 +215,9 @@ class Scenario:
     unsafe: tuple[Region, ...] = ()
     noise: tuple[tuple[str, Noise], ...] = ()
     randomize: Randomization | None = None
-    substeps: int = _f(5, MIN_SUBSTEPS, 1000, "physics substeps per 0.1 s control step")
+    substeps: int = _f(
+        5, 1, 1000, "least physics substeps per 0.1 s step (more where the lines are stiff)"
+    )
     snatch_substeps: int = _f(
         250, 0, 10000, "substeps of a control step in which a slack line can go taut (0: off)"
     )

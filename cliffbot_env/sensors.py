@@ -79,7 +79,8 @@ def sensor_bounds(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
     t, r = s.tether, s.rappeller
     side = [math.pi, math.pi / 2, math.pi, math.pi / 2, t.max_length, 2 * t.winch_speed,
             2 * t.breaking_force]  # fmt: skip
-    side_lo = [-math.pi, -math.pi / 2, -math.pi, -math.pi / 2, 0.0, -2 * t.winch_speed, 0.0]
+    side_lo = [-math.pi, -math.pi / 2, -math.pi, -math.pi / 2, 0.0, -2 * t.winch_speed,
+               -2 * t.breaking_force]  # fmt: skip
     reach = workspace_reach(s)
     hi = side + side + [4 * r.max_speed + 1.0, 1.5, 1.5, math.pi / 2] + [reach] * 4
     lo = side_lo + side_lo + [-(4 * r.max_speed + 1.0), -1.5, -1.5, -0.1] + [-reach] * 4

@@ -172,6 +172,7 @@ class Task:
             "tether_catches": sum(p.catches for p in sim.paths),
             "catches_freed": sum(p.frees for p in sim.paths),
             "winch_energy_j": sim.winch_energy,
+            "winch_braking_energy_j": sim.winch_braking_energy,
             "wheel_slip": sim.slipping,
             "time_s": sim.time,
         }

@@ -45,7 +45,7 @@ VIDEO_MAP = (300, 480)  # the renderer's largest map area (px); frames are about
 ROW_KEYS = (
     "policy", "scenario", "seed", "success", "failure_reason", "final_error_m", "final_error_pct",
     "max_deviation_m", "time_s", "return", "peak_tension_ratio", "slack_time_s", "anchor_slip_m",
-    "tether_catches", "catches_freed", "winch_energy_j",
+    "tether_catches", "catches_freed", "winch_energy_j", "winch_braking_energy_j",
 )  # fmt: skip
 
 
@@ -117,6 +117,7 @@ def episode_row(
         "tether_catches": int(info["tether_catches"]),
         "catches_freed": int(info["catches_freed"]),
         "winch_energy_j": _float(info["winch_energy_j"]),
+        "winch_braking_energy_j": _float(info["winch_braking_energy_j"]),
     }
     return {k: row[k] for k in ROW_KEYS}
 

@@ -177,15 +177,21 @@ class TetherPath:
 
 
 def segment_crosses_polygon(a: Point, b: Point, hull: list[Point]) -> bool:
-    """Whether the segment ``a b`` passes through the inside of a convex polygon."""
+    """Whether the segment ``a b`` passes through the inside of a convex polygon.
+
+    Clips the segment to each edge's inner half-plane (Cyrus-Beck); touching an edge or a
+    corner is not crossing.
+    """
     n = len(hull)
+    turn = sum(_cross(*hull[0], *hull[j], *hull[j + 1]) for j in range(1, n - 1))
+    orient = 1.0 if turn > 0.0 else -1.0
+    lo, hi = 0.0, 1.0
     for j in range(n):
         p, q = hull[j], hull[(j + 1) % n]
-        d1, d2 = _cross(*a, *b, *p), _cross(*a, *b, *q)
-        d3, d4 = _cross(*p, *q, *a), _cross(*p, *q, *b)
-        if d1 * d2 < 0.0 and d3 * d4 < 0.0:
-            return True
-    # no proper crossing: inside only if the midpoint is (an edge-to-edge chord crosses two edges)
-    mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
-    sides = [_cross(*hull[j], *hull[(j + 1) % n], mx, my) for j in range(n)]
-    return all(c > 0.0 for c in sides) or all(c < 0.0 for c in sides)
+        c0, c1 = orient * _cross(*p, *q, *a), orient * _cross(*p, *q, *b)
+        if c0 <= 0.0 and c1 <= 0.0:
+            return False
+        if c0 < 0.0 or c1 < 0.0:  # the segment enters or leaves through this edge
+            t = c0 / (c0 - c1)
+            lo, hi = (max(lo, t), hi) if c0 < 0.0 else (lo, min(hi, t))
+    return hi - lo > 1e-12

@@ -41,6 +41,9 @@ from cliffbot_env.sim.tether_path import TetherPath
 
 CONTROL_DT = 0.1  # s, the paper's 10 Hz
 SLACK_TENSION = 0.5  # N, below this a tether counts as slack
+# Largest omega h (omega = sqrt(k / m), h the substep) at which the linearly implicit tether
+# update returns no energy to a pushed rappeller (measured: 0% up to 0.73, 19% at 0.79).
+STABLE_OMEGA_H = 0.75
 _NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
 
 
@@ -130,9 +133,12 @@ class Sim:
         ax, ay = self.anchor_pos[i]
         return self.paths[i].length(ax, ay, px, py)
 
-    def _k(self, i: int) -> float:
+    def line_stiffness(self, i: int) -> float:
+        """Stiffness ``k = EA / max(L, min_length)`` (N/m) of tether ``i`` at its length."""
         t = self.scenario.tether
         return t.ea / max(self.length[i], t.min_length)
+
+    _k = line_stiffness
 
     def _gains(self, h: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """Stiffness and damping gains ``(K_L, K_R), (B_L, B_R)`` for the implicit update.
@@ -337,18 +343,23 @@ class Sim:
             ft = fy * ux - fx * uy
             drive = m * (v_cmd - vu) / h - fu
             side = -m * vt / h - ft
-            limited = False
+            qa, qs = drive * inv_along, side * inv_across
+            q = qa * qa + qs * qs
+            scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same direction
             cap = motor if drive > 0.0 and v_cmd else brake
-            if drive > cap:
-                drive, limited = cap, True
-            elif drive < -cap:
-                drive, limited = -cap, True
-            q = (drive * inv_along) ** 2 + (side * inv_across) ** 2
-            slipped = q > 1.0  # outside the ellipse: the wheels slip, along its boundary
-            if slipped:
-                q = 1.0 / math.sqrt(q)
-                drive *= q
-                side *= q
+            limited = abs(drive * scale) > cap
+            if limited:  # the actuator, not the ground, limits: sideways grip gets the rest
+                drive = cap if drive > 0.0 else -cap
+                qa = drive * inv_along
+                room = 1.0 - qa * qa
+                grip = math.sqrt(room) / inv_across if room > 0.0 else 0.0
+                slipped = abs(side) > grip
+                if slipped:
+                    side = grip if side > 0.0 else -grip
+            else:
+                slipped = q > 1.0  # outside the ellipse: the wheels slip, along its boundary
+                drive *= scale
+                side *= scale
             slip_steps += slipped or limited
             fu += drive
             fx = fu * ux - (ft + side) * uy
@@ -394,17 +405,24 @@ class Sim:
         return self._winch_work[1]
 
     def _substeps_for_step(self) -> int:
-        """``snatch_substeps`` while a slack line can go taut within two steps, or rings.
+        """Substeps of the next control step: ``substeps``, more where the stiffest line needs
+        them to stay stable (``omega h <= STABLE_OMEGA_H``, ``omega = sqrt(k / m)``), and
+        ``snatch_substeps`` while a slack line can go taut within two steps, or rings.
 
         Two steps: the free fall before a snatch must be integrated finely too, or the line
         catches a rappeller that fell a little too fast (first order in the substep).
         """
-        n, fine = self.n_sub, self.scenario.snatch_substeps
+        s = self.scenario
+        n, fine = self.n_sub, s.snatch_substeps
+        live = [L for L, b in zip(self.length, self.broken) if not b]
+        stiff = self._ea / max(min(live, default=math.inf), self._lmin)  # the stiffest line's k
+        stable = math.ceil(CONTROL_DT * math.sqrt(stiff / s.rappeller.mass) / STABLE_OMEGA_H)
+        if stable > n:
+            n = stable
         if fine <= n:
             return n
         if self._ringing:
             return fine
-        s = self.scenario
         vx, vy = self.vel
         speed = math.hypot(vx, vy)
         # a bound on the line ends' relative acceleration (the wheels only brake a fall)
@@ -490,6 +508,15 @@ class Sim:
             d = cmd - speed
             out.append((dv if d > dv else (-dv if d < -dv else d)) / n)
         return out[0], out[1]
+
+    def set_lengths(self, lengths: list[float]) -> None:
+        """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch."""
+        self.length = [float(x) for x in lengths]
+        self._stretch = [self.path_length(i) - self.length[i] for i in (0, 1)]
+        self.tension = [0.0 if b else max(0.0, self._k(i) * st)
+                        for i, (b, st) in enumerate(zip(self.broken, self._stretch))]  # fmt: skip
+        self.winch_speed = [0.0, 0.0]
+        self._force_memory = (list(self.tension), (0.0, 0.0))
 
     def sync_body(self) -> None:
         """Write ``pos`` and ``vel`` to the pymunk body (stale while no contact is possible)."""
