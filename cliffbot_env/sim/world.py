@@ -391,7 +391,7 @@ class Sim:
         self.slipping = slip_steps > n // 2
         self._finish(live, tsum, tpeak, old, old_anchors, n)
 
-    RING_STEPS = 2  # steps after a line goes taut that still run at ``snatch_substeps``
+    RING_STEPS = 1  # steps after a line goes taut that still run at ``snatch_substeps``
     SNATCH_HORIZON = 2 * CONTROL_DT  # s ahead that a slack line is watched for going taut
 
     @property
