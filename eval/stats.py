@@ -7,9 +7,16 @@
   with replacement, and the statistic is computed on the pooled resample. ``scipy.stats.bootstrap``
   does exactly that when it is given one sample per stratum (``paired=False``); percentile
   intervals, as rliable's default.
-* Probability of improvement on paired episodes: per pair, 1 if the policy did better than the
-  reference on the same episode, 1/2 on a tie, 0 otherwise; averaged within each scenario, then
-  over scenarios (rliable averages over tasks the same way).
+* Probability of improvement on paired episodes (:func:`probability_of_improvement`): per pair,
+  1 if the policy did better than the reference on the same episode (same seed), 1/2 on a tie,
+  0 otherwise; averaged within each scenario, then over scenarios. This is *not* rliable's
+  ``probability_of_improvement``, which is the unpaired Mann-Whitney estimate
+  :func:`probability_of_improvement_unpaired`: the chance that a random episode of the policy
+  beats a random, independent episode of the reference, over all cross pairs. On X = [1, 2, 3,
+  4] against Y = [2, 3, 4, 5] the paired form gives 0 (Y is better on every episode) and the
+  unpaired one (3 + 3/2) / 16 = 0.28. With paired seeds the paired form compares the policies on
+  the same cliff, start and noise, so differences between episodes cancel; the unpaired one
+  answers the question for episodes that are not shared. Both average over scenarios the same way.
 * Normalised scores: ``(x - low) / (high - low)`` per scenario (random = 0, behavior = 1).
 * Performance profiles: the fraction of episodes whose score exceeds each threshold.
 
@@ -145,6 +152,45 @@ def probability_of_improvement(
         return math.nan, NAN_INTERVAL
     point = float(_mean_of_means(*data))
     lo, hi = stratified_bootstrap(data, _mean_of_means, seed)
+    return point, (float(lo), float(hi))
+
+
+def _mann_whitney(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
+    """Mean over strata of P(x > y) + P(x = y) / 2 over all cross pairs; ``xs`` = x1, y1, x2, ..."""
+    out = []
+    for x, y in zip(xs[0::2], xs[1::2]):
+        a = np.moveaxis(x, axis, -1)[..., :, None]
+        b = np.moveaxis(y, axis, -1)[..., None, :]
+        out.append((a > b).mean(axis=(-2, -1)) + 0.5 * (a == b).mean(axis=(-2, -1)))
+    return np.mean(out, axis=0)
+
+
+def probability_of_improvement_unpaired(
+    samples: Sequence[tuple[Sequence[float] | np.ndarray, Sequence[float] | np.ndarray]],
+    seed: int = 0,
+    higher_is_better: bool = True,
+) -> tuple[float, Interval]:
+    """rliable's probability of improvement: the Mann-Whitney estimate, averaged over strata.
+
+    ``samples`` holds one ``(x, y)`` per stratum (scenario): the policy's values and the
+    reference's, not paired. Per stratum, the fraction of the ``len(x) * len(y)`` cross pairs in
+    which ``x`` does better (a tie counts 1/2), i.e. ``U / (n m)`` with ``U`` the Mann-Whitney
+    statistic of ``x`` over ``y``; the interval resamples every ``x`` and ``y`` on its own.
+
+    >>> probability_of_improvement_unpaired([([1, 2, 3, 4], [2, 3, 4, 5])])[0]
+    0.28125
+    """
+    data: list[np.ndarray] = []
+    for x, y in samples:
+        a, b = (np.asarray(v, np.float64) for v in (x, y))
+        a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+        if not (a.size and b.size):
+            continue
+        data += [a, b] if higher_is_better else [-a, -b]
+    if not data:
+        return math.nan, NAN_INTERVAL
+    point = float(_mann_whitney(*data))
+    lo, hi = stratified_bootstrap(data, _mann_whitney, seed)
     return point, (float(lo), float(hi))
 
 

@@ -1,0 +1,201 @@
+"""Targeted mutation testing: each listed bug must make its named tests fail.
+
+Every mutation is an exact text replacement in one file, with the tests that must catch it.
+The repository is copied once to a temporary folder (tracked and untracked, not ignored files);
+each mutation is applied there, its tests run, and the file restored: the working tree is never
+touched. A mutation whose old text is not found exactly once is STALE (the code moved on: update
+the list) and counts as a failure, as does a mutation that survives.
+
+    python scripts/mutants.py              # all; exit status 1 unless every one is caught
+    python scripts/mutants.py -k stats     # those whose name contains "stats"
+    python scripts/mutants.py --list       # the table of mutations and their tests
+
+Run by ``make mutants`` (not part of ``make test``: it runs the named tests once per mutation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """One bug: replace ``old`` (exactly once) by ``new`` in ``path``; ``tests`` must fail."""
+
+    name: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+ST = "tests/test_stats.py"
+RW = "tests/test_reward.py"
+SEED = "tests/test_seeding.py"
+FUS = "tests/test_fusion.py"
+ROLL = "tests/test_rolling.py"
+SHIP = "tests/test_shipped_policies.py"
+FALL = "tests/test_fallbacks.py"
+
+MUTATIONS: tuple[Mutation, ...] = (
+    # ------------------------------------------------------------------ statistics (eval/)
+    Mutation(
+        "stats: pooled IQM -> mean",
+        "eval/stats.py",
+        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
+        "return np.mean(np.concatenate(xs, axis=axis), axis=axis)",
+        (f"{ST}::test_pooled_iqm_on_asymmetric_data_is_the_middle_half",),
+    ),
+    Mutation(
+        "stats: pooled IQM -> 10% trimmed mean",
+        "eval/stats.py",
+        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
+        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.1, axis=axis)",
+        (f"{ST}::test_report_return_iqm_is_the_pooled_25_percent_trimmed_mean",),
+    ),
+    Mutation(
+        "stats: IQM -> 10% trimmed mean",
+        "eval/stats.py",
+        "return float(scipy.stats.trim_mean(a, 0.25)) if a.size else math.nan",
+        "return float(scipy.stats.trim_mean(a, 0.1)) if a.size else math.nan",
+        (f"{ST}::test_normalisation_references_are_the_iqm_not_the_mean",),
+    ),
+    Mutation(
+        "stats: percentile bootstrap -> basic",
+        "eval/stats.py",
+        'method="percentile",',
+        'method="basic",',
+        (f"{ST}::test_iqm_interval_is_scipys_95_percent_percentile_bootstrap_with_2000_resamples",),
+    ),
+    Mutation(
+        "stats: 95% -> 50% confidence",
+        "eval/stats.py",
+        "CONFIDENCE = 0.95",
+        "CONFIDENCE = 0.50",
+        (f"{ST}::test_iqm_interval_covers_the_known_centre_about_95_percent_of_the_time",),
+    ),
+    Mutation(
+        "stats: 2000 -> 50 resamples",
+        "eval/stats.py",
+        "N_RESAMPLES = 2000",
+        "N_RESAMPLES = 50",
+        (f"{ST}::test_iqm_interval_is_scipys_95_percent_percentile_bootstrap_with_2000_resamples",),
+    ),
+    Mutation(
+        "report: pairing by seed reversed",
+        "eval/report.py",
+        'mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]',
+        'mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]\n'
+        "        mine = [(a, b) for (a, _), (_, b) in zip(mine, mine[::-1])]",
+        (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
+    ),
+    Mutation(
+        "report: normalisation references from the mean",
+        "eval/report.py",
+        'lo = stats.iqm(_values(by.get((low_ref, s), []), "return"))',
+        'lo = float(np.nanmean(_values(by.get((low_ref, s), []), "return")))',
+        (f"{ST}::test_normalisation_references_are_the_iqm_not_the_mean",),
+    ),
+    Mutation(
+        "stats: unpaired improvement counts ties as losses",
+        "eval/stats.py",
+        "out.append((a > b).mean(axis=(-2, -1)) + 0.5 * (a == b).mean(axis=(-2, -1)))",
+        "out.append((a > b).mean(axis=(-2, -1)))",
+        (f"{ST}::test_paired_and_unpaired_probability_of_improvement_differ_as_documented",),
+    ),
+)
+
+
+def _files(repo: Path) -> list[str]:
+    out = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard", "-z"],
+        cwd=repo, check=True, capture_output=True, text=True,
+    ).stdout  # fmt: skip
+    return [f for f in out.split("\0") if f and (repo / f).is_file()]
+
+
+def copy_repo(repo: Path, dest: Path) -> None:
+    """Copy the repository's tracked and untracked (not ignored) files to ``dest``."""
+    for f in _files(repo):
+        target = dest / f
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(repo / f, target)
+
+
+def run_tests(root: Path, tests: tuple[str, ...], python: str) -> tuple[int, float]:
+    """``pytest -x`` on ``tests`` in ``root``; returns (exit status, seconds)."""
+    env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
+    env.setdefault("SDL_VIDEODRIVER", "dummy")
+    env.setdefault("SDL_AUDIODRIVER", "dummy")
+    t0 = time.perf_counter()
+    rc = subprocess.run(
+        [python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+        cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    ).returncode  # fmt: skip
+    return rc, time.perf_counter() - t0
+
+
+def verdict(rc: int) -> str:
+    """pytest's exit status as a verdict: 1 (a test failed) is the only 'caught'."""
+    return {0: "SURVIVED", 1: "caught"}.get(rc, f"ERROR (pytest exit {rc})")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("-k", default="", help="only mutations whose name contains this")
+    p.add_argument("--list", action="store_true", help="print the mutations and exit")
+    p.add_argument("--python", default=sys.executable, help="interpreter that runs pytest")
+    args = p.parse_args(argv)
+    chosen = [m for m in MUTATIONS if args.k.lower() in m.name.lower()]
+    if not chosen:
+        print(f"no mutation matches {args.k!r}", file=sys.stderr)
+        return 2
+    if args.list:
+        for m in chosen:
+            print(f"{m.name} | {m.path} | {' '.join(m.tests)}")
+        return 0
+    rows: list[tuple[str, str, str, float]] = []
+    with tempfile.TemporaryDirectory(prefix="cliffbot-mutants-") as tmp:
+        root = Path(tmp)
+        copy_repo(REPO, root)
+        tests = tuple(sorted({t for m in chosen for t in m.tests}))
+        rc, secs = run_tests(root, tests, args.python)
+        if rc != 0:
+            print(f"the tests fail without any mutation (pytest exit {rc}): fix them first")
+            return 1
+        print(f"unmutated: {len(tests)} test ids pass ({secs:.0f} s)", flush=True)
+        for m in chosen:
+            target = root / m.path
+            original = target.read_text() if target.exists() else ""
+            if original.count(m.old) != 1:
+                rows.append((m.name, "STALE (old text found "
+                             f"{original.count(m.old)} times)", " ".join(m.tests), 0.0))  # fmt: skip
+                print(f"{rows[-1][1]:<10} {m.name}", flush=True)
+                continue
+            target.write_text(original.replace(m.old, m.new))
+            try:
+                rc, secs = run_tests(root, m.tests, args.python)
+            finally:
+                target.write_text(original)
+            rows.append((m.name, verdict(rc), " ".join(m.tests), secs))
+            print(f"{rows[-1][1]:<10} {m.name} ({secs:.0f} s)", flush=True)
+    print("\n| mutation | verdict | tests that must catch it |\n|---|---|---|")
+    for name, v, tests_, _ in rows:
+        print(f"| {name} | {v} | {tests_} |")
+    caught = sum(v == "caught" for _, v, _, _ in rows)
+    print(f"\n{caught} of {len(rows)} caught")
+    return 0 if caught == len(rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
