@@ -129,7 +129,19 @@ def summarize(
             for key, higher in (("return", True), ("final_error_m", False)):
                 strata = [pairs(label, s, key, higher) for s in scen]
                 point, ci = stats.probability_of_improvement(strata, _seed(seed, label, where, key))
-                poi[key] = {"p": _num(point), "ci95": _interval(ci)}
+                samples = [
+                    (_values(by.get((label, s), []), key), _values(by.get((high_ref, s), []), key))
+                    for s in scen
+                ]
+                u_point, u_ci = stats.probability_of_improvement_unpaired(
+                    samples, _seed(seed, label, where, key, "unpaired"), higher
+                )
+                poi[key] = {
+                    "p": _num(point),
+                    "ci95": _interval(ci),
+                    "unpaired_p": _num(u_point),
+                    "unpaired_ci95": _interval(u_ci),
+                }
         out["improvement_over_behavior"] = poi
         out["failures"] = dict(
             sorted(Counter(r["failure_reason"] or "none" for r in cell_rows).items())
@@ -197,13 +209,14 @@ def _stat_row(c: dict[str, Any]) -> list[str]:
         _ci(norm["iqm"], norm["ci95"], 2) if norm else "–",
         _ci(poi["return"]["p"], poi["return"]["ci95"], 2) if poi else "–",
         _ci(poi["final_error_m"]["p"], poi["final_error_m"]["ci95"], 2) if poi else "–",
+        _f(poi["return"]["unpaired_p"], 2) if poi else "–",
     ]
 
 
 STAT_HEAD = [
     "episodes", "success [95% CI]", "final error m, IQM [95% CI]", "final error %, IQM",
     "return, IQM [95% CI]", "normalised score, IQM [95% CI]", "P(return > behavior)",
-    "P(error < behavior)",
+    "P(error < behavior)", "P(return > behavior), unpaired",
 ]  # fmt: skip
 
 
@@ -262,7 +275,15 @@ METHOD = """\
   interval spans training seeds too.
 - **Probability of improvement** over `{high}`: on each paired episode 1 if the policy did
   better (higher return / lower final error), 1/2 on a tie, 0 otherwise; averaged per
-  scenario, then over scenarios; stratified bootstrap interval.
+  scenario, then over scenarios; stratified bootstrap interval. This paired estimate is not
+  rliable's `probability_of_improvement`, which is the unpaired Mann-Whitney estimate (every
+  episode of the policy against every episode of `{high}`); that one is reported beside it
+  (`unpaired`; `summary.json` also holds its interval and the one for the final error). The
+  paired one is the estimator for these data: both policies met the same seeds, so comparing
+  them episode by episode cancels what makes one episode harder than another (the cliff, the
+  start, the noise), which the unpaired one counts as a difference between the policies. They
+  can differ much: on returns X = 1, 2, 3, 4 against Y = 2, 3, 4, 5 on the same four seeds,
+  paired 0 (Y better on every episode), unpaired 0.28.
 - **Normalised score**: `(return - R_random) / (R_behavior - R_random)`, with `R` the IQM
   return of `{low}` and `{high}` in the same scenario (so they score 0 and 1 there).
 - Final error is the distance from the rappeller to the last waypoint at the end, in m and in

@@ -173,6 +173,11 @@ def test_probability_of_improvement_pairs_episodes_by_seed() -> None:
     poi = summary["aggregate"]["mine"]["improvement_over_behavior"]
     assert poi["return"]["p"] == 1.0
     assert poi["final_error_m"]["p"] == 1.0
+    # unpaired, reported beside it: base + 0.1 beats base' in the 55 of 100 cross pairs with
+    # seed >= seed', in both scenarios (and the same for the error)
+    assert poi["return"]["unpaired_p"] == pytest.approx(0.55)
+    assert poi["final_error_m"]["unpaired_p"] == pytest.approx(0.55)
+    assert poi["return"]["unpaired_ci95"][0] < 0.55 < poi["return"]["unpaired_ci95"][1]
     # random trails by 5: it wins no pair
     assert summary["aggregate"]["random"]["improvement_over_behavior"]["return"]["p"] == 0.0
 
