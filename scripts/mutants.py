@@ -113,6 +113,56 @@ MUTATIONS: tuple[Mutation, ...] = (
         "out.append((a > b).mean(axis=(-2, -1)))",
         (f"{ST}::test_paired_and_unpaired_probability_of_improvement_differ_as_documented",),
     ),
+    # ------------------------------------------------------------------ reward (task.py)
+    Mutation(
+        "reward: progress sign flipped",
+        "cliffbot_env/task.py",
+        "progress = w.progress * (self._d - d) / self._leg",
+        "progress = w.progress * (d - self._d) / self._leg",
+        (f"{RW}::test_progress_is_the_distance_gained_over_the_leg",),
+    ),
+    Mutation(
+        "reward: no failure penalty",
+        "cliffbot_env/task.py",
+        '"failure": -w.failure if self.failure else 0.0,',
+        '"failure": 0.0,',
+        (f"{RW}::test_failure_penalty_once_on_the_step_that_ends_the_episode",),
+    ),
+    Mutation(
+        "reward: tension penalty from 0.7 F_max",
+        "cliffbot_env/task.py",
+        '"tension": -w.tension * max(0.0, ratio - 0.8) / 0.2,',
+        '"tension": -w.tension * max(0.0, ratio - 0.7) / 0.2,',
+        (f"{RW}::test_tension_penalty_above_0_8_f_max",),
+    ),
+    Mutation(
+        "reward: slack on every slope",
+        "cliffbot_env/task.py",
+        "SIN_STEEP = math.sin(math.radians(30.0))",
+        "SIN_STEEP = math.sin(math.radians(10.0))",
+        (f"{RW}::test_slack_penalty_per_slack_tether_only_on_steep_slopes",),
+    ),
+    Mutation(
+        "reward: slack counted once for two tethers",
+        "cliffbot_env/task.py",
+        "slack = (t0 < SLACK_TENSION and not b0) + (t1 < SLACK_TENSION and not b1)",
+        "slack = (t0 < SLACK_TENSION and not b0) or (t1 < SLACK_TENSION and not b1)",
+        (f"{RW}::test_slack_penalty_per_slack_tether_only_on_steep_slopes",),
+    ),
+    Mutation(
+        "reward: anchor slip total, not this step's",
+        "cliffbot_env/task.py",
+        '"anchor_slip": -w.anchor_slip * (slip - self._slip),',
+        '"anchor_slip": -w.anchor_slip * slip,',
+        (f"{RW}::test_anchor_slip_penalty_is_20_per_metre_slid",),
+    ),
+    Mutation(
+        "reward: leg switch forgotten after a reach",
+        "cliffbot_env/task.py",
+        "                self._set_leg()\n                d = self._distance()",
+        "                d = self._distance()",
+        (f"{RW}::test_reach_pays_once_and_the_next_leg_is_measured_from_the_next_waypoint",),
+    ),
 )
 
 
@@ -178,8 +228,8 @@ def main(argv: list[str] | None = None) -> int:
             target = root / m.path
             original = target.read_text() if target.exists() else ""
             if original.count(m.old) != 1:
-                rows.append((m.name, "STALE (old text found "
-                             f"{original.count(m.old)} times)", " ".join(m.tests), 0.0))  # fmt: skip
+                stale = f"STALE (old text found {original.count(m.old)} times)"
+                rows.append((m.name, stale, " ".join(m.tests), 0.0))
                 print(f"{rows[-1][1]:<10} {m.name}", flush=True)
                 continue
             target.write_text(original.replace(m.old, m.new))
