@@ -1,6 +1,7 @@
 """Targeted mutation testing: each listed bug must make its named tests fail.
 
 Every mutation is an exact text replacement in one file, with the tests that must catch it.
+A mutation is caught when every one of its named tests fails.
 The repository is copied once to a temporary folder (tracked and untracked, not ignored files);
 each mutation is applied there, its tests run, and the file restored: the working tree is never
 touched. A mutation whose old text is not found exactly once is STALE (the code moved on: update
@@ -22,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -163,6 +165,17 @@ MUTATIONS: tuple[Mutation, ...] = (
         "                d = self._distance()",
         (f"{RW}::test_reach_pays_once_and_the_next_leg_is_measured_from_the_next_waypoint",),
     ),
+    # ------------------------------------------------------------------ seeding
+    Mutation(
+        "seeding: sensor noise from a fixed generator",
+        "cliffbot_env/envs/cliff_descent.py",
+        "return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])",
+        "return self.sensors.observe(self.sim, np.random.default_rng(0), [wx, wy, left])",
+        (
+            f"{SEED}::test_gym_seeds_give_different_sensor_noise",
+            f"{SEED}::test_pettingzoo_seeds_give_different_sensor_noise",
+        ),
+    ),
 )
 
 
@@ -182,22 +195,38 @@ def copy_repo(repo: Path, dest: Path) -> None:
         shutil.copy2(repo / f, target)
 
 
-def run_tests(root: Path, tests: tuple[str, ...], python: str) -> tuple[int, float]:
-    """``pytest -x`` on ``tests`` in ``root``; returns (exit status, seconds)."""
+def run_tests(root: Path, tests: tuple[str, ...], python: str) -> tuple[int, set[str], float]:
+    """pytest on ``tests`` in ``root``: (exit status, ids of the failed tests, seconds).
+
+    Failed ids are ``path::name`` without parameters, as the mutations name their tests.
+    """
     env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
     env.setdefault("SDL_VIDEODRIVER", "dummy")
     env.setdefault("SDL_AUDIODRIVER", "dummy")
+    xml = root / ".mutants-junit.xml"
+    xml.unlink(missing_ok=True)
     t0 = time.perf_counter()
     rc = subprocess.run(
-        [python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests],
+        [python, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={xml}", *tests],
         cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     ).returncode  # fmt: skip
-    return rc, time.perf_counter() - t0
+    failed: set[str] = set()
+    if xml.exists():
+        for case in ET.parse(xml).iter("testcase"):
+            if case.find("failure") is not None or case.find("error") is not None:
+                path = case.get("classname", "").replace(".", "/") + ".py"
+                failed.add(f"{path}::{case.get('name', '').split('[')[0]}")
+    return rc, failed, time.perf_counter() - t0
 
 
-def verdict(rc: int) -> str:
-    """pytest's exit status as a verdict: 1 (a test failed) is the only 'caught'."""
-    return {0: "SURVIVED", 1: "caught"}.get(rc, f"ERROR (pytest exit {rc})")
+def verdict(rc: int, failed: set[str], tests: tuple[str, ...]) -> str:
+    """``caught`` when every named test fails; ``SURVIVED`` when none does."""
+    if rc not in (0, 1):
+        return f"ERROR (pytest exit {rc})"
+    hit = [t for t in tests if t in failed]
+    if len(hit) == len(tests):
+        return "caught"
+    return "SURVIVED" if not hit else f"PARTLY ({len(hit)} of {len(tests)} tests fail)"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -219,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
         root = Path(tmp)
         copy_repo(REPO, root)
         tests = tuple(sorted({t for m in chosen for t in m.tests}))
-        rc, secs = run_tests(root, tests, args.python)
+        rc, _, secs = run_tests(root, tests, args.python)
         if rc != 0:
             print(f"the tests fail without any mutation (pytest exit {rc}): fix them first")
             return 1
@@ -234,10 +263,10 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             target.write_text(original.replace(m.old, m.new))
             try:
-                rc, secs = run_tests(root, m.tests, args.python)
+                rc, failed, secs = run_tests(root, m.tests, args.python)
             finally:
                 target.write_text(original)
-            rows.append((m.name, verdict(rc), " ".join(m.tests), secs))
+            rows.append((m.name, verdict(rc, failed, m.tests), " ".join(m.tests), secs))
             print(f"{rows[-1][1]:<10} {m.name} ({secs:.0f} s)", flush=True)
     print("\n| mutation | verdict | tests that must catch it |\n|---|---|---|")
     for name, v, tests_, _ in rows:

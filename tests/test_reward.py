@@ -22,8 +22,6 @@ from cliffbot_env import make_env
 from cliffbot_env.scenario import Anchor, Rappeller, Region, Scenario, Tether
 
 IDLE = [0.0] * 8
-W = {"progress": 5.0, "reach": 5.0, "slack": 0.05, "anchor_slip": 20.0, "time": 0.01}
-W["failure"] = 20.0
 
 
 def run(s: Scenario, actions: Sequence[Sequence[float]]) -> tuple[dict, list[tuple]]:
