@@ -176,6 +176,27 @@ MUTATIONS: tuple[Mutation, ...] = (
             f"{SEED}::test_pettingzoo_seeds_give_different_sensor_noise",
         ),
     ),
+    # ------------------------------------------------------------------ fusion (baselines/)
+    Mutation(
+        "fusion: minimum instead of product",
+        "baselines/fusion.py",
+        "out = out * m",
+        "out = np.minimum(out, m)",
+        (
+            f"{FUS}::test_product_and_minimum_fusion_give_different_headings",
+            f"{FUS}::test_two_triangles_multiply",
+        ),
+    ),
+    Mutation(
+        "fusion: goal half-width 7.8 deg",
+        "baselines/params.py",
+        "goal_half_width_deg: float = 7.5",
+        "goal_half_width_deg: float = 7.8",
+        (
+            f"{FUS}::test_the_goal_half_width_is_calibrated_on_fig6",
+            "tests/test_baselines.py::test_fig6_through_the_whole_hierarchy",
+        ),
+    ),
 )
 
 

@@ -126,7 +126,12 @@ def test_radio_holds_the_last_snapshot_between_broadcasts() -> None:
 
 # ------------------------------------------------------------------ Fig. 6 fusion
 def test_fig6_fusion_below_the_right_anchor_gives_minus_2_5_deg() -> None:
-    """Maintain Safe Heading forbids 0 < theta < 180 deg; Motion to Goal is a 7.5 deg triangle."""
+    """Maintain Safe Heading forbids 0 < theta < 180 deg; Motion to Goal is a 7.5 deg triangle.
+
+    The 7.5 deg half-width is calibrated on Fig. 6 itself (the paper gives no width): this checks
+    the calibration and the safe-heading map, not an independent prediction. 0.03 deg tells 7.5
+    from 7.4 or 7.6; tests/test_fusion.py tells product fusion from minimum fusion.
+    """
     params = Params(side_margin=0.0)
     state = state_at((1.0, 1.0), goal=(2.0, 1.0))  # directly below the right anchor at y = w
     wmap = workspace_map(state, CONFIG, params)
@@ -135,7 +140,7 @@ def test_fig6_fusion_below_the_right_anchor_gives_minus_2_5_deg() -> None:
     assert forbidden.min() > 0.0 and forbidden.max() < 180.0 and len(forbidden) == 360
     mtg = goal_membership(0.0, 7.5)
     heading, fused = fuse(msh, mtg)
-    assert math.degrees(heading) == pytest.approx(-2.5, abs=0.1)
+    assert math.degrees(heading) == pytest.approx(-2.5, abs=0.03)
     assert fused.max() > 0.9
 
 
@@ -144,7 +149,7 @@ def test_fig6_through_the_whole_hierarchy() -> None:
         state_at((1.0, 1.0), goal=(2.0, 1.0)), Memory(), CONFIG, Params(side_margin=0.0)
     )
     assert command.mode == "fusion"
-    assert math.degrees(command.heading) == pytest.approx(-2.5, abs=0.1)
+    assert math.degrees(command.heading) == pytest.approx(-2.5, abs=0.03)
     assert command.drive[0] > 0.0 and command.drive[1] < 0.0
 
 
