@@ -197,6 +197,21 @@ MUTATIONS: tuple[Mutation, ...] = (
             "tests/test_baselines.py::test_fig6_through_the_whole_hierarchy",
         ),
     ),
+    # ------------------------------------------------------------------ rolling resistance
+    Mutation(
+        "physics: rolling resistance x3",
+        "cliffbot_env/sim/world.py",
+        "froll = -rp.rolling_mu * load if v_cmd else 0.0",
+        "froll = -3.0 * rp.rolling_mu * load if v_cmd else 0.0",
+        (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
+    ),
+    Mutation(
+        "physics: rolling resistance pushes",
+        "cliffbot_env/sim/world.py",
+        "froll = -rp.rolling_mu * load if v_cmd else 0.0",
+        "froll = rp.rolling_mu * load if v_cmd else 0.0",
+        (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
+    ),
 )
 
 
