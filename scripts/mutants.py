@@ -212,6 +212,28 @@ MUTATIONS: tuple[Mutation, ...] = (
         "froll = rp.rolling_mu * load if v_cmd else 0.0",
         (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
     ),
+    # ------------------------------------------------------------------ shipped policies
+    Mutation(
+        "policies: PPO actions halved",
+        "train/load.py",
+        "            return actions, None",
+        "            return 0.5 * actions, None",
+        (f"{SHIP}::test_shipped_policy_succeeds_within_its_recorded_interval",),
+    ),
+    Mutation(
+        "policies: multi-agent actions halved",
+        "train/load.py",
+        "return np.stack([actions[..., k, i] for k, i in self._joint_index], axis=-1)",
+        "return 0.5 * np.stack([actions[..., k, i] for k, i in self._joint_index], axis=-1)",
+        (f"{SHIP}::test_shipped_policy_succeeds_within_its_recorded_interval",),
+    ),
+    Mutation(
+        "policies: stochastic actions by default",
+        "train/load.py",
+        "        deterministic: bool = True,\n    ) -> tuple[np.ndarray, None]:",
+        "        deterministic: bool = False,\n    ) -> tuple[np.ndarray, None]:",
+        (f"{SHIP}::test_shipped_policy_actions_are_deterministic",),
+    ),
 )
 
 

@@ -399,22 +399,3 @@ def test_padded_action_is_masked_out_of_log_prob_and_entropy() -> None:
         assert lp1[1] == lp2[1]  # the rappeller's third entry is padding
         assert lp1[0] != lp2[0]  # the anchor's is not
         assert ent[0] > ent[1]  # entropy of 3 entries vs 2 (equal stds at init)
-
-
-# ----------------------------------------------------------------------------- pretrained
-@pytest.mark.parametrize("name", ["ppo_default", "mappo_default"])
-def test_pretrained_policies_load_and_descend(name: str) -> None:
-    """The shipped policies load and still solve CliffDescent-v0 (retrain them if not)."""
-    import gymnasium as gym
-
-    from train import PRETRAINED
-    from train.evaluate import run_episodes
-
-    policy = load_policy(PRETRAINED / name)
-    assert policy.config["env"] == "CliffDescent-v0"
-    episodes = run_episodes(
-        lambda: gym.make("cliffbot_env:CliffDescent-v0"),
-        lambda obs: policy.predict(obs)[0],
-        seeds=[10000, 10001, 10002],
-    )
-    assert sum(e["success"] for e in episodes) >= 2, episodes
