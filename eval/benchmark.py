@@ -108,16 +108,13 @@ def code_digest() -> str:
 
 
 def default_policies() -> list[str]:
-    """The behavior controller, the two references, and every shipped pretrained policy."""
-    specs = list(DEFAULT_POLICIES)
-    try:
-        from eval.policies import _pretrained
+    """The behavior controller, the two references, and every shipped pretrained policy.
 
-        if _pretrained():
-            specs.append("pretrained")
-    except (ImportError, ValueError):  # no train package or a broken pretrained folder
-        pass
-    return specs
+    ``pretrained`` is always among them: a missing, empty or broken ``train/pretrained/`` (or no
+    ``train`` package) fails in :func:`eval.policies.parse_policies` with one line, rather than
+    a report that quietly lacks the learned policies.
+    """
+    return [*DEFAULT_POLICIES, "pretrained"]
 
 
 def build_config(

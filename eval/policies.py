@@ -129,7 +129,11 @@ def _expand_paths(spec: str, kind: str, arg: str) -> list[str]:
 
 
 def _pretrained() -> list[tuple[str, str]]:
-    """``(route, folder)`` of each shipped pretrained policy, sorted by folder name."""
+    """``(route, folder)`` of each shipped pretrained policy, sorted by folder name.
+
+    Raises:
+        ValueError: a folder there without a readable run config (one line).
+    """
     from train import PRETRAINED
     from train.load import CONFIG, load_config
 
@@ -137,8 +141,11 @@ def _pretrained() -> list[tuple[str, str]]:
         return []
     found = []
     for d in sorted(PRETRAINED.iterdir()):
-        if d.is_dir() and (d / CONFIG).exists():
-            found.append((str(load_config(d / CONFIG)["algo"]), _display_path(d)))
+        if not d.is_dir():
+            continue
+        if not (d / CONFIG).exists():
+            raise ValueError(f"pretrained policy folder {_display_path(d)!r} has no {CONFIG}")
+        found.append((str(load_config(d / CONFIG)["algo"]), _display_path(d)))
     return found
 
 
@@ -164,7 +171,13 @@ def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
         if kind == "pretrained":
             if arg:
                 raise ValueError(f"policy {spec!r}: 'pretrained' takes no argument")
-            shipped = _pretrained()
+            try:
+                shipped = _pretrained()
+            except ImportError as e:
+                raise ValueError(
+                    f"policy 'pretrained': the train package cannot be imported ({e}); "
+                    "install it or leave 'pretrained' out of --policies"
+                ) from e
             if not shipped:
                 raise ValueError(
                     "policy 'pretrained': no pretrained policies in train/pretrained/ "

@@ -234,6 +234,39 @@ MUTATIONS: tuple[Mutation, ...] = (
         "        deterministic: bool = False,\n    ) -> tuple[np.ndarray, None]:",
         (f"{SHIP}::test_shipped_policy_actions_are_deterministic",),
     ),
+    # ------------------------------------------------------------------ silent fallbacks
+    Mutation(
+        "fallback: eval drops a broken pretrained folder",
+        "eval/benchmark.py",
+        '    return [*DEFAULT_POLICIES, "pretrained"]',
+        "    specs = list(DEFAULT_POLICIES)\n"
+        "    try:\n"
+        "        from eval.policies import _pretrained\n\n"
+        "        if _pretrained():\n"
+        '            specs.append("pretrained")\n'
+        "    except (ImportError, ValueError):\n"
+        "        pass\n"
+        "    return specs",
+        (f"{FALL}::test_broken_pretrained_folder_fails_in_one_line",),
+    ),
+    Mutation(
+        "fallback: training loses the controller reference quietly",
+        "train/evaluate.py",
+        "            controller = BehaviorController(env.unwrapped.base_scenario)",
+        "            try:\n"
+        "                controller = BehaviorController(env.unwrapped.base_scenario)\n"
+        "            except Exception:\n"
+        "                return None",
+        (f"{FALL}::test_controller_level_raises_instead_of_returning_none",),
+    ),
+    Mutation(
+        "fallback: a pretrained folder without config skipped",
+        "eval/policies.py",
+        '            raise ValueError(f"pretrained policy folder {_display_path(d)!r} has no '
+        '{CONFIG}")',
+        "            continue",
+        (f"{FALL}::test_broken_pretrained_folder_fails_in_one_line",),
+    ),
 )
 
 

@@ -101,26 +101,20 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def controller_level(
-    make_single_env: Callable[[], Any], seeds: Sequence[int]
-) -> dict[str, Any] | None:
-    """The behavior controller's summary on ``seeds`` (single-agent env), or ``None``.
+def controller_level(make_single_env: Callable[[], Any], seeds: Sequence[int]) -> dict[str, Any]:
+    """The behavior controller's summary on ``seeds`` (single-agent env).
 
-    ``baselines.BehaviorController`` is imported lazily: until it exists (or if it fails to
-    build) the learning curve simply has no controller band. One fresh controller per episode
-    (it keeps per-episode state such as filters).
+    One fresh controller per episode (it keeps per-episode state such as filters), built for
+    the env's scenario (what the team knows before the mission). A controller that fails to
+    build or run raises: a training run is not left without its reference level.
     """
-    try:
-        from baselines import BehaviorController
-    except Exception:  # not written yet, or broken: no band
-        return None
+    from baselines import BehaviorController
+
     episodes = []
     for seed in seeds:
         env = make_single_env()
         try:
-            controller = _make_controller(BehaviorController, env)
-            if controller is None:
-                return None
+            controller = BehaviorController(env.unwrapped.base_scenario)
             obs, _ = env.reset(seed=seed)
             ret, steps, start = 0.0, 0, True
             while True:
@@ -146,14 +140,3 @@ def controller_level(
     out = summarize(episodes)
     out["per_episode"] = episodes
     return out
-
-
-def _make_controller(cls: Any, env: Any) -> Any:
-    """Build the controller for the env's scenario (what the team knows before the mission)."""
-    scenario = getattr(env.unwrapped, "base_scenario", None)
-    for args in ((scenario,), ()):
-        try:
-            return cls(*args)
-        except TypeError:
-            continue
-    return None

@@ -8,7 +8,7 @@ Run folder::
       versions.json          python, package versions, git commit (and whether dirty)
       evaluations.jsonl      one line per evaluation: team steps, wall/training time,
                              success rate (+ Wilson 95%), return, final error, per episode
-      controller.json        the behavior controller on the same seeds (when it exists)
+      controller.json        the behavior controller on the same seeds (every run that evaluates)
       summary.json           throughput (team steps/s), env-time fraction, final and best eval
       learning_curve.png     success and return against team steps and wall time
       progress*.csv          SB3's training log (one file per session)
@@ -447,15 +447,13 @@ class Trainer:
         return done / max(session, 1e-9)
 
     def controller_reference(self) -> None:
-        """The behavior controller on the evaluation seeds, once per run (if it exists)."""
+        """The behavior controller on the evaluation seeds, once per run."""
         if self.controller is not None or self.cfg["eval_episodes"] == 0:
             return
         t = time.perf_counter()
         spec = self.spec
         self.controller = ev.controller_level(lambda: make_single(spec), self.eval_seeds())
         self.eval_time += time.perf_counter() - t
-        if self.controller is None:
-            return
         (self.run_dir / "controller.json").write_text(json.dumps(self.controller, indent=1))
         self.say(
             f"behavior controller on the same seeds: success "
