@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: install eval demo paper test lint bench clean
+.PHONY: install eval demo paper test lint bench mutants clean
 
 $(STAMP): pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
@@ -32,6 +32,9 @@ lint: $(STAMP)
 
 test: lint  ## lint, then the whole test suite
 	$(PY) -m pytest -q
+
+mutants: $(STAMP)  ## targeted bugs (scripts/mutants.py): each must fail its named tests; not in `make test`
+	$(PY) scripts/mutants.py
 
 bench: $(STAMP)  ## steps per second against LunarLander-v3 (and multiwalker)
 	$(VENV)/bin/cliffbot bench

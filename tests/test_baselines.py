@@ -459,15 +459,15 @@ def test_evaluate_policy_on_the_vec_env() -> None:
 
 # ------------------------------------------------------------------ success over seeds
 def test_default_success_rate() -> None:
-    # measured: 50/50 seeds (scripts/controller_report.py); asserted >= 18/20
+    # measured: 49/50 seeds (scripts/controller_report.py --seeds 50 --presets default hard,
+    # 2026-12-15); asserted >= 18/20
     success, infos = success_rate("default", range(20))
     assert success >= 0.9, [(i["failure_reason"], i["final_error_m"]) for i in infos]
     assert all(i["peak_tension_ratio"] < 1.0 for i in infos)
 
 
 def test_hard_success_rate() -> None:
-    # measured: 47/50 (the three failures are waypoints drawn within the rappeller's radius of
-    # a rock, reachable only by pressing against it); asserted >= 17/20 on CliffDescentHard-v0
+    # measured: 49/50 (the same command); asserted >= 17/20 on CliffDescentHard-v0
     env = gym.make("CliffDescentHard-v0")
     policy = BehaviorController(env.unwrapped.base_scenario)
     infos = [rollout(policy, env, s) for s in range(20)]
