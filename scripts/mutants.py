@@ -102,6 +102,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
     ),
     Mutation(
+        "report: policy and reference swapped in the pairing",
+        "eval/report.py",
+        "return stats.improvement(a, b, higher_is_better=higher)",
+        "return stats.improvement(b, a, higher_is_better=higher)",
+        (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
+    ),
+    Mutation(
         "report: normalisation references from the mean",
         "eval/report.py",
         'lo = stats.iqm(_values(by.get((low_ref, s), []), "return"))',
