@@ -1,0 +1,378 @@
+"""Targeted mutation testing: each listed bug must make its named tests fail.
+
+Every mutation is an exact text replacement in one file, with the tests that must catch it.
+A mutation is caught when every one of its named tests fails.
+The repository is copied once to a temporary folder (tracked and untracked, not ignored files);
+each mutation is applied there, its tests run, and the file restored: the working tree is never
+touched. A mutation whose old text is not found exactly once is STALE (the code moved on: update
+the list) and counts as a failure, as does a mutation that survives.
+
+    python scripts/mutants.py              # all; exit status 1 unless every one is caught
+    python scripts/mutants.py -k stats     # those whose name contains "stats"
+    python scripts/mutants.py --list       # the table of mutations and their tests
+
+Run by ``make mutants`` (not part of ``make test``: it runs the named tests once per mutation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@dataclass(frozen=True)
+class Mutation:
+    """One bug: replace ``old`` (exactly once) by ``new`` in ``path``; ``tests`` must fail."""
+
+    name: str
+    path: str
+    old: str
+    new: str
+    tests: tuple[str, ...]
+
+
+ST = "tests/test_stats.py"
+RW = "tests/test_reward.py"
+SEED = "tests/test_seeding.py"
+FUS = "tests/test_fusion.py"
+ROLL = "tests/test_rolling.py"
+SHIP = "tests/test_shipped_policies.py"
+FALL = "tests/test_fallbacks.py"
+
+MUTATIONS: tuple[Mutation, ...] = (
+    # ------------------------------------------------------------------ statistics (eval/)
+    Mutation(
+        "stats: pooled IQM -> mean",
+        "eval/stats.py",
+        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
+        "return np.mean(np.concatenate(xs, axis=axis), axis=axis)",
+        (f"{ST}::test_pooled_iqm_on_asymmetric_data_is_the_middle_half",),
+    ),
+    Mutation(
+        "stats: pooled IQM -> 10% trimmed mean",
+        "eval/stats.py",
+        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
+        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.1, axis=axis)",
+        (f"{ST}::test_report_return_iqm_is_the_pooled_25_percent_trimmed_mean",),
+    ),
+    Mutation(
+        "stats: IQM -> 10% trimmed mean",
+        "eval/stats.py",
+        "return float(scipy.stats.trim_mean(a, 0.25)) if a.size else math.nan",
+        "return float(scipy.stats.trim_mean(a, 0.1)) if a.size else math.nan",
+        (f"{ST}::test_normalisation_references_are_the_iqm_not_the_mean",),
+    ),
+    Mutation(
+        "stats: percentile bootstrap -> basic",
+        "eval/stats.py",
+        'method="percentile",',
+        'method="basic",',
+        (f"{ST}::test_iqm_interval_is_scipys_95_percent_percentile_bootstrap_with_2000_resamples",),
+    ),
+    Mutation(
+        "stats: 95% -> 50% confidence",
+        "eval/stats.py",
+        "CONFIDENCE = 0.95",
+        "CONFIDENCE = 0.50",
+        (f"{ST}::test_iqm_interval_covers_the_known_centre_about_95_percent_of_the_time",),
+    ),
+    Mutation(
+        "stats: 2000 -> 50 resamples",
+        "eval/stats.py",
+        "N_RESAMPLES = 2000",
+        "N_RESAMPLES = 50",
+        (f"{ST}::test_iqm_interval_is_scipys_95_percent_percentile_bootstrap_with_2000_resamples",),
+    ),
+    Mutation(
+        "report: pairing by seed reversed",
+        "eval/report.py",
+        'mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]',
+        'mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]\n'
+        "        mine = [(a, b) for (a, _), (_, b) in zip(mine, mine[::-1])]",
+        (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
+    ),
+    Mutation(
+        "report: policy and reference swapped in the pairing",
+        "eval/report.py",
+        "return stats.improvement(a, b, higher_is_better=higher)",
+        "return stats.improvement(b, a, higher_is_better=higher)",
+        (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
+    ),
+    Mutation(
+        "report: normalisation references from the mean",
+        "eval/report.py",
+        'lo = stats.iqm(_values(by.get((low_ref, s), []), "return"))',
+        'lo = float(np.nanmean(_values(by.get((low_ref, s), []), "return")))',
+        (f"{ST}::test_normalisation_references_are_the_iqm_not_the_mean",),
+    ),
+    Mutation(
+        "stats: unpaired improvement counts ties as losses",
+        "eval/stats.py",
+        "out.append((a > b).mean(axis=(-2, -1)) + 0.5 * (a == b).mean(axis=(-2, -1)))",
+        "out.append((a > b).mean(axis=(-2, -1)))",
+        (f"{ST}::test_paired_and_unpaired_probability_of_improvement_differ_as_documented",),
+    ),
+    # ------------------------------------------------------------------ reward (task.py)
+    Mutation(
+        "reward: progress sign flipped",
+        "cliffbot_env/task.py",
+        "progress = w.progress * (self._d - d) / self._leg",
+        "progress = w.progress * (d - self._d) / self._leg",
+        (f"{RW}::test_progress_is_the_distance_gained_over_the_leg",),
+    ),
+    Mutation(
+        "reward: no failure penalty",
+        "cliffbot_env/task.py",
+        '"failure": -w.failure if self.failure else 0.0,',
+        '"failure": 0.0,',
+        (f"{RW}::test_failure_penalty_once_on_the_step_that_ends_the_episode",),
+    ),
+    Mutation(
+        "reward: tension penalty from 0.7 F_max",
+        "cliffbot_env/task.py",
+        '"tension": -w.tension * max(0.0, ratio - 0.8) / 0.2,',
+        '"tension": -w.tension * max(0.0, ratio - 0.7) / 0.2,',
+        (f"{RW}::test_tension_penalty_above_0_8_f_max",),
+    ),
+    Mutation(
+        "reward: slack on every slope",
+        "cliffbot_env/task.py",
+        "SIN_STEEP = math.sin(math.radians(30.0))",
+        "SIN_STEEP = math.sin(math.radians(10.0))",
+        (f"{RW}::test_slack_penalty_per_slack_tether_only_on_steep_slopes",),
+    ),
+    Mutation(
+        "reward: slack counted once for two tethers",
+        "cliffbot_env/task.py",
+        "slack = (t0 < SLACK_TENSION and not b0) + (t1 < SLACK_TENSION and not b1)",
+        "slack = (t0 < SLACK_TENSION and not b0) or (t1 < SLACK_TENSION and not b1)",
+        (f"{RW}::test_slack_penalty_per_slack_tether_only_on_steep_slopes",),
+    ),
+    Mutation(
+        "reward: anchor slip total, not this step's",
+        "cliffbot_env/task.py",
+        '"anchor_slip": -w.anchor_slip * (slip - self._slip),',
+        '"anchor_slip": -w.anchor_slip * slip,',
+        (f"{RW}::test_anchor_slip_penalty_is_20_per_metre_slid",),
+    ),
+    Mutation(
+        "reward: leg switch forgotten after a reach",
+        "cliffbot_env/task.py",
+        "                self._set_leg()\n                d = self._distance()",
+        "                d = self._distance()",
+        (f"{RW}::test_reach_pays_once_and_the_next_leg_is_measured_from_the_next_waypoint",),
+    ),
+    # ------------------------------------------------------------------ seeding
+    Mutation(
+        "seeding: sensor noise from a fixed generator",
+        "cliffbot_env/envs/cliff_descent.py",
+        "return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])",
+        "return self.sensors.observe(self.sim, np.random.default_rng(0), [wx, wy, left])",
+        (
+            f"{SEED}::test_gym_seeds_give_different_sensor_noise",
+            f"{SEED}::test_pettingzoo_seeds_give_different_sensor_noise",
+        ),
+    ),
+    # ------------------------------------------------------------------ fusion (baselines/)
+    Mutation(
+        "fusion: minimum instead of product",
+        "baselines/fusion.py",
+        "out = out * m",
+        "out = np.minimum(out, m)",
+        (
+            f"{FUS}::test_product_and_minimum_fusion_give_different_headings",
+            f"{FUS}::test_two_triangles_multiply",
+        ),
+    ),
+    Mutation(
+        "fusion: goal half-width 7.8 deg",
+        "baselines/params.py",
+        "goal_half_width_deg: float = 7.5",
+        "goal_half_width_deg: float = 7.8",
+        (
+            f"{FUS}::test_the_goal_half_width_is_calibrated_on_fig6",
+            "tests/test_baselines.py::test_fig6_through_the_whole_hierarchy",
+        ),
+    ),
+    # ------------------------------------------------------------------ rolling resistance
+    Mutation(
+        "physics: rolling resistance x3",
+        "cliffbot_env/sim/world.py",
+        "froll = -rp.rolling_mu * load if v_cmd else 0.0",
+        "froll = -3.0 * rp.rolling_mu * load if v_cmd else 0.0",
+        (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
+    ),
+    Mutation(
+        "physics: rolling resistance pushes",
+        "cliffbot_env/sim/world.py",
+        "froll = -rp.rolling_mu * load if v_cmd else 0.0",
+        "froll = rp.rolling_mu * load if v_cmd else 0.0",
+        (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
+    ),
+    # ------------------------------------------------------------------ shipped policies
+    Mutation(
+        "policies: PPO actions halved",
+        "train/load.py",
+        "            return actions, None",
+        "            return 0.5 * actions, None",
+        (f"{SHIP}::test_shipped_policy_succeeds_within_its_recorded_interval",),
+    ),
+    Mutation(
+        "policies: multi-agent actions halved",
+        "train/load.py",
+        "return np.stack([actions[..., k, i] for k, i in self._joint_index], axis=-1)",
+        "return 0.5 * np.stack([actions[..., k, i] for k, i in self._joint_index], axis=-1)",
+        (f"{SHIP}::test_shipped_policy_succeeds_within_its_recorded_interval",),
+    ),
+    Mutation(
+        "policies: stochastic actions by default",
+        "train/load.py",
+        "        deterministic: bool = True,\n    ) -> tuple[np.ndarray, None]:",
+        "        deterministic: bool = False,\n    ) -> tuple[np.ndarray, None]:",
+        (f"{SHIP}::test_shipped_policy_actions_are_deterministic",),
+    ),
+    # ------------------------------------------------------------------ silent fallbacks
+    Mutation(
+        "fallback: eval drops a broken pretrained folder",
+        "eval/benchmark.py",
+        '    return [*DEFAULT_POLICIES, "pretrained"]',
+        "    specs = list(DEFAULT_POLICIES)\n"
+        "    try:\n"
+        "        from eval.policies import _pretrained\n\n"
+        "        if _pretrained():\n"
+        '            specs.append("pretrained")\n'
+        "    except (ImportError, ValueError):\n"
+        "        pass\n"
+        "    return specs",
+        (f"{FALL}::test_broken_pretrained_folder_fails_in_one_line",),
+    ),
+    Mutation(
+        "fallback: training loses the controller reference quietly",
+        "train/evaluate.py",
+        "            controller = BehaviorController(env.unwrapped.base_scenario)",
+        "            try:\n"
+        "                controller = BehaviorController(env.unwrapped.base_scenario)\n"
+        "            except Exception:\n"
+        "                return None",
+        (f"{FALL}::test_controller_level_raises_instead_of_returning_none",),
+    ),
+    Mutation(
+        "fallback: a pretrained folder without config skipped",
+        "eval/policies.py",
+        '            raise ValueError(f"pretrained policy folder {_display_path(d)!r} has no '
+        '{CONFIG}")',
+        "            continue",
+        (f"{FALL}::test_broken_pretrained_folder_fails_in_one_line",),
+    ),
+)
+
+
+def _files(repo: Path) -> list[str]:
+    out = subprocess.run(
+        ["git", "ls-files", "-co", "--exclude-standard", "-z"],
+        cwd=repo, check=True, capture_output=True, text=True,
+    ).stdout  # fmt: skip
+    return [f for f in out.split("\0") if f and (repo / f).is_file()]
+
+
+def copy_repo(repo: Path, dest: Path) -> None:
+    """Copy the repository's tracked and untracked (not ignored) files to ``dest``."""
+    for f in _files(repo):
+        target = dest / f
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(repo / f, target)
+
+
+def run_tests(root: Path, tests: tuple[str, ...], python: str) -> tuple[int, set[str], float]:
+    """pytest on ``tests`` in ``root``: (exit status, ids of the failed tests, seconds).
+
+    Failed ids are ``path::name`` without parameters, as the mutations name their tests.
+    """
+    env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
+    env.setdefault("SDL_VIDEODRIVER", "dummy")
+    env.setdefault("SDL_AUDIODRIVER", "dummy")
+    xml = root / ".mutants-junit.xml"
+    xml.unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    rc = subprocess.run(
+        [python, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"--junitxml={xml}", *tests],
+        cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    ).returncode  # fmt: skip
+    failed: set[str] = set()
+    if xml.exists():
+        for case in ET.parse(xml).iter("testcase"):
+            if case.find("failure") is not None or case.find("error") is not None:
+                path = case.get("classname", "").replace(".", "/") + ".py"
+                failed.add(f"{path}::{case.get('name', '').split('[')[0]}")
+    return rc, failed, time.perf_counter() - t0
+
+
+def verdict(rc: int, failed: set[str], tests: tuple[str, ...]) -> str:
+    """``caught`` when every named test fails; ``SURVIVED`` when none does."""
+    if rc not in (0, 1):
+        return f"ERROR (pytest exit {rc})"
+    hit = [t for t in tests if t in failed]
+    if len(hit) == len(tests):
+        return "caught"
+    return "SURVIVED" if not hit else f"PARTLY ({len(hit)} of {len(tests)} tests fail)"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("-k", default="", help="only mutations whose name contains this")
+    p.add_argument("--list", action="store_true", help="print the mutations and exit")
+    p.add_argument("--python", default=sys.executable, help="interpreter that runs pytest")
+    args = p.parse_args(argv)
+    chosen = [m for m in MUTATIONS if args.k.lower() in m.name.lower()]
+    if not chosen:
+        print(f"no mutation matches {args.k!r}", file=sys.stderr)
+        return 2
+    if args.list:
+        for m in chosen:
+            print(f"{m.name} | {m.path} | {' '.join(m.tests)}")
+        return 0
+    rows: list[tuple[str, str, str, float]] = []
+    with tempfile.TemporaryDirectory(prefix="cliffbot-mutants-") as tmp:
+        root = Path(tmp)
+        copy_repo(REPO, root)
+        tests = tuple(sorted({t for m in chosen for t in m.tests}))
+        rc, _, secs = run_tests(root, tests, args.python)
+        if rc != 0:
+            print(f"the tests fail without any mutation (pytest exit {rc}): fix them first")
+            return 1
+        print(f"unmutated: {len(tests)} test ids pass ({secs:.0f} s)", flush=True)
+        for m in chosen:
+            target = root / m.path
+            original = target.read_text() if target.exists() else ""
+            if original.count(m.old) != 1:
+                stale = f"STALE (old text found {original.count(m.old)} times)"
+                rows.append((m.name, stale, " ".join(m.tests), 0.0))
+                print(f"{rows[-1][1]:<10} {m.name}", flush=True)
+                continue
+            target.write_text(original.replace(m.old, m.new))
+            try:
+                rc, failed, secs = run_tests(root, m.tests, args.python)
+            finally:
+                target.write_text(original)
+            rows.append((m.name, verdict(rc, failed, m.tests), " ".join(m.tests), secs))
+            print(f"{rows[-1][1]:<10} {m.name} ({secs:.0f} s)", flush=True)
+    print("\n| mutation | verdict | tests that must catch it |\n|---|---|---|")
+    for name, v, tests_, _ in rows:
+        print(f"| {name} | {v} | {tests_} |")
+    caught = sum(v == "caught" for _, v, _, _ in rows)
+    print(f"\n{caught} of {len(rows)} caught")
+    return 0 if caught == len(rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
