@@ -54,7 +54,8 @@ def energy_rise(s, push: tuple[float, float], steps: int = 100) -> float:
     def energy() -> float:
         x = sim.pos[0]
         height = sum(sn * max(0.0, min(x, b) - a) for a, b, sn in zip(edges, edges[1:], sines))
-        elastic = sum(0.5 * sim.line_stiffness(i) * max(0.0, sim.path_length(i) - sim.length[i]) ** 2
+        stretch = [sim.path_length(i) - sim.length[i] for i in (0, 1)]
+        elastic = sum(0.5 * sim.line_stiffness(i) * max(0.0, stretch[i]) ** 2
                       for i in (0, 1) if not sim.broken[i])  # fmt: skip
         return 0.5 * m * (sim.vel[0] ** 2 + sim.vel[1] ** 2) + elastic - m * s.gravity * height
 
