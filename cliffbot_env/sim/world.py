@@ -461,3 +461,17 @@ class Sim:
         (px, py), (vx, vy) = self.pos, self.vel
         t0, t1 = self.tension
         return math.isfinite(px + py + vx + vy + t0 + t1 + self.length[0] + self.length[1])
+
+    # ----------------------------------------------------------------- public access for analyses
+    def stiffness(self, i: int) -> float:
+        """Axial stiffness ``EA / L`` (N/m) of tether ``i`` at its current unstretched length."""
+        return self._k(i)
+
+    def set_velocity(self, vx: float, vy: float) -> None:
+        """Set the rappeller's velocity (m/s), e.g. to push it; the pymunk body follows."""
+        self.vel = (float(vx), float(vy))
+        self.body.velocity = self.vel
+
+    def set_tether_lengths(self, left: float, right: float) -> None:
+        """Set the tethers' unstretched lengths (m), e.g. to start a rest test off equilibrium."""
+        self.length = [float(left), float(right)]
