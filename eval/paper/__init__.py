@@ -3,6 +3,7 @@
     cliffbot paper --out out/paper                 # everything (about a minute on 2 cores)
     cliffbot paper --out /tmp/p --fast             # the quick subset the tests run
     cliffbot paper --out /tmp/p --figures fig6 fig13
+    cliffbot paper --out /tmp/p --allow-failures    # write the report even if a check fails
 
 Writes ``DIR/paper.md`` (per figure: the paper's description and numbers, ours, the
 difference, our PNG beside it, and why they differ), ``DIR/paper.json`` (the same numbers
@@ -10,7 +11,12 @@ under the figure keys ``static_tension``, ``stability``, ``fig4``, ``fig6``, ``f
 ``fig10``, ``fig12``, ``fig13``, ``fig14``, ``fig15``, ``field_descent``, plus ``meta``) and one
 PNG per figure. One module per figure in this package; :mod:`eval.paper.common` holds the
 controller runs (the controller decides its own arrivals) and the two controller
-configurations compared throughout.
+configurations compared throughout, :mod:`eval.paper.plot` the drawing helpers. Each figure
+module has a ``measure`` (numbers and traces, no matplotlib), a ``draw`` (the PNG) and an
+``explain`` (the side-by-side rows, notes and checks, all filled from the measurement).
+
+Every figure carries named checks; the command exits with status 1 when one fails (after
+writing the report), unless ``--allow-failures`` is given.
 """
 
 from __future__ import annotations
@@ -23,7 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-from eval.paper.common import CONFIGS, Context, FigureResult
+from eval.paper.common import CONFIGS, Context, FigureResult, failed_checks
 
 FIGURES: dict[str, str] = {
     "static_tension": "static tether tension and the quasi-static claim (sections 3.3, 4.1)",
@@ -85,6 +91,8 @@ def run(
         "cpu_count": os.cpu_count(),
         "python": platform.python_version(),
         "controller_configs": {k: dict(v) for k, v in CONFIGS.items()},
+        "checks_total": sum(len(r.checks) for r in results),
+        "checks_failed": failed_checks(results),
     }
     write_json(out / "paper.json", results, meta)
     write_markdown(out / "paper.md", results, meta)
@@ -118,15 +126,21 @@ def main(argv: list[str] | None = None) -> int:
         help="only these figures (default: all)",
     )
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--allow-failures",
+        action="store_true",
+        help="exit 0 even when a check fails (the report is written either way)",
+    )
     args = ap.parse_args(argv)
     results, meta = run(args.out, args.fast, args.figures, progress=not args.quiet)
-    failed = [f"{r.key}.{k}" for r in results for k, v in r.checks.items() if not v]
+    failed = failed_checks(results)
     print(
         f"wrote {args.out / 'paper.md'}, {args.out / 'paper.json'} and {len(results)} PNGs "
         f"in {meta['runtime_s']:.1f} s"
     )
     if failed:
-        print("findings that differ from the paper (explained in paper.md): " + ", ".join(failed))
+        print(f"{len(failed)} check(s) failed (see paper.md): " + ", ".join(failed), file=sys.stderr)
+        return 0 if args.allow_failures else 1
     return 0
 
 

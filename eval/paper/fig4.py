@@ -9,29 +9,37 @@ simulation, without numbers.
 
 We run the paper's controller on ``singularity_retreat``: anchors 4 m apart, 0.2 m behind the
 edge; the rappeller climbs from 2 m down to a waypoint 15 cm below the edge, where the static
-tension ``m g sin(alpha) / (2 cos(phi))`` would be about 245 N, over ``F_max`` = 200 N.
+tension ``m g sin(alpha) / (2 cos(phi))`` with the anchors where they started would exceed
+``F_max`` (the report gives both numbers).
+
+:func:`measure` runs the episode and reduces it (no matplotlib), :func:`draw` makes the PNG,
+:func:`explain` writes the verdicts from the measurement's checks.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from baselines import Params
 from cliffbot_env import geometry
 from eval.paper.common import (
+    CONFIGS,
     Context,
+    Episode,
     FigureResult,
-    cliff_axes,
     compare,
     episode_row,
-    figure,
     run_episode,
-    save,
+    verdict,
 )
 
 PRESET = "singularity_retreat"
+HELD_M = 0.01  # the rappeller counts as held when it drifts less than this during a retreat
 
 
 def spans(active: np.ndarray) -> list[tuple[int, int]]:
@@ -48,34 +56,70 @@ def spans(active: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
-def run(ctx: Context) -> FigureResult:
-    """The retreat: tension over time, the rappeller held, the anchors retreating."""
-    ep = run_episode(PRESET, "paper")
+@dataclass
+class Fig4Data:
+    """The retreat episode and what it shows.
+
+    Attributes:
+        episode: the controller episode on :data:`PRESET`.
+        params: the controller's parameters (thresholds of Avoid Singularities).
+        runs: ``(start, stop)`` step ranges won by Avoid Singularities.
+        peak_n: the largest true tension (N), at record ``i_peak``.
+        drift_m: largest distance of the rappeller from where it halted, over the retreats.
+        retreat_s: time spent in retreats (s).
+        payout_m: mean change of the tether lengths over the first retreat (m).
+        anchor_back_m: how far the anchors went back up the slope (m).
+        without_n: static tension at the goal with the anchors at their start (N).
+        with_retreat_n: static tension at the final position with the anchors' final line (N).
+        split_n: the largest difference between left and right tension (N).
+    """
+
+    episode: Episode
+    params: Params
+    runs: list[tuple[int, int]]
+    peak_n: float
+    i_peak: int
+    drift_m: float
+    retreat_s: float
+    payout_m: float
+    anchor_back_m: float
+    without_n: float
+    with_retreat_n: float
+    split_n: float
+
+    @property
+    def f_max(self) -> float:
+        """The tethers' safe working tension (N)."""
+        return self.episode.scenario.tether.f_max
+
+    def checks(self) -> dict[str, bool]:
+        """The findings the paper describes, each as pass/fail."""
+        return {
+            "retreat_happened": bool(self.runs),
+            "rappeller_held_within_1cm": self.drift_m < HELD_M,
+            "peak_under_f_max": self.peak_n < self.f_max,
+            "goal_over_f_max_without_retreat": self.without_n > self.f_max,
+            "goal_reached": self.episode.success,
+        }
+
+
+def measure(ctx: Context, **params: Any) -> Fig4Data:
+    """Run the paper's controller on :data:`PRESET` and reduce the episode.
+
+    Args:
+        ctx: the run's context.
+        **params: controller parameters on top of the paper's configuration (the tests switch
+            Avoid Singularities off with a threshold it never reaches).
+    """
+    ep = run_episode(PRESET, "paper", **params)
     s = ep.scenario
     ctx.tick("fig4")
-    params = Params()
-    f_max = s.tether.f_max
-    active = np.array([m == "singularity" for m in ep.modes])
-    runs = spans(active)
-    t = ep.t
-    ten = ep.tension
-    peak = float(ten.max())
-    i_peak = int(np.argmax(ten.max(axis=1)))
-    drift = 0.0
-    retreat_s = 0.0
-    payout = 0.0
+    runs = spans(np.array([m == "singularity" for m in ep.modes]))
+    drift, retreat_s, payout = 0.0, 0.0, 0.0
     for a, b in runs:  # step a's command is applied between records a and a + 1
         p0 = ep.pos[a]
         drift = max(drift, float(np.max(np.hypot(*(ep.pos[a : b + 1] - p0).T))))
-        retreat_s += (b - a) * 0.1
-    anchor_back = float(ep.anchors[0, 0, 0] - ep.anchors[:, 0, 0].min())
-    goal = s.waypoints[-1]
-    alpha = math.radians(s.slope[0][1])
-    phi_fixed = math.atan2(s.width / 2, goal[0] - s.anchor_x)
-    without = geometry.static_tension_midpoint(s.rappeller.mass, s.gravity, alpha, phi_fixed)
-    ax_end = float(ep.anchors[-1, :, 0].mean())
-    phi_end = math.atan2(s.width / 2, ep.pos[-1, 0] - ax_end)
-    with_retreat = geometry.static_tension_midpoint(s.rappeller.mass, s.gravity, alpha, phi_end)
+        retreat_s += float(ep.t[b] - ep.t[a])
     if runs:
         a, b = runs[0]
         payout = float(
@@ -83,21 +127,34 @@ def run(ctx: Context) -> FigureResult:
                 np.hypot(*(ep.pos[b] - ep.anchors[b]).T) - np.hypot(*(ep.pos[a] - ep.anchors[a]).T)
             )
         )
-    row = episode_row(
-        ep,
-        preset=PRESET,
-        f_max_n=f_max,
-        peak_tension_over_f_max=round(peak / f_max, 4),
-        peak_time_s=round(float(t[i_peak]), 2),
-        retreat_episodes=len(runs),
-        retreat_time_s=round(retreat_s, 2),
-        rappeller_drift_during_retreat_m=round(drift, 4),
-        anchor_retreat_m=round(anchor_back, 4),
-        tether_payout_during_retreat_m=round(payout, 4),
-        static_tension_at_goal_without_retreat_n=round(without, 2),
-        static_tension_at_goal_after_retreat_n=round(with_retreat, 2),
+    goal = s.waypoints[-1]
+    alpha = math.radians(s.slope[0][1])
+    phi_fixed = math.atan2(s.width / 2, goal[0] - s.anchor_x)
+    phi_end = math.atan2(s.width / 2, ep.pos[-1, 0] - float(ep.anchors[-1, :, 0].mean()))
+    m, g = s.rappeller.mass, s.gravity
+    names = Params.names()
+    return Fig4Data(
+        episode=ep,
+        params=Params(**{k: v for k, v in {**CONFIGS["paper"], **params}.items() if k in names}),
+        runs=runs,
+        peak_n=float(ep.tension.max()),
+        i_peak=int(np.argmax(ep.tension.max(axis=1))),
+        drift_m=drift,
+        retreat_s=retreat_s,
+        payout_m=payout,
+        anchor_back_m=float(ep.anchors[0, 0, 0] - ep.anchors[:, 0, 0].min()),
+        without_n=geometry.static_tension_midpoint(m, g, alpha, phi_fixed),
+        with_retreat_n=geometry.static_tension_midpoint(m, g, alpha, phi_end),
+        split_n=float(np.max(np.abs(ep.tension[:, 0] - ep.tension[:, 1]))),
     )
 
+
+def draw(d: Fig4Data, out: Path) -> str:
+    """Top view with the retreat, tension over time, rappeller and anchors over time."""
+    from eval.paper.plot import cliff_axes, figure, save
+
+    ep, s, runs, params = d.episode, d.episode.scenario, d.runs, d.params
+    t, ten, f_max, goal = ep.t, ep.tension, d.f_max, s.waypoints[-1]
     fig, (a1, a2, a3) = figure(
         1, 3, figsize=(12.5, 3.9), gridspec_kw={"width_ratios": [1.25, 1.6, 1.2]}
     )
@@ -160,7 +217,29 @@ def run(ctx: Context) -> FigureResult:
     a3.set(xlabel="time (s)", ylabel="x down the slope (m)", title="Rappeller held, anchors back")
     a3.invert_yaxis()
     a3.legend(fontsize=6.5)
-    png = save(fig, ctx, "fig4.png")
+    return save(fig, out, "fig4.png")
+
+
+def explain(d: Fig4Data, png: str) -> FigureResult:
+    """The side-by-side rows, notes and checks, from the measurement."""
+    ep, s, params, f_max = d.episode, d.episode.scenario, d.params, d.f_max
+    checks = d.checks()
+    retreat = checks["retreat_happened"]
+    row = episode_row(
+        ep,
+        preset=PRESET,
+        f_max_n=f_max,
+        peak_tension_over_f_max=round(d.peak_n / f_max, 4),
+        peak_time_s=round(float(ep.t[d.i_peak]), 2),
+        retreat_episodes=len(d.runs),
+        retreat_time_s=round(d.retreat_s, 2),
+        rappeller_drift_during_retreat_m=round(d.drift_m, 4),
+        anchor_retreat_m=round(d.anchor_back_m, 4),
+        tether_payout_during_retreat_m=round(d.payout_m, 4),
+        static_tension_at_goal_without_retreat_n=round(d.without_n, 2),
+        static_tension_at_goal_after_retreat_n=round(d.with_retreat_n, 2),
+    )
+    avoided = checks["goal_over_f_max_without_retreat"] and d.with_retreat_n < f_max
     return FigureResult(
         key="fig4",
         title="Fig. 4: anchors retreat to eliminate a singularity",
@@ -171,57 +250,63 @@ def run(ctx: Context) -> FigureResult:
             compare(
                 "rappeller halts, anchors retreat",
                 "yes",
-                f"yes: {len(runs)} retreat(s), {retreat_s:.1f} s, anchors {anchor_back:.2f} m back",
-                "as described",
+                f"{verdict(retreat, 'yes', 'no')}: {len(d.runs)} retreat(s), "
+                f"{d.retreat_s:.1f} s, anchors {d.anchor_back_m:.2f} m back",
+                verdict(retreat, "as described", "no retreat"),
             ),
             compare(
                 "rappeller held in place during the retreat",
                 "yes",
-                f"drift {1000 * drift:.1f} mm",
-                "as described",
+                f"drift {1000 * d.drift_m:.1f} mm" if retreat else "no retreat",
+                verdict(
+                    retreat and checks["rappeller_held_within_1cm"],
+                    "as described",
+                    f"not held within {100 * HELD_M:g} cm",
+                ),
             ),
             compare(
                 "peak tension",
                 "below F_max (graph)",
-                f"{peak:.0f} N = {peak / f_max:.2f} F_max",
-                "no paper number",
+                f"{d.peak_n:.0f} N = {d.peak_n / f_max:.2f} F_max",
+                verdict(checks["peak_under_f_max"], "below F_max, as in the graph", "over F_max"),
             ),
             compare(
                 "static tension at the goal, no retreat / after",
                 "→ ∞ as φ → 90°",
-                f"{without:.0f} N / {with_retreat:.0f} N",
-                "singularity avoided",
+                f"{d.without_n:.0f} N / {d.with_retreat_n:.0f} N (F_max {f_max:.0f} N)",
+                verdict(avoided, "singularity avoided", "not avoided"),
             ),
             compare(
                 "normal operation resumes, goal reached",
                 "yes",
-                f"{'yes' if ep.success else 'no'}, error {100 * ep.final_error_m:.1f} cm",
-                "",
+                f"{verdict(ep.success, 'yes', 'no')}, error {100 * ep.final_error_m:.1f} cm",
+                verdict(ep.success, "as described", "goal not reached"),
             ),
         ],
         rows=[row],
         notes=[
-            "Tensions are the simulator's (ground truth, mean over each 0.1 s step); the dotted "
-            "line is the controller's static model m g sin α / (2 cos φ) solved for two tethers "
-            "from the measured angles, which is what Avoid Singularities compares with "
+            "Tensions are the simulator's (ground truth, mean over each control step); the "
+            "dotted line is the controller's static model m g sin α / (2 cos φ) solved for two "
+            "tethers from the measured angles, which is what Avoid Singularities compares with "
             f"{params.singular_enter:g} F_max (enter) and {params.singular_exit:g} F_max (exit).",
             "Drift is the largest distance of the rappeller from where it halted, over the "
             "retreat; payout is the mean change of the tether lengths over the retreat.",
-            "The left and right tensions differ while the wheels grip (traction 0.5): the wheels "
-            "take an indeterminate share of the load, so the split is not the symmetric closed "
-            "form; their x-components still balance m g sin α.",
+            f"The left and right tensions differ by up to {d.split_n:.0f} N while the wheels "
+            f"grip (traction μ = {s.rappeller.traction_mu:g}): the wheels take an indeterminate "
+            "share of the load, so the split is not the symmetric closed form.",
         ],
         png=png,
-        checks={
-            "retreat_happened": bool(runs),
-            "rappeller_held_within_1cm": drift < 0.01,
-            "peak_under_f_max": peak < f_max,
-            "goal_reached": ep.success,
-        },
+        checks=checks,
         summary={
-            "peak_tension_n": peak,
-            "peak_tension_over_f_max": peak / f_max,
-            "rappeller_drift_during_retreat_m": drift,
-            "anchor_retreat_m": anchor_back,
+            "peak_tension_n": d.peak_n,
+            "peak_tension_over_f_max": d.peak_n / f_max,
+            "rappeller_drift_during_retreat_m": d.drift_m,
+            "anchor_retreat_m": d.anchor_back_m,
         },
     )
+
+
+def run(ctx: Context) -> FigureResult:
+    """The retreat: tension over time, the rappeller held, the anchors retreating."""
+    d = measure(ctx)
+    return explain(d, draw(d, ctx.out))

@@ -52,6 +52,15 @@ def _table(rows: Sequence[dict[str, str]], first: str = "quantity") -> list[str]
     return out
 
 
+def _checks_line(meta: dict[str, Any]) -> str:
+    failed, total = meta["checks_failed"], meta["checks_total"]
+    if not failed:
+        return f"All {total} checks hold."
+    return f"{total - len(failed)} of {total} checks hold; failed: " + ", ".join(
+        f"`{name}`" for name in failed
+    )
+
+
 def write_markdown(path: Path, results: Sequence[FigureResult], meta: dict[str, Any]) -> None:
     """``paper.md``: an overview table, then per figure the paper's description beside our PNG,
     the side-by-side numbers and the notes."""
@@ -75,6 +84,8 @@ def write_markdown(path: Path, results: Sequence[FigureResult], meta: dict[str, 
         "preset's tolerance; errors are ground truth at that moment.",
         "",
         "## Overview",
+        "",
+        _checks_line(meta),
         "",
         "| figure | quantity | paper | ours | difference |",
         "|---|---|---|---|---|",
