@@ -8,14 +8,23 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import subprocess
+import sys
+from dataclasses import replace
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from eval.paper import FIGURES, main, stability
+from cliffbot_env.scenario import make_scenario
+from cliffbot_env.sim import Sim
+from eval.paper import FIGURES, field_descent, fig4, fig10, fig14, main, stability
 from eval.paper import sensitivity as sens
-from eval.paper.common import segment_distance
+from eval.paper.common import CONFIGS, Context, segment_distance
+
+REPO = Path(__file__).resolve().parents[1]
 
 KEYS = ("fig4", "fig6", "fig9", "fig10", "fig12", "fig13", "fig14", "fig15", "static_tension",
         "stability", "field_descent")  # fmt: skip
@@ -124,3 +133,164 @@ def test_segment_distance() -> None:
 def test_unknown_figure_is_refused(tmp_path: Path) -> None:
     with pytest.raises(SystemExit):
         main(["--out", str(tmp_path), "--figures", "fig99"])
+
+
+# ------------------------------------------------------------------ measure / explain split
+def test_no_report_cites_the_team_notes(fast_run: tuple[Path, dict]) -> None:
+    out, _ = fast_run
+    for name in ("paper.md", "paper.json"):
+        text = (out / name).read_text(encoding="utf-8")
+        assert "DESIGN.md" not in text and "CONVENTIONS.md" not in text, name
+
+
+def test_measurements_do_not_load_matplotlib() -> None:
+    code = (
+        "import sys\n"
+        "from pathlib import Path\n"
+        "from eval.paper import fig4, fig6, fig10\n"
+        "from eval.paper.common import Context\n"
+        "ctx = Context(out=Path('unused'), fast=True)\n"
+        "for module in (fig4, fig6, fig10):\n"
+        "    module.measure(ctx)\n"
+        "assert 'matplotlib' not in sys.modules, 'a measurement imported matplotlib'\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO), "SDL_VIDEODRIVER": "dummy"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_spans_of_a_known_mask() -> None:
+    mask = np.array([False, True, True, False, True])
+    assert fig4.spans(mask) == [(1, 3), (4, 5)]
+    assert fig4.spans(np.zeros(3, bool)) == []
+
+
+OFF = {"singular_enter": 1e3, "singular_exit": 999.0}  # Avoid Singularities never takes over
+
+
+@pytest.fixture(scope="module")
+def fig4_on_off(tmp_path_factory: pytest.TempPathFactory) -> tuple[fig4.Fig4Data, ...]:
+    ctx = Context(out=tmp_path_factory.mktemp("fig4"), fast=True)
+    return fig4.measure(ctx), fig4.measure(ctx, **OFF)
+
+
+def test_fig4_static_tension_at_the_goal_is_the_closed_form(fig4_on_off: tuple) -> None:
+    d = fig4_on_off[0]
+    s = d.episode.scenario
+    x, y = s.waypoints[-1]
+    phi = math.atan2(s.width / 2, x - s.anchor_x)
+    alpha = math.radians(s.slope[0][1])
+    want = s.rappeller.mass * s.gravity * math.sin(alpha) / (2 * math.cos(phi))
+    assert d.without_n == pytest.approx(want, rel=1e-12)
+    assert d.without_n > s.tether.f_max  # the preset is built to need the retreat
+
+
+def test_fig4_verdicts_follow_the_run(fig4_on_off: tuple) -> None:
+    on, off = fig4_on_off
+    assert "singularity" in on.episode.modes and "singularity" not in off.episode.modes
+    with_retreat = fig4.explain(on, "fig4.png")
+    without = fig4.explain(off, "fig4.png")
+    assert with_retreat.checks["retreat_happened"] and not without.checks["retreat_happened"]
+    assert with_retreat.side_by_side[0]["difference"] == "as described"
+    assert without.side_by_side[0]["difference"] != "as described"
+    assert without.side_by_side[0]["ours"].startswith("no")
+    assert not without.checks["rappeller_held_within_1cm"]  # nothing to hold without a retreat
+
+
+def test_a_failed_check_fails_the_command(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+) -> None:
+    monkeypatch.setitem(CONFIGS, "paper", {**CONFIGS["paper"], **OFF})
+    args = ["--out", str(tmp_path), "--figures", "fig4", "--quiet"]
+    assert main(args) == 1
+    assert "fig4.retreat_happened" in capsys.readouterr().err
+    md = (tmp_path / "paper.md").read_text(encoding="utf-8")
+    assert "retreat_happened ✗" in md and "`fig4.retreat_happened`" in md
+    assert main([*args, "--allow-failures"]) == 0
+    meta = json.loads((tmp_path / "paper.json").read_text(encoding="utf-8"))["meta"]
+    assert "fig4.retreat_happened" in meta["checks_failed"]
+
+
+def test_fig14_speeds_of_a_constructed_traverse() -> None:
+    t = np.arange(0.0, 10.05, 0.1)
+    along = 0.03 * t
+    along[60:] = along[59] + 0.05 * (t[60:] - t[59])  # a faster stretch at the end
+    scenario = SimpleNamespace(start=(1.0, 0.5), waypoints=((0.5, 0.5),))  # straight up
+    ep = SimpleNamespace(scenario=scenario, t=t, pos=np.column_stack([1.0 - along, 0.5 + 0 * t]))
+    assert fig14.cruise_speed(ep) == pytest.approx(0.03, rel=1e-9)
+    assert fig14.top_speed(ep) == pytest.approx(0.05, rel=1e-9)
+
+
+@pytest.fixture(scope="module")
+def fig14_fast(tmp_path_factory: pytest.TempPathFactory) -> fig14.Fig14Data:
+    return fig14.measure(Context(out=tmp_path_factory.mktemp("fig14"), fast=True))
+
+
+def test_fig14_worst_case_verdict_is_computed(
+    fig14_fast: fig14.Fig14Data, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rows = fig14_fast.rows()
+    longest = max((r for r in rows if r["config"] == "paper"), key=lambda r: r["delay_s"])
+    got = fig14.explain(fig14_fast, rows, "fig14.png")
+    assert got.side_by_side[0]["ours"].startswith(fig14.case(longest))
+    other = next(
+        (r["direction"], r["alpha_deg"]) for r in rows if r["delay_s"] < longest["delay_s"]
+    )
+    monkeypatch.setattr(fig14, "PAPER_WORST", other)
+    flipped = fig14.explain(fig14_fast, rows, "fig14.png")
+    assert not flipped.checks["worst_case_horizontal_30_by_delay"]
+    assert flipped.side_by_side[0]["difference"] == "differs"
+
+
+def test_fig14_tolerance_verdict_is_computed(fig14_fast: fig14.Fig14Data) -> None:
+    rows = fig14_fast.rows()
+    tol = fig14_fast.episodes[("vertical", 30, "paper")].scenario.waypoint_tolerance
+    late = [{**r, "final_error_m": tol + 0.01} if i == 0 else r for i, r in enumerate(rows)]
+    assert fig14.explain(fig14_fast, rows, "x").checks["final_error_within_tolerance"] is (
+        max(r["final_error_m"] for r in rows) <= tol
+    )
+    got = fig14.explain(fig14_fast, late, "x")
+    assert not got.checks["final_error_within_tolerance"]
+    assert got.side_by_side[2]["difference"].startswith("over")
+
+
+def test_field_descent_verdict_follows_success(tmp_path: Path) -> None:
+    d = field_descent.measure(Context(out=tmp_path, fast=True))
+    good = field_descent.explain(d, "x")
+    assert good.checks["descends_70_deg"] == all(r["success"] for r in d.rows)
+    failed = replace(d, rows=[{**r, "success": False} for r in d.rows])
+    bad = field_descent.explain(failed, "x")
+    assert not bad.checks["descends_70_deg"]
+    assert bad.side_by_side[0]["difference"] != "as described"
+    assert bad.notes[0].startswith("Not every run arrives")
+
+
+def test_fig10_top_of_the_map_is_the_first_order_value(tmp_path: Path) -> None:
+    d = fig10.measure(Context(out=tmp_path, fast=True))
+    xs, ys = d.X[:, 0], d.Y[0]
+    j = int(np.argmin(np.abs(ys - sens.WIDTH / 2)))
+    x, y = xs[0], ys[j]
+    pl, pr = math.atan2(y, x), math.atan2(sens.WIDTH - y, x)
+    want = math.cos(pl) / math.sin(pl + pr)  # |V . T_L'| / sin(phi_L + phi_R), 90 deg heading
+    assert float(d.top_row()[j]) == pytest.approx(want, rel=0.02)
+    note = fig10.explain(d, "x").notes[1]
+    assert f"reaches {float(d.top_row()[j]):.2f}" in note
+
+
+def test_sim_public_methods() -> None:
+    s = make_scenario("lab_triangle_60")
+    sim = Sim(s)
+    left, right = sim.length
+    for i, length in enumerate((left, right)):
+        assert sim.stiffness(i) == pytest.approx(s.tether.ea / length, rel=1e-12)
+    sim.set_tether_lengths(left - 0.01, right - 0.02)
+    assert sim.length == [left - 0.01, right - 0.02]
+    assert sim.stiffness(1) == pytest.approx(s.tether.ea / (right - 0.02), rel=1e-12)
+    sim.set_velocity(0.1, -0.2)
+    assert sim.vel == (0.1, -0.2) and tuple(sim.body.velocity) == (0.1, -0.2)
+    still = Sim(s)
+    still.set_tether_lengths(left - 0.01, right - 0.02)
+    for each in (sim, still):
+        each.step(*(0.0,) * 8)
+    assert sim.pos[0] - still.pos[0] > 0.005  # the push carried it down the slope
+    assert still.pos[1] - sim.pos[1] > 0.01  # and toward the left anchor

@@ -139,7 +139,9 @@ def main(argv: list[str] | None = None) -> int:
         f"in {meta['runtime_s']:.1f} s"
     )
     if failed:
-        print(f"{len(failed)} check(s) failed (see paper.md): " + ", ".join(failed), file=sys.stderr)
+        print(
+            f"{len(failed)} check(s) failed (see paper.md): " + ", ".join(failed), file=sys.stderr
+        )
         return 0 if args.allow_failures else 1
     return 0
 

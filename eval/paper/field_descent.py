@@ -237,8 +237,9 @@ def explain(d: FieldData, png: str) -> FigureResult:
         checks["descends_70_deg"], "Every variant reaches both waypoints", "Not every run arrives"
     )
     tension = verdict(
-        taut, f"with the tethers taut and at most {peak:.2f} F_max", "but a tether went slack or "
-        "over F_max"
+        taut,
+        f"with the tethers taut and at most {peak:.2f} F_max",
+        "but a tether went slack or over F_max",
     )
     notes = [
         f"{arrived} {tension}. The paper's controller (position from the tether angles alone) "

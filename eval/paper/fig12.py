@@ -11,23 +11,31 @@ noise-free sensors). Waypoint error is the ground-truth distance from the corner
 controller judged it reached, in cm, in % of that leg, and in % of the 50 cm leg (3.6 cm of
 the 50 cm leg is the paper's 7.2%, so the paper's % is the error over the longest leg);
 deviation is the largest distance from the planned triangle.
+
+:func:`measure` runs the episodes (no matplotlib), :func:`draw` makes the PNG, :func:`explain`
+writes the rows and notes from the measurement.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from baselines import Params
 from eval.paper.common import (
     CONFIG_LABEL,
     CONFIGS,
-    STYLE,
     Context,
+    Episode,
     FigureResult,
-    cliff_axes,
     compare,
     episode_row,
-    figure,
-    plot_path,
+    path_distance,
     run_episode,
-    save,
+    verdict,
 )
 
 ALPHAS = (30, 45, 60)
@@ -36,7 +44,27 @@ PAPER_ERROR_M = 0.036
 PAPER_ERROR_PCT = 7.2
 
 
-def run(ctx: Context) -> FigureResult:
+def deviation_from_corner(ep: Episode) -> float:
+    """Distance (m) from the point of largest deviation to the nearest corner of the path."""
+    path = ep.path
+    i = int(np.argmax([path_distance(p, path) for p in ep.pos]))
+    return float(min(math.dist(ep.pos[i], c) for c in path[1:]))
+
+
+@dataclass
+class Fig12Data:
+    """The triangle traverses.
+
+    Attributes:
+        episodes: ``(alpha, config)`` -> the episode.
+        rows: one :func:`episode_row` per episode, with each waypoint's error.
+    """
+
+    episodes: dict[tuple[int, str], Episode]
+    rows: list[dict]
+
+
+def measure(ctx: Context) -> Fig12Data:
     """Each slope, both controller configurations: deviation and waypoint errors."""
     rows, episodes = [], {}
     for alpha in ALPHAS:
@@ -49,6 +77,33 @@ def run(ctx: Context) -> FigureResult:
                 row[f"waypoint_{a['waypoint'] + 1}_error_pct"] = round(a["error_pct"], 3)
             rows.append(row)
         ctx.tick("fig12")
+    return Fig12Data(episodes, rows)
+
+
+def draw(d: Fig12Data, out: Path) -> str:
+    """The paths at each slope, both configurations."""
+    from eval.paper.plot import STYLE, cliff_axes, figure, plot_path, save
+
+    fig, axes = figure(1, len(ALPHAS), figsize=(11.5, 4.0), sharey=True)
+    for ax, alpha in zip(axes, ALPHAS):
+        s = d.episodes[(alpha, "paper")].scenario
+        cliff_axes(ax, s)
+        plot_path(ax, s)
+        for config in CONFIGS:
+            ep = d.episodes[(alpha, config)]
+            ax.plot(ep.pos[:, 1], ep.pos[:, 0], label=CONFIG_LABEL[config], **STYLE[config])
+        ax.set(xlim=(0.25, 0.75), ylim=(1.27, 0.73), title=f"α = {alpha}°")
+        ax.set_aspect("equal")
+        if ax is not axes[0]:
+            ax.set_ylabel("")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=3)
+    return save(fig, out, "fig12.png")
+
+
+def explain(d: Fig12Data, png: str) -> FigureResult:
+    """The side-by-side rows, notes and checks, from the measurement."""
+    rows = d.rows
     paper_rows = [r for r in rows if r["config"] == "paper"]
     dev = max(r["max_deviation_m"] for r in paper_rows)
     err = max(r["max_waypoint_error_m"] or float("inf") for r in paper_rows)
@@ -57,22 +112,14 @@ def run(ctx: Context) -> FigureResult:
     dev_d = max(r["max_deviation_m"] for r in dflt)
     leg_dev = max(r["max_leg_deviation_m"] for r in paper_rows)
     err_d = max(r["max_waypoint_error_m"] or float("inf") for r in dflt)
-
-    fig, axes = figure(1, len(ALPHAS), figsize=(11.5, 4.0), sharey=True)
-    for ax, alpha in zip(axes, ALPHAS):
-        s = episodes[(alpha, "paper")].scenario
-        cliff_axes(ax, s)
-        plot_path(ax, s)
-        for config in CONFIGS:
-            ep = episodes[(alpha, config)]
-            ax.plot(ep.pos[:, 1], ep.pos[:, 0], label=CONFIG_LABEL[config], **STYLE[config])
-        ax.set(xlim=(0.25, 0.75), ylim=(1.27, 0.73), title=f"α = {alpha}°")
-        ax.set_aspect("equal")
-        if ax is not axes[0]:
-            ax.set_ylabel("")
-    handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=3)
-    png = save(fig, ctx, "fig12.png")
+    s = d.episodes[(ALPHAS[0], "paper")].scenario
+    tol, r_ = s.waypoint_tolerance, s.rappeller
+    min_speed = Params().min_speed_frac * r_.max_speed
+    noise_free = all(not ep.scenario.noise for ep in d.episodes.values())
+    at_tolerance = err <= tol
+    corner = max(deviation_from_corner(d.episodes[(a, "paper")]) for a in ALPHAS)
+    devs = [r["max_deviation_m"] for r in paper_rows]
+    slope_spread = max(devs) - min(devs)
     return FigureResult(
         key="fig12",
         title="Fig. 12: triangle traverse at 30°, 45°, 60°",
@@ -97,7 +144,7 @@ def run(ctx: Context) -> FigureResult:
                 "max distance from the leg being driven (the env's max_deviation_m)",
                 "-",
                 f"{100 * leg_dev:.1f} cm",
-                "the stop point 2 cm short of a corner, seen from the next leg",
+                f"the stop point up to {100 * tol:g} cm short of a corner, seen from the next leg",
             ),
         ]
         + [
@@ -112,18 +159,31 @@ def run(ctx: Context) -> FigureResult:
         ],
         rows=rows,
         notes=[
-            "Ours is a noise-free simulation: the sensors read the exact tether angles, so the "
-            "position estimate is exact and every waypoint error is the 2 cm arrival tolerance "
-            "of the lab presets (the controller stops as soon as its estimate is within it, "
-            "approaching at its 1 cm/s minimum speed). The lab's 3.6 cm also holds what the "
-            "noise-free preset lacks: gimbal friction and encoder resolution, tether sag, "
-            "a real ramp's wheel slip. The paper does not give its arrival tolerance.",
-            "Deviation is the distance from the planned triangle (the polyline). It is largest "
-            "just after each corner: the controller declares the corner reached 2 cm before it, "
-            "turns in place (steering at 3 rad/s) and heads straight for the next corner, "
-            "cutting the corner.",
-            "The slope hardly matters in the simulation: Velocity Sync keeps the lines matched "
-            "to the wheels at every slope.",
+            verdict(
+                noise_free,
+                "Ours is a noise-free simulation: the sensors read the exact tether angles, so "
+                "the position estimate is exact",
+                "The presets have sensor noise",
+            )
+            + verdict(
+                at_tolerance,
+                f" and every waypoint error is within the {100 * tol:g} cm arrival tolerance of "
+                "the lab presets (the controller stops as soon as its estimate is within it, "
+                f"approaching at its {100 * min_speed:g} cm/s minimum speed).",
+                f"; the largest waypoint error, {100 * err:.1f} cm, exceeds the "
+                f"{100 * tol:g} cm arrival tolerance.",
+            )
+            + " The lab's 3.6 cm also holds what the simulation lacks: gimbal friction and "
+            "encoder resolution, tether sag, a real ramp's wheel slip. The paper does not give "
+            "its arrival tolerance.",
+            "Deviation is the distance from the planned triangle (the polyline). Its largest "
+            f"value lies within {100 * corner:.1f} cm of a corner: the controller declares the "
+            f"corner reached up to {100 * tol:g} cm before it, turns in place (steering at "
+            f"{r_.steer_rate:g} rad/s) and heads straight for the next corner, cutting the "
+            "corner.",
+            f"Over the three slopes the largest deviation varies by {1000 * slope_spread:.1f} mm "
+            "(paper's controller): Velocity Sync keeps the lines matched to the wheels at every "
+            "slope.",
         ],
         png=png,
         checks={
@@ -140,3 +200,9 @@ def run(ctx: Context) -> FigureResult:
             "paper_max_waypoint_error_pct": PAPER_ERROR_PCT,
         },
     )
+
+
+def run(ctx: Context) -> FigureResult:
+    """Each slope, both controller configurations: deviation and waypoint errors."""
+    d = measure(ctx)
+    return explain(d, draw(d, ctx.out))

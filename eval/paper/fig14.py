@@ -266,10 +266,10 @@ def explain(d: Fig14Data, rows: list[dict], png: str) -> FigureResult:
         rows=rows,
         notes=[
             "In the simulator the bump resists the wheels along its crossing direction only "
-            f"(docs/physics.md: the load pushes back with N h / (h / tan {face:g}° + r)); it does not "
-            f"deflect the rappeller sideways: the largest deviation from the line changes by at "
-            f"most {bump_effect_mm:.1f} mm from the traverse without the bump, and final errors "
-            f"are {100 * min(errors):.1f}-{100 * max(errors):.1f} cm against the "
+            f"(docs/physics.md: the load pushes back with N h / (h / tan {face:g}° + r)); it "
+            "does not deflect the rappeller sideways: the largest deviation from the line "
+            f"changes by at most {bump_effect_mm:.1f} mm from the traverse without the bump, "
+            f"and final errors are {100 * min(errors):.1f}-{100 * max(errors):.1f} cm against the "
             f"{100 * tol:g} cm arrival tolerance. The bump shows as a delay: the {motor:g} N "
             "motors stall on the face, the wheel encoders show it, Haul takes over (up to "
             f"{100 * haul:.0f}% of the steps) and the winches pull the rappeller across.",

@@ -13,7 +13,7 @@ two expressions and eliminating ``omega_L``, ``omega_R`` leaves ``u_L . V = s_L`
 error ``dphi`` (rad):
 
 * ``angle`` (eq. 10 read literally): ``|angle(V_command) - angle(V_desired)| / dphi``;
-* ``velocity`` (DESIGN.md section 8): ``|V_command - V_desired| / (|V_desired| dphi)``.
+* ``velocity`` (docs/design.md): ``|V_command - V_desired| / (|V_desired| dphi)``.
 
 and for which tether errs: ``left`` (Fig. 10 says "relative to error in the left tether
 vector"), ``right``, ``worst`` (the larger of the two single-tether values), ``sum`` (both

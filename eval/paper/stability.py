@@ -26,23 +26,31 @@ unstable.
 
 **Our simulator.** Its lines are spring-dampers, not the paper's rigid dampers; the matching
 statement is that with the winches stopped and the wheel forces off, the mechanical energy
-(kinetic + elastic + gravitational) never rises. We push the rappeller at 0.1 m/s in 8
-directions from several presets' start positions and track that energy for 10 s.
+(kinetic + elastic + gravitational) never rises. We push the rappeller in several directions
+from several presets' start positions and track that energy for 10 s.
+
+:func:`measure` integrates and simulates (no matplotlib), :func:`draw` makes the PNG,
+:func:`explain` writes the rows and notes from the measurement.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
-from cliffbot_env.sim import Sim
-from eval.paper.common import WHEELS_OFF, Context, FigureResult, compare, figure, resolve, save
+from cliffbot_env.sim import CONTROL_DT, Sim
+from eval.paper.common import WHEELS_OFF, Context, FigureResult, compare, resolve, verdict
 
 MASS = 10.0  # kg
 GAINS = (10.0, 100.0, 1000.0)  # N s/m
+PRINTED_GAIN = 10.0  # N s/m, the gain of the printed-sign run
 WORKSPACES = {"lab": (1.0, (0.2, 2.5), 0.05), "field": (5.0, (1.0, 30.0), 0.25)}
 SIM_CASES = ("lab_triangle_60", "sensor_90deg_low", "singularity_retreat", "field_cliff")
+PUSH_M_S = 0.1  # speed of the push given to the simulator's rappeller
+PUSH_STEPS = 100  # control steps the energy is tracked after the push
 
 
 def units(x: float, y: float, w: float) -> tuple[np.ndarray, np.ndarray]:
@@ -161,7 +169,7 @@ def ode_trajectories(ctx: Context) -> tuple[list[dict], dict]:
             )
         ctx.tick("stability ODE")
     # the printed sign: F = k (0 - dS) pushes the rappeller along its motion
-    k, w = 10.0, 1.0
+    k, w = PRINTED_GAIN, 1.0
     t, z = integrate(np.array([[1.0, 0.4, 0.03, 0.04]]), k, w, 5.0, sign=-1.0, steps=2500)
     e = 0.5 * (z[:, 0, 2] ** 2 + z[:, 0, 3] ** 2)
     curves["printed"] = (t, e / e[0])
@@ -193,17 +201,17 @@ def sim_energy(ctx: Context) -> tuple[list[dict], dict]:
             for j in range(pushes):
                 sim = Sim(s)
                 ang = -math.pi + 2 * math.pi * j / pushes
-                sim.body.velocity = sim.vel = (0.1 * math.cos(ang), 0.1 * math.sin(ang))
-                kinetic0 = 0.5 * s.rappeller.mass * 0.01
+                sim.set_velocity(PUSH_M_S * math.cos(ang), PUSH_M_S * math.sin(ang))
+                kinetic0 = 0.5 * s.rappeller.mass * PUSH_M_S**2
                 values = [mechanical_energy(sim)]
-                for _ in range(100):
+                for _ in range(PUSH_STEPS):
                     sim.step(*(0.0,) * 8)
                     values.append(mechanical_energy(sim))
                 e = np.array(values)
                 worst = max(worst, float(np.max(np.diff(e))) / kinetic0)
                 lost.append(float((e[0] - e[-1]) / kinetic0))
                 if j == 0 and substeps == base.substeps:
-                    traces[preset] = (np.arange(len(e)) * 0.1, (e - e[0]) / kinetic0)
+                    traces[preset] = (np.arange(len(e)) * CONTROL_DT, (e - e[0]) / kinetic0)
             rows.append(
                 {
                     "model": "simulator (spring-damper lines)",
@@ -211,7 +219,7 @@ def sim_energy(ctx: Context) -> tuple[list[dict], dict]:
                     "alpha_deg": s.slope[0][1],
                     "substeps": substeps,
                     "pushes": pushes,
-                    "push_speed_m_s": 0.1,
+                    "push_speed_m_s": PUSH_M_S,
                     "max_energy_step_rise_over_kinetic0": worst,
                     "min_energy_lost_over_kinetic0": float(min(lost)),
                 }
@@ -231,36 +239,50 @@ def mechanical_energy(sim: Sim) -> float:
     kinetic = 0.5 * m * (sim.vel[0] ** 2 + sim.vel[1] ** 2)
     kinetic += sum(0.5 * s.anchor.mass * (vx * vx + vy * vy) for vx, vy in sim.anchor_vel)
     elastic = sum(
-        0.5 * sim._k(i) * max(0.0, sim.path_length(i) - sim.length[i]) ** 2 for i in (0, 1)
+        0.5 * sim.stiffness(i) * max(0.0, sim.path_length(i) - sim.length[i]) ** 2 for i in (0, 1)
     )
     return kinetic + elastic - m * s.gravity * sin_a * sim.pos[0]
 
 
-def run(ctx: Context) -> FigureResult:
-    """The energy rate of eq. 6-8 along simulated motions, and the simulator's energy."""
+@dataclass
+class StabilityData:
+    """The ODE and the simulator runs.
+
+    Attributes:
+        ode: one row per workspace and gain, then the printed-sign run.
+        curves: ``(workspace, gain)`` -> (t, V / V(0), normalised rate) of the first
+            trajectory; ``"printed"`` -> (t, V / V(0)).
+        sim: one row per preset and substep count.
+        traces: preset -> (t, (E - E(0)) / kinetic(0)) of the first push.
+    """
+
+    ode: list[dict]
+    curves: dict
+    sim: list[dict]
+    traces: dict
+
+
+def measure(ctx: Context) -> StabilityData:
+    """The energy rate of the damper ODE and the simulator's mechanical energy."""
     orows, curves = ode_trajectories(ctx)
     srows, traces = sim_energy(ctx)
-    corrected = [r for r in orows if r["model"].startswith("corrected")]
-    max_rate = max(r["max_energy_rate_normalized"] for r in corrected)
-    max_rise = max(r["max_energy_step_rise_over_v0"] for r in corrected)
-    mismatch = max(r["max_rate_vs_corrected_eq8_normalized"] for r in corrected)
-    pmin = min(r["printed_eq8_over_true_min"] for r in corrected)
-    pmax = max(r["printed_eq8_over_true_max"] for r in corrected)
-    growth = orows[-1]["energy_growth_factor"]
-    sim_rise = max(r["max_energy_step_rise_over_kinetic0"] for r in srows)
-    sim_rise_fine = max(
-        r["max_energy_step_rise_over_kinetic0"] for r in srows if r["substeps"] >= 20
-    )
+    return StabilityData(orows, curves, srows, traces)
 
+
+def draw(d: StabilityData, out: Path) -> str:
+    """Energy and energy rate of the ODE; the simulator's energy after a push."""
+    from eval.paper.plot import figure, save
+
+    curves = d.curves
     fig, (a1, a2, a3) = figure(1, 3, figsize=(12.5, 3.6))
     for (name, k), (t, e, _r) in ((key, c) for key, c in curves.items() if key != "printed"):
         a1.plot(t * k / MASS, e, lw=1.0, label=f"{name}, k = {k:g} N s/m")
     a1.plot(
-        curves["printed"][0] * 10.0 / MASS,
+        curves["printed"][0] * PRINTED_GAIN / MASS,
         curves["printed"][1],
         "k--",
         lw=1.0,
-        label="printed sign F = −k dS (k = 10)",
+        label=f"printed sign F = −k dS (k = {PRINTED_GAIN:g})",
     )
     a1.set(
         yscale="log",
@@ -279,9 +301,9 @@ def run(ctx: Context) -> FigureResult:
         ylim=(-2.05, 0.1),
         xlabel="time × k / m",
         ylabel="dV/dt / ((k/m) |v|²)  (in [−2, 0])",
-        title="Energy rate along the motion (never > 0)",
+        title="Energy rate along the motion",
     )
-    for preset, (t, de) in traces.items():
+    for preset, (t, de) in d.traces.items():
         a3.plot(t, de, lw=1.0, label=preset)
     a3.axhline(0.0, color="k", lw=0.7)
     a3.set(
@@ -291,27 +313,54 @@ def run(ctx: Context) -> FigureResult:
         title="Simulator: mechanical energy, winches stopped",
     )
     a3.legend(fontsize=6.5)
-    png = save(fig, ctx, "stability.png")
+    return save(fig, out, "stability.png")
+
+
+def explain(d: StabilityData, png: str) -> FigureResult:
+    """The side-by-side rows, notes and checks, from the measurement."""
+    orows, srows = d.ode, d.sim
+    corrected = [r for r in orows if r["model"].startswith("corrected")]
+    max_rate = max(r["max_energy_rate_normalized"] for r in corrected)
+    max_rise = max(r["max_energy_step_rise_over_v0"] for r in corrected)
+    mismatch = max(r["max_rate_vs_corrected_eq8_normalized"] for r in corrected)
+    pmin = min(r["printed_eq8_over_true_min"] for r in corrected)
+    pmax = max(r["printed_eq8_over_true_max"] for r in corrected)
+    growth = orows[-1]["energy_growth_factor"]
+    worst = max(srows, key=lambda r: r["max_energy_step_rise_over_kinetic0"])
+    sim_rise = worst["max_energy_step_rise_over_kinetic0"]
+    sim_rise_fine = max(
+        r["max_energy_step_rise_over_kinetic0"] for r in srows if r["substeps"] >= 20
+    )
+    worst_line = Sim(resolve(worst["preset"])).path_length(0)
+    never_positive = max_rate <= 1e-12
+    printed_off = pmin < 0.99 or pmax > 1.01
+    fine_ok = sim_rise_fine <= 1e-6
     notes = [
         "Model integrated: m dv/dt = −k Σ_i (u_i·v) u_i (eq. 3 with F_traction = F_transverse "
         "= 0, rigid lines, the winch loop's force F_i = F_static,i + k (dS_i − 0) with the "
-        "corrected sign; the static share balances gravity). m = 10 kg, anchors at (0, 0) and "
-        "(0, w); random start positions inside the workspace, speeds 1-10 cm/s in random "
-        "directions; the line force is not clipped at zero, as in the paper's analysis.",
+        f"corrected sign; the static share balances gravity). m = {MASS:g} kg, anchors at "
+        "(0, 0) and (0, w); random start positions inside the workspace, speeds 1-10 cm/s in "
+        "random directions; the line force is not clipped at zero, as in the paper's analysis.",
         "Energy rate normalized by (k/m)|v|²: it lies in [−2, 0] by the corrected eq. 8. "
         f"v·dv/dt agrees with the corrected closed form to {mismatch:.1e}; the printed eq. 8 is "
-        f"{pmin:.2f}-{pmax:.2f} times the true rate (its square roots make it off by about a "
-        "tether length in metres, so its sign is right and its size is not).",
+        f"{pmin:.2f}-{pmax:.2f} times the true rate (its square roots leave a factor of a "
+        "tether length in metres), "
+        + verdict(pmin > 0, "so its sign is right and its size is not.", "and even its sign."),
         f"With the printed sign of eq. 4-5 (F = −k dS) the energy grows {growth:.3g}-fold in "
-        "5 s (k = 10 N s/m): the misprint, not the law, would be unstable.",
+        f"5 s (k = {PRINTED_GAIN:g} N s/m)"
+        + verdict(growth > 1, ": the misprint, not the law, would be unstable.", "."),
         "Simulator: traction_mu = lateral_mu = rolling_mu = 0, winches and anchors commanded "
-        "still, a 0.1 m/s push in 8 directions; E = rappeller and anchor kinetic "
-        "+ Σ ½ k_i stretch_i² − m g sin α x, each preset at its own substeps and at 20. "
-        "The linearly implicit line update (docs/physics.md) is first order: in a step it "
-        f"can return up to {100 * sim_rise:.1g}% of the push's kinetic energy (largest on "
-        "the long, 2 m lab lines of sensor_90deg_low at 10 substeps); at 20 substeps every "
-        "rise is round-off. The physics test test_energy_never_rises_with_winches_stopped "
-        "checks one position (1 m below the lab anchors), where 10 substeps suffice.",
+        f"still, a {PUSH_M_S:g} m/s push in {worst['pushes']} directions; E = rappeller and "
+        "anchor kinetic + Σ ½ k_i stretch_i² − m g sin α x, each preset at its own substeps "
+        "and at 20. The linearly implicit line update (docs/physics.md) is first order: in a "
+        f"step it can return up to {100 * sim_rise:.1g}% of the push's kinetic energy (largest "
+        f"for {worst['preset']} at {worst['substeps']} substeps, whose left line starts "
+        f"{worst_line:.2f} m long); at 20 substeps "
+        + verdict(
+            fine_ok,
+            "every rise is round-off.",
+            f"the energy still rises by up to {sim_rise_fine:.1e} of the push's energy.",
+        ),
     ]
     return FigureResult(
         key="stability",
@@ -325,40 +374,40 @@ def run(ctx: Context) -> FigureResult:
                 f"{sum(r['trajectories'] for r in corrected)} trajectories",
                 "≤ 0 (eq. 8)",
                 f"{max_rate:.2e}",
-                "never positive" if max_rate <= 1e-12 else "POSITIVE",
+                verdict(never_positive, "never positive", "POSITIVE"),
             ),
             compare(
                 "largest step rise of V / V(0) along the ODE",
                 "none",
                 f"{max_rise:.1e}",
-                "monotone" if max_rise <= 1e-9 else "rises",
+                verdict(max_rise <= 1e-9, "monotone", "rises"),
             ),
             compare(
                 "printed eq. 8 / true dV/dt",
                 "1 (as printed)",
                 f"{pmin:.2f} to {pmax:.2f}",
-                "misprint: (x²+y²)^(1/2) should be x²+y²",
+                verdict(printed_off, "misprint: (x²+y²)^(1/2) should be x²+y²", "as printed"),
             ),
             compare(
                 "energy with the printed sign F = −k dS",
                 "-",
                 f"×{growth:.3g} in 5 s",
-                "sign misprint of eq. 4-5",
+                verdict(growth > 1, "sign misprint of eq. 4-5", "does not grow"),
             ),
             compare(
                 "simulator: max energy rise / initial kinetic, winches stopped",
                 "-",
                 f"{sim_rise:.1e} (presets' substeps), {sim_rise_fine:.1e} (20 substeps)",
-                "never rises" if sim_rise <= 1e-6 else "small numerical overshoot",
+                verdict(sim_rise <= 1e-6, "never rises", "small numerical overshoot"),
             ),
         ],
         rows=orows + srows,
         notes=notes,
         png=png,
         checks={
-            "ode_energy_rate_never_positive": max_rate <= 1e-12,
+            "ode_energy_rate_never_positive": never_positive,
             "ode_matches_corrected_eq8": mismatch <= 1e-9,
-            "sim_energy_never_rises_at_20_substeps": sim_rise_fine <= 1e-6,
+            "sim_energy_never_rises_at_20_substeps": fine_ok,
             "sim_energy_rise_under_1pct_of_push": sim_rise <= 0.01,
         },
         summary={
@@ -370,3 +419,9 @@ def run(ctx: Context) -> FigureResult:
             "sim_max_energy_rise_over_kinetic0_20_substeps": sim_rise_fine,
         },
     )
+
+
+def run(ctx: Context) -> FigureResult:
+    """The energy rate of eq. 6-8 along simulated motions, and the simulator's energy."""
+    d = measure(ctx)
+    return explain(d, draw(d, ctx.out))

@@ -17,31 +17,55 @@
    wheel encoders then read the commanded speed and Velocity Sync moves the rappeller by the
    winches. The paper's controller runs the lab triangle (Fig. 12) at 30, 45, 60 deg and the
    field cliff at 70 deg, noise off.
+
+:func:`measure` runs both (no matplotlib), :func:`draw` makes the PNG, :func:`explain` writes
+the rows and notes from the measurement.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from cliffbot_env import geometry
 from cliffbot_env.scenario import Rappeller, Scenario
-from cliffbot_env.sim import Sim
+from cliffbot_env.sim import CONTROL_DT, Sim
 from eval.paper.common import (
     WHEELS_OFF,
     Context,
     FigureResult,
     compare,
-    figure,
     run_episode,
-    save,
+    verdict,
 )
 
 IDLE = (0.0,) * 8
 WIDTH = 1.0  # m, the lab's anchor spacing
+SETTLE_S = 30.0  # s at rest before the tension is read...
+OFFSET_M = 0.002  # ...starting with the tethers this much short of equilibrium
 CRUISE_DV = 0.002  # m/s: a step whose velocity changed less than this is calm...
 STEADY_STEPS = 10  # ...and one that follows 10 calm steps (1 s) is steady motion
+BOUND_PCT = 2.0  # the paper's bound on dynamic over static tension
+
+
+@dataclass
+class Trace:
+    """One Velocity-Sync run of the quasi-static test, per step after the first record.
+
+    Attributes:
+        t: time (s); tension, static: true and static tensions (N), (n, 2); pct: the larger
+        tether's dynamic share (%); accel: the rappeller's acceleration over each step
+        (m/s^2).
+    """
+
+    t: np.ndarray
+    tension: np.ndarray
+    static: np.ndarray
+    pct: np.ndarray
+    accel: np.ndarray
 
 
 def hanging(alpha_deg: float, x: float, y: float, width: float = WIDTH) -> Scenario:
@@ -59,11 +83,11 @@ def hanging(alpha_deg: float, x: float, y: float, width: float = WIDTH) -> Scena
     )
 
 
-def settle(s: Scenario, seconds: float = 30.0) -> Sim:
-    """The simulator after ``seconds`` at rest, started 2 mm short of equilibrium."""
+def settle(s: Scenario, seconds: float = SETTLE_S) -> Sim:
+    """The simulator after ``seconds`` at rest, started ``OFFSET_M`` short of equilibrium."""
     sim = Sim(s)
-    sim.length = [length - 0.002 for length in sim.length]
-    for _ in range(round(seconds / 0.1)):
+    sim.set_tether_lengths(*(length - OFFSET_M for length in sim.length))
+    for _ in range(round(seconds / CONTROL_DT)):
         sim.step(*IDLE)
     return sim
 
@@ -78,7 +102,8 @@ def static_rows(ctx: Context) -> list[dict]:
             sim = settle(hanging(alpha, 0.5 * WIDTH / math.tan(math.radians(phi)), 0.5 * WIDTH))
             px, py = sim.pos
             phi_now = math.atan2(py, px)
-            want = geometry.static_tension_midpoint(10.0, 9.81, math.radians(alpha), phi_now)
+            m, g = sim.scenario.rappeller.mass, sim.scenario.gravity
+            want = geometry.static_tension_midpoint(m, g, math.radians(alpha), phi_now)
             got = 0.5 * (sim.tension[0] + sim.tension[1])
             rows.append(
                 {
@@ -97,7 +122,8 @@ def static_rows(ctx: Context) -> list[dict]:
         sim = settle(hanging(alpha, 1.0, 0.25 * WIDTH))
         px, py = sim.pos
         phi_l, phi_r = geometry.tether_angles(px, py, WIDTH)
-        f_l, f_r = geometry.static_tensions(10.0, 9.81, math.radians(alpha), phi_l, phi_r)
+        m, g = sim.scenario.rappeller.mass, sim.scenario.gravity
+        f_l, f_r = geometry.static_tensions(m, g, math.radians(alpha), phi_l, phi_r)
         for side, want, got in (("left", f_l, sim.tension[0]), ("right", f_r, sim.tension[1])):
             rows.append(
                 {
@@ -114,7 +140,7 @@ def static_rows(ctx: Context) -> list[dict]:
     return rows
 
 
-def dynamic_rows(ctx: Context) -> tuple[list[dict], dict]:
+def dynamic_rows(ctx: Context) -> tuple[list[dict], dict[str, Trace]]:
     """Dynamic over static tension along Velocity-Sync motions with the wheels' traction off."""
     presets = (
         ("lab_triangle_60",)
@@ -131,7 +157,7 @@ def dynamic_rows(ctx: Context) -> tuple[list[dict], dict]:
         ep = run_episode(preset, "paper", 0, {"rappeller": WHEELS_OFF, "noise": {}})
         ten, sta = ep.tension[1:], ep.static[1:]
         rel = np.abs(ten - sta) / np.maximum(sta, 1e-9)
-        vel = np.diff(ep.pos, axis=0) / 0.1
+        vel = np.diff(ep.pos, axis=0) / CONTROL_DT
         dv = np.hypot(*np.diff(np.vstack([[0.0, 0.0], vel]), axis=0).T)
         calm = dv < CRUISE_DV
         steady = np.array([calm[max(0, i - STEADY_STEPS) : i + 1].all() for i in range(len(calm))])
@@ -152,21 +178,40 @@ def dynamic_rows(ctx: Context) -> tuple[list[dict], dict]:
                 "max_dynamic_n": round(float(np.abs(ten - sta).max()), 3),
             }
         )
-        traces[preset] = (ep.t[1:], ten, sta, 100 * worst)
+        traces[preset] = Trace(ep.t[1:], ten, sta, 100 * worst, dv / CONTROL_DT)
         ctx.tick("quasi-static")
     return rows, traces
 
 
-def run(ctx: Context) -> FigureResult:
+@dataclass
+class StaticData:
+    """Both measurements.
+
+    Attributes:
+        static: settled tension against the closed forms, one row per case.
+        dynamic: dynamic over static tension, one row per preset.
+        traces: preset -> its :class:`Trace`.
+        hanging: the scenario of the first hanging case (its mass, gravity, width).
+    """
+
+    static: list[dict]
+    dynamic: list[dict]
+    traces: dict[str, Trace]
+    hanging: Scenario
+
+
+def measure(ctx: Context) -> StaticData:
     """Static tension against the closed form, and dynamic against static tension."""
     srows = static_rows(ctx)
     drows, traces = dynamic_rows(ctx)
-    max_err = max(abs(r["rel_error_pct"]) for r in srows)
-    steady = max(r["steady_max_dynamic_over_static_pct"] for r in drows)
-    p95 = max(r["p95_dynamic_over_static_pct"] for r in drows)
-    peak = max(r["max_dynamic_over_static_pct"] for r in drows)
-    share = min(r["share_of_steps_under_2pct"] for r in drows)
+    return StaticData(srows, drows, traces, hanging(30.0, 1.0, 0.5 * WIDTH))
 
+
+def draw(d: StaticData, out: Path) -> str:
+    """Static tension against the closed form, its relative error, and the dynamic share."""
+    from eval.paper.plot import figure, save
+
+    srows = d.static
     fig, (a1, a2, a3) = figure(1, 3, figsize=(12.5, 3.6), gridspec_kw={"width_ratios": [1, 1, 1.6]})
     mid = [r for r in srows if r["case"] == "midpoint"]
     for alpha in sorted({r["alpha_deg"] for r in mid}):
@@ -202,9 +247,9 @@ def run(ctx: Context) -> FigureResult:
         ylim=(-1.2, 1.2),
     )
     a2.legend(loc="lower left")
-    for preset, (t, _ten, _sta, pct) in traces.items():
-        a3.plot(t, pct, lw=0.9, label=preset)
-    a3.axhline(2.0, color="k", ls="--", lw=0.8, label="2% (paper)")
+    for preset, tr in d.traces.items():
+        a3.plot(tr.t, tr.pct, lw=0.9, label=preset)
+    a3.axhline(BOUND_PCT, color="k", ls="--", lw=0.8, label=f"{BOUND_PCT:g}% (paper)")
     a3.set(
         yscale="log",
         ylim=(1e-3, 50),
@@ -213,20 +258,43 @@ def run(ctx: Context) -> FigureResult:
         title="Dynamic share of the tension, Velocity Sync, wheels' traction off",
     )
     a3.legend(ncol=2, loc="upper right")
-    png = save(fig, ctx, "static_tension.png")
+    return save(fig, out, "static_tension.png")
+
+
+def explain(d: StaticData, png: str) -> FigureResult:
+    """The side-by-side rows, notes and checks, from the measurement."""
+    srows, drows = d.static, d.dynamic
+    max_err = max(abs(r["rel_error_pct"]) for r in srows)
+    steady = max(r["steady_max_dynamic_over_static_pct"] for r in drows)
+    p95 = max(r["p95_dynamic_over_static_pct"] for r in drows)
+    peak = max(r["max_dynamic_over_static_pct"] for r in drows)
+    share = min(r["share_of_steps_under_2pct"] for r in drows)
+    h = d.hanging
+    mass = h.rappeller.mass
+    accel = max(float(tr.accel.max()) for tr in d.traces.values())
+    st_lo = min(float(tr.static.min()) for tr in d.traces.values())
+    st_hi = max(float(tr.static.max()) for tr in d.traces.values())
+    holds = steady < BOUND_PCT
     notes = [
-        "Static: frictionless hanging rappeller (m = 10 kg, g = 9.81 m/s², anchors 1 m apart), "
-        "settled 30 s from 2 mm off equilibrium; tension is the mean over the last 0.1 s step; "
-        "phi is measured at the settled position.",
+        f"Static: frictionless hanging rappeller (m = {mass:g} kg, g = {h.gravity:g} m/s², "
+        f"anchors {h.width:g} m apart), settled {SETTLE_S:g} s from {1000 * OFFSET_M:g} mm off "
+        f"equilibrium; tension is the mean over the last {CONTROL_DT:g} s step; phi is measured "
+        "at the settled position.",
         "Dynamic tension = tension during Velocity-Sync motion minus the sim's static tension "
         "(sim.static_tensions()) at the same place, with traction_mu = lateral_mu = rolling_mu = "
         "0 so the static split is determinate. 'Steady' steps are those whose velocity vector "
         f"changed by less than {CRUISE_DV * 1000:g} mm/s over the step and the {STEADY_STEPS} "
-        "steps before (1 s of steady motion).",
-        "The 2% bound holds in steady motion; it is exceeded only in the steps where the "
-        "rappeller starts, stops or turns at a corner, where m a (10 kg x up to 0.5 m/s^2, the "
-        "step to 5 cm/s in 0.1 s) is several percent of a 20-70 N static tension. The paper "
-        "states the claim without its conditions (Mumm 2002).",
+        f"steps before ({STEADY_STEPS * CONTROL_DT:g} s of steady motion).",
+        verdict(
+            holds,
+            f"The {BOUND_PCT:g}% bound holds in steady motion",
+            f"The {BOUND_PCT:g}% bound fails even in steady motion",
+        )
+        + f"; the worst step reaches {peak:.1f}%, where the rappeller starts, stops or turns: "
+        f"m a there ({mass:g} kg × up to {accel:.2g} m/s², the change of the mean velocity "
+        f"between steps) is {100 * mass * accel / st_hi:.0f}-"
+        f"{100 * mass * accel / st_lo:.0f}% of the {st_lo:.0f}-{st_hi:.0f} N static tensions "
+        "of these runs. The paper states the claim without its conditions (Mumm 2002).",
     ]
     return FigureResult(
         key="static_tension",
@@ -239,19 +307,19 @@ def run(ctx: Context) -> FigureResult:
                 "static tension vs m g sin α / (2 cos φ)",
                 "closed form",
                 f"max |diff| {max_err:.1e}% over {len(srows)} cases",
-                "within 1%" if max_err < 1 else "over 1%",
+                verdict(max_err < 1, "within 1%", "over 1%"),
             ),
             compare(
                 "dynamic / static, steady motion",
                 "< 2%",
                 f"max {steady:.2f}%",
-                "holds" if steady < 2 else "exceeds",
+                verdict(holds, "holds", "exceeds"),
             ),
             compare(
                 "dynamic / static, 95th percentile of steps",
                 "< 2%",
                 f"{p95:.2f}%",
-                "holds" if p95 < 2 else "exceeds",
+                verdict(p95 < BOUND_PCT, "holds", "exceeds"),
             ),
             compare(
                 "dynamic / static, worst step (start/stop/turn)",
@@ -263,7 +331,7 @@ def run(ctx: Context) -> FigureResult:
         rows=srows + drows,
         notes=notes,
         png=png,
-        checks={"static_within_1pct": max_err < 1.0, "steady_dynamic_under_2pct": steady < 2.0},
+        checks={"static_within_1pct": max_err < 1.0, "steady_dynamic_under_2pct": holds},
         summary={
             "static_max_abs_error_pct": max_err,
             "dynamic_steady_max_pct": steady,
@@ -272,3 +340,9 @@ def run(ctx: Context) -> FigureResult:
             "dynamic_share_under_2pct": share,
         },
     )
+
+
+def run(ctx: Context) -> FigureResult:
+    """Static tension against the closed form, and dynamic against static tension."""
+    d = measure(ctx)
+    return explain(d, draw(d, ctx.out))
