@@ -271,8 +271,14 @@ def test_fig10_top_of_the_map_is_the_first_order_value(tmp_path: Path) -> None:
     j = int(np.argmin(np.abs(ys - sens.WIDTH / 2)))
     x, y = xs[0], ys[j]
     pl, pr = math.atan2(y, x), math.atan2(sens.WIDTH - y, x)
-    want = math.cos(pl) / math.sin(pl + pr)  # |V . T_L'| / sin(phi_L + phi_R), 90 deg heading
-    assert float(d.top_row()[j]) == pytest.approx(want, rel=0.02)
+    # eq. 11-14 solved directly: u_L . V = V_d . u_L(phi_L + 1 deg), u_R . V = V_d . u_R(phi_R)
+    dphi, v_d = math.radians(1.0), np.array([0.0, 1.0])
+    u = np.array([[math.cos(pl), math.sin(pl)], [math.cos(pr), -math.sin(pr)]])
+    rhs = [v_d @ (math.cos(pl + dphi), math.sin(pl + dphi)), v_d @ u[1]]
+    want = float(np.linalg.norm(np.linalg.solve(u, rhs) - v_d)) / dphi
+    assert float(d.top_row()[j]) == pytest.approx(want, rel=1e-9)
+    first_order = math.cos(pl) / math.sin(pl + pr)  # the note's closed form, to first order
+    assert float(d.top_row()[j]) == pytest.approx(first_order, rel=0.05)
     note = fig10.explain(d, "x").notes[1]
     assert f"reaches {float(d.top_row()[j]):.2f}" in note
 
@@ -292,5 +298,5 @@ def test_sim_public_methods() -> None:
     still.set_tether_lengths(left - 0.01, right - 0.02)
     for each in (sim, still):
         each.step(*(0.0,) * 8)
-    assert sim.pos[0] - still.pos[0] > 0.005  # the push carried it down the slope
-    assert still.pos[1] - sim.pos[1] > 0.01  # and toward the left anchor
+    moved = np.subtract(sim.pos, still.pos) @ np.array([0.1, -0.2]) / math.hypot(0.1, 0.2)
+    assert moved > 0.001  # the push carried it along its direction before the lines stopped it

@@ -96,7 +96,7 @@ class Fig4Data:
         """The findings the paper describes, each as pass/fail."""
         return {
             "retreat_happened": bool(self.runs),
-            "rappeller_held_within_1cm": self.drift_m < HELD_M,
+            "rappeller_held_within_1cm": bool(self.runs) and self.drift_m < HELD_M,
             "peak_under_f_max": self.peak_n < self.f_max,
             "goal_over_f_max_without_retreat": self.without_n > self.f_max,
             "goal_reached": self.episode.success,
@@ -259,9 +259,9 @@ def explain(d: Fig4Data, png: str) -> FigureResult:
                 "yes",
                 f"drift {1000 * d.drift_m:.1f} mm" if retreat else "no retreat",
                 verdict(
-                    retreat and checks["rappeller_held_within_1cm"],
+                    checks["rappeller_held_within_1cm"],
                     "as described",
-                    f"not held within {100 * HELD_M:g} cm",
+                    f"not held within {100 * HELD_M:g} cm" if retreat else "no retreat",
                 ),
             ),
             compare(
