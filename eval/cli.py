@@ -3,6 +3,11 @@
 cliffbot bench   environment steps per second against a peer env
 cliffbot play    render one episode of a simple policy to a GIF
 cliffbot train   PPO training, single- and multi-agent (``train.cli``)
+cliffbot eval    benchmark policies against the behavior controller
+cliffbot paper   reproduce the paper's figures; exits 1 when one of the report's checks fails
+                 (``--allow-failures`` exits 0 and still writes the report)
+
+A subcommand's ``main`` returns the exit status.
 """
 
 from __future__ import annotations

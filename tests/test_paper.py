@@ -20,6 +20,7 @@ import pytest
 
 from cliffbot_env.scenario import make_scenario
 from cliffbot_env.sim import Sim
+from eval.cli import main as cliffbot
 from eval.paper import FIGURES, field_descent, fig4, fig10, fig14, main, stability
 from eval.paper import sensitivity as sens
 from eval.paper.common import CONFIGS, Context, segment_distance
@@ -202,7 +203,7 @@ def test_a_failed_check_fails_the_command(
 ) -> None:
     monkeypatch.setitem(CONFIGS, "paper", {**CONFIGS["paper"], **OFF})
     args = ["--out", str(tmp_path), "--figures", "fig4", "--quiet"]
-    assert main(args) == 1
+    assert cliffbot(["paper", *args]) == 1  # through the ``cliffbot`` command's dispatch
     assert "fig4.retreat_happened" in capsys.readouterr().err
     md = (tmp_path / "paper.md").read_text(encoding="utf-8")
     assert "retreat_happened ✗" in md and "`fig4.retreat_happened`" in md

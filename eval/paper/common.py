@@ -1,4 +1,6 @@
-"""Shared machinery of ``cliffbot paper``: the figure result, the controller runs, plot helpers.
+"""Shared machinery of ``cliffbot paper``: the figure result, the controller runs, verdicts.
+
+No matplotlib here (drawing lives in :mod:`eval.paper.plot`), so measurements run without it.
 
 Controller runs (:func:`run_episode`) drive ``CliffDescent-v0`` with
 :class:`baselines.BehaviorController`, but let the *controller* decide when it has reached a
