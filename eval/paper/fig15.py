@@ -104,7 +104,8 @@ def draw(d: Fig15Data, out: Path) -> str:
             rel = ep.pos - start
             along = rel @ u
             lateral = rel[:, 0] * u[1] - rel[:, 1] * u[0]
-            label = f"30° → {30 + change}°" if change else "30° throughout"
+            base = ep.scenario.slope[0][1]
+            label = f"{base:g}° → {base + change:g}°" if change else f"{base:g}° throughout"
             style = {"color": colours[change], "lw": 1.2, "ls": "-" if kind == "vertical" else "--"}
             axes[0].plot(ep.pos[:, 1], ep.pos[:, 0], **style)
             axes[1].plot(along, 1000 * lateral, label=f"{kind}, {label}", **style)
