@@ -287,14 +287,14 @@ def explain(d: StaticData, png: str) -> FigureResult:
         f"steps before ({STEADY_STEPS * CONTROL_DT:g} s of steady motion).",
         verdict(
             holds,
-            f"The {BOUND_PCT:g}% bound holds in steady motion",
+            f"The {BOUND_PCT:g}% bound holds in steady motion: no step over it is steady (the "
+            "rappeller starts, stops or turns there)",
             f"The {BOUND_PCT:g}% bound fails even in steady motion",
         )
-        + f"; the worst step reaches {peak:.1f}%, where the rappeller starts, stops or turns: "
-        f"m a there ({mass:g} kg × up to {accel:.2g} m/s², the change of the mean velocity "
-        f"between steps) is {100 * mass * accel / st_hi:.0f}-"
-        f"{100 * mass * accel / st_lo:.0f}% of the {st_lo:.0f}-{st_hi:.0f} N static tensions "
-        "of these runs. The paper states the claim without its conditions (Mumm 2002).",
+        + f". The worst step reaches {peak:.1f}%; there m a adds to the static load "
+        f"(m = {mass:g} kg, accelerations up to {accel:.2g} m/s² from the change of the mean "
+        f"velocity between steps, static tensions {st_lo:.0f}-{st_hi:.0f} N in these runs). "
+        "The paper states the claim without its conditions (Mumm 2002).",
     ]
     return FigureResult(
         key="static_tension",
