@@ -55,7 +55,7 @@ def energy_rise(s, push: tuple[float, float], steps: int = 100) -> float:
         x = sim.pos[0]
         height = sum(sn * max(0.0, min(x, b) - a) for a, b, sn in zip(edges, edges[1:], sines))
         stretch = [sim.path_length(i) - sim.length[i] for i in (0, 1)]
-        elastic = sum(0.5 * sim.line_stiffness(i) * max(0.0, stretch[i]) ** 2
+        elastic = sum(0.5 * sim.stiffness(i) * max(0.0, stretch[i]) ** 2
                       for i in (0, 1) if not sim.broken[i])  # fmt: skip
         return 0.5 * m * (sim.vel[0] ** 2 + sim.vel[1] ** 2) + elastic - m * s.gravity * height
 

@@ -118,7 +118,7 @@ def test_load_cells_read_signed_noise_around_zero() -> None:
     and exceeds 0.5 N as often as a normal variable does: P = 1 - Phi(0.5) = 0.3085."""
     s = face(20.0, noise=(("tension_l", Noise(std=1.0)),))
     sim = Sim(s)
-    sim.set_lengths([sim.length[0] + 0.5, sim.length[1]])
+    sim.set_tether_lengths(sim.length[0] + 0.5, sim.length[1])
     sim.step(*IDLE)
     assert sim.tension[0] == 0.0
     suite, rng = SensorSuite(s), np.random.default_rng(1)
@@ -136,7 +136,7 @@ def _stored(sim: Sim) -> float:
     """Potential (gravity along the face) plus elastic energy of the lines (J)."""
     s = sim.scenario
     grav = -s.rappeller.mass * s.gravity * math.sin(math.radians(60.0)) * sim.pos[0]
-    elastic = sum(0.5 * sim.tension[i] ** 2 / sim.line_stiffness(i) for i in (0, 1))
+    elastic = sum(0.5 * sim.tension[i] ** 2 / sim.stiffness(i) for i in (0, 1))
     return grav + elastic + 0.5 * s.rappeller.mass * (sim.vel[0] ** 2 + sim.vel[1] ** 2)
 
 

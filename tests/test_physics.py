@@ -150,7 +150,7 @@ def test_tether_wraps_and_length_is_polyline() -> None:
     for _ in range(300):
         sim.step(*IDLE)
     stretch = sim.path_length(0) - sim.length[0]
-    assert sim.tension[0] == pytest.approx(sim._k(0) * stretch, rel=1e-3)
+    assert sim.tension[0] == pytest.approx(sim.stiffness(0) * stretch, rel=1e-3)
     # the angle at the anchor differs from the angle at the rappeller: the catch signature
     r = true_readings(sim)
     assert abs(r[0] - r[2]) > math.radians(3.0)
@@ -184,7 +184,7 @@ def test_energy_never_rises_with_winches_stopped(substeps: int, rise_tol: float)
     kinetic = 0.5 * m * (0.05**2 + 0.08**2)
 
     def energy() -> float:
-        spring = sum(0.5 * sim._k(i) * max(0.0, sim.path_length(i) - sim.length[i]) ** 2
+        spring = sum(0.5 * sim.stiffness(i) * max(0.0, sim.path_length(i) - sim.length[i]) ** 2
                      for i in (0, 1))  # fmt: skip
         return 0.5 * m * (sim.vel[0] ** 2 + sim.vel[1] ** 2) + spring - m * g * sim.pos[0]
 

@@ -5,8 +5,8 @@ the actuator is what limits the wheels). Driving *up*, the motor must beat gravi
 resistance together: it climbs if ``F > m g (sin a + mu_r cos a)`` and stalls otherwise.
 Driving *down* at a commanded speed, rolling resistance helps the brake (``brake_force``,
 separate from the motor): it holds the speed if ``F > m g (sin a - mu_r cos a)`` and otherwise
-runs away with acceleration ``g (sin a - mu_r cos a) - F / m``. Each case is tried 0.5 N on either side of its threshold;
-the default ``mu_r = 0.02`` moves each threshold by about 2 N, so a wrong coefficient (or sign)
+runs away with acceleration ``g (sin a - mu_r cos a) - F / m``. Each case is tried 0.5 N on
+either side of its threshold; the default ``mu_r = 0.02`` moves each threshold by about 2 N, so a wrong coefficient (or sign)
 puts one of the four cases on the wrong side.
 """
 

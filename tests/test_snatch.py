@@ -30,7 +30,7 @@ def slack_drop(alpha: float, substeps: int, snatch: int) -> Scenario:
 def released(s: Scenario, drop: float) -> Sim:
     """The rappeller at rest with both lines paid out ``drop`` beyond their path."""
     sim = Sim(s)
-    sim.set_lengths([sim.path_length(i) + drop for i in (0, 1)])
+    sim.set_tether_lengths(*(sim.path_length(i) + drop for i in (0, 1)))
     return sim
 
 
@@ -123,7 +123,7 @@ def test_rock_field_snatch_converges() -> None:
     for substeps, snatch in ((5, 250), (10, 250), (1000, 0)):
         s = dataclasses.replace(base, substeps=substeps, snatch_substeps=snatch)
         sim = Sim(s)
-        sim.set_lengths([sim.length[0] + 0.05, sim.length[1] + 0.05])
+        sim.set_tether_lengths(sim.length[0] + 0.05, sim.length[1] + 0.05)
         peak = 0.0
         for _ in range(15):
             sim.step(*IDLE)

@@ -47,7 +47,7 @@ def test_anchor_sweep_catches_the_corner() -> None:
     assert sim.paths[0].corners == [(0.5, 0.3)]
     stretch = sim.path_length(0) - sim.length[0]
     assert stretch > 0.0
-    assert sim.tension[0] == pytest.approx(sim.line_stiffness(0) * stretch, rel=0.05)
+    assert sim.tension[0] == pytest.approx(sim.stiffness(0) * stretch, rel=0.05)
 
 
 def test_anchor_sweep_back_releases_the_corner() -> None:
@@ -81,7 +81,7 @@ def test_start_through_a_rock_starts_wrapped() -> None:
         sim.step(*(0.0,) * 8)
     assert math.hypot(*sim.vel) < 1e-3
     stretch = sim.path_length(0) - sim.length[0]
-    assert sim.tension[0] == pytest.approx(sim.line_stiffness(0) * stretch, rel=0.05)
+    assert sim.tension[0] == pytest.approx(sim.stiffness(0) * stretch, rel=0.05)
 
 
 @pytest.mark.parametrize(

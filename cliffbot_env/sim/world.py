@@ -133,12 +133,10 @@ class Sim:
         ax, ay = self.anchor_pos[i]
         return self.paths[i].length(ax, ay, px, py)
 
-    def line_stiffness(self, i: int) -> float:
+    def stiffness(self, i: int) -> float:
         """Stiffness ``k = EA / max(L, min_length)`` (N/m) of tether ``i`` at its length."""
         t = self.scenario.tether
         return t.ea / max(self.length[i], t.min_length)
-
-    _k = line_stiffness
 
     def _gains(self, h: float) -> tuple[tuple[float, float], tuple[float, float]]:
         """Stiffness and damping gains ``(K_L, K_R), (B_L, B_R)`` for the implicit update.
@@ -509,11 +507,12 @@ class Sim:
             out.append((dv if d > dv else (-dv if d < -dv else d)) / n)
         return out[0], out[1]
 
-    def set_lengths(self, lengths: list[float]) -> None:
-        """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch."""
-        self.length = [float(x) for x in lengths]
+    def set_tether_lengths(self, left: float, right: float) -> None:
+        """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch
+        (e.g. to start a rest test off equilibrium, or on slack lines)."""
+        self.length = [float(left), float(right)]
         self._stretch = [self.path_length(i) - self.length[i] for i in (0, 1)]
-        self.tension = [0.0 if b else max(0.0, self._k(i) * st)
+        self.tension = [0.0 if b else max(0.0, self.stiffness(i) * st)
                         for i, (b, st) in enumerate(zip(self.broken, self._stretch))]  # fmt: skip
         self.winch_speed = [0.0, 0.0]
         self._force_memory = (list(self.tension), (0.0, 0.0))
@@ -580,15 +579,7 @@ class Sim:
         return math.isfinite(px + py + vx + vy + t0 + t1 + self.length[0] + self.length[1])
 
     # ----------------------------------------------------------------- public access for analyses
-    def stiffness(self, i: int) -> float:
-        """Axial stiffness ``EA / L`` (N/m) of tether ``i`` at its current unstretched length."""
-        return self._k(i)
-
     def set_velocity(self, vx: float, vy: float) -> None:
         """Set the rappeller's velocity (m/s), e.g. to push it; the pymunk body follows."""
         self.vel = (float(vx), float(vy))
         self.body.velocity = self.vel
-
-    def set_tether_lengths(self, left: float, right: float) -> None:
-        """Set the tethers' unstretched lengths (m), e.g. to start a rest test off equilibrium."""
-        self.length = [float(left), float(right)]
