@@ -6,8 +6,8 @@ resistance together: it climbs if ``F > m g (sin a + mu_r cos a)`` and stalls ot
 Driving *down* at a commanded speed, rolling resistance helps the brake (``brake_force``,
 separate from the motor): it holds the speed if ``F > m g (sin a - mu_r cos a)`` and otherwise
 runs away with acceleration ``g (sin a - mu_r cos a) - F / m``. Each case is tried 0.5 N on
-either side of its threshold; the default ``mu_r = 0.02`` moves each threshold by about 2 N, so a wrong coefficient (or sign)
-puts one of the four cases on the wrong side.
+either side of its threshold; the default ``mu_r = 0.02`` moves each threshold by about 2 N,
+so a wrong coefficient (or sign) puts one of the four cases on the wrong side.
 """
 
 from __future__ import annotations
