@@ -24,11 +24,13 @@ whatever ``--workers`` is. Output folder ``--out``:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import hashlib
 import json
 import os
 import shlex
+import signal
 import sys
 import time
 from collections.abc import Iterable, Sequence
@@ -60,6 +62,25 @@ DEFAULT_SEED = 100_000  # far from training's evaluation seeds (10_000 + i), whi
 
 
 # ----------------------------------------------------------------------------- configuration
+@contextlib.contextmanager
+def _stop_on_signals():
+    """SIGINT and SIGTERM stop the run alike: the handler raises ``KeyboardInterrupt``, and
+    where a C callback swallowed it (pymunk frees its spaces through one), the next finished
+    episode raises it again."""
+    stop: list[int] = []
+
+    def handler(signum: int, _frame: Any) -> None:
+        stop.append(signum)
+        raise KeyboardInterrupt
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield stop
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+
 def resolve_scenario(spec: str) -> Scenario:
     """A preset name or a YAML path (relative to the working folder, else to the repository)."""
     is_path = spec.endswith((".yaml", ".yml")) or os.sep in spec or "/" in spec
@@ -393,6 +414,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     with _append(out.partial) as fh_rows, _append(out.partial_tracks) as fh_tracks:
 
         def on_episode(ep: Episode) -> None:
+            if stop:
+                raise KeyboardInterrupt
             key = _key(ep.row)
             if ep.trajectory is not None and key not in tracks:
                 fh_tracks.write(json.dumps(ep.trajectory) + "\n")
@@ -409,7 +432,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 bar.update(1)
 
         try:
-            executor.run(todo, on_episode)
+            with _stop_on_signals() as stop:
+                executor.run(todo, on_episode)
         except KeyboardInterrupt:
             if bar is not None:
                 bar.close()

@@ -139,7 +139,9 @@ def test_resume_after_lost_rows(tiny: Path, tmp_path: Path) -> None:
     assert json.loads((out / "summary.json").read_text())["run"]["timing"]["run_episodes"] == 0
 
 
-def test_ctrl_c_keeps_episodes_and_resumes(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_keeps_episodes_and_resumes(tmp_path: Path, sig: int) -> None:
+    """Ctrl-C (and SIGTERM alike) keeps the finished episodes; the same command resumes."""
     out = tmp_path / "interrupted"
     argv = [
         "--policies", "behavior", "--scenarios", "rock_field", "--episodes", "12",
@@ -159,7 +161,7 @@ def test_ctrl_c_keeps_episodes_and_resumes(tmp_path: Path) -> None:
         if partial.exists() and partial.read_text().count("\n") >= 1:
             break
         time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "run the same command again to resume" in err
