@@ -263,6 +263,13 @@ def _validate_scenario(s: Scenario, where: str) -> None:
             )
     if s.start[0] < s.rappeller.radius:
         raise ScenarioError(f"{where}.start x={s.start[0]} must be below the edge by the radius")
+    for side, y in (("left", 0.0), ("right", s.width)):
+        reach = math.dist((s.anchor_x, y), s.start)
+        if s.tethered and reach > s.tether.max_length:
+            raise ScenarioError(
+                f"{where}.start is {reach:.2f} m from the {side} winch, beyond the "
+                f"{s.tether.max_length} m on its drum (tether.max_length)"
+            )
     if s.tether.breaking_force <= s.tether.f_max:
         raise ScenarioError(f"{where}.tether.breaking_force must exceed tether.f_max")
     for i, poly in enumerate(s.rocks + s.unsafe):

@@ -11,6 +11,8 @@ of the push's kinetic energy (it may only fall).
 snatch: the peak tension when a rappeller at rest on slack lines drops 2-20 cm and the lines
 catch it, against an ODE solve of the same point mass on two spring-damper lines
 (tests/test_snatch.py holds the reference).
+share: the share of control steps that run at snatch_substeps, over three episodes of random
+commands and of the behavior controller per preset.
 """
 
 from __future__ import annotations
@@ -84,7 +86,8 @@ def main() -> None:
     parser.add_argument("--tables", nargs="+", default=["paths", "energy", "snatch"])
     args = parser.parse_args()
     for table in args.tables:
-        {"paths": paths_table, "energy": energy_table, "snatch": snatch_table}[table](args)
+        tables = {"paths": paths_table, "energy": energy_table, "snatch": snatch_table}
+        {**tables, "share": share_table}[table](args)
         print()
 
 
@@ -107,15 +110,48 @@ def energy_table(args) -> None:
 
 def snatch_table(args) -> None:
     ref = snatch_reference()
-    print("snatch peak tension (N): ODE reference, then the sim at 5/10/20 substeps (% off)")
+    print(
+        "snatch peak tension (N): ODE reference, then the sim at 5/10/20 substeps (% off), "
+        "and at 5 without snatch_substeps"
+    )
     for alpha in (30.0, 60.0, 70.0):
         for drop in (0.02, 0.05, 0.10, 0.20):
             expected = ref.ode_peak(ref.slack_drop(alpha, 5, 250), drop)
             cells = []
-            for n in (5, 10, 20):
-                peak = ref.sim_peak(ref.slack_drop(alpha, n, 250), drop)
+            for n, fine in ((5, 250), (10, 250), (20, 250), (5, 0)):
+                peak = ref.sim_peak(ref.slack_drop(alpha, n, fine), drop)
                 cells.append(f"{peak:6.1f} ({100 * (peak / expected - 1):+4.1f}%)")
             print(f"{alpha:4.0f} deg {100 * drop:3.0f} cm  {expected:6.1f}  " + "  ".join(cells))
+
+
+def share_table(args) -> None:
+    from baselines import BehaviorController
+    from cliffbot_env import make_env
+
+    print("share of control steps at snatch_substeps (3 episodes each)")
+    for name in args.presets:
+        env = make_env(name)
+        for policy in ("random", "behavior"):
+            fine = steps = 0
+            for seed in range(3):
+                obs, _ = env.reset(seed=seed)
+                rng = np.random.default_rng(seed)
+                ctrl = BehaviorController(env.unwrapped.scenario)
+                done = False
+                while not done:
+                    if policy == "random":
+                        action = rng.uniform(-1, 1, 8).astype(np.float32)
+                    else:
+                        action = ctrl.predict(obs, deterministic=True)[0]
+                    obs, _, term, trunc, _ = env.step(action)
+                    sim = env.unwrapped.sim
+                    fine += sim.substeps_last == sim.scenario.snatch_substeps
+                    steps += 1
+                    done = term or trunc
+            print(
+                f"{name:18s} {policy:9s} {fine:5d} of {steps:5d} steps ({100 * fine / steps:.1f}%)"
+            )
+        env.close()
 
 
 def paths_table(args) -> None:

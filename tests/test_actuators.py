@@ -197,3 +197,11 @@ def test_substep_counts_that_were_unstable_are_now_stable() -> None:
         sim.step(*IDLE)
         assert _stored(sim) <= e0 + 0.01 * kinetic
     assert sim.substeps_last >= 5
+
+
+def test_a_start_beyond_the_drum_is_refused_in_one_line() -> None:
+    from cliffbot_env.scenario import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"beyond the 1.0 m on its drum") as err:
+        face(20.0, x=2.0, tether=Tether(max_length=1.0))
+    assert "\n" not in str(err.value)
