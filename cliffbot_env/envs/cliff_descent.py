@@ -120,7 +120,9 @@ class CliffDescentEnv(gym.Env, EzPickle):
     ``rappeller={"mass": 20}``). ``render_mode``: ``"human"`` or ``"rgb_array"``.
 
     ## Version History
-    - v0: initial release (cliffbot 0.1.0).
+    - v0: initial release (cliffbot 0.1.0). Before the release, the physics round changed
+      trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
+      anchor-end wrapping, signed load cells; success excludes failure): see the CHANGELOG.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}

@@ -189,7 +189,9 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
     Pickling (``EzPickle``) keeps the constructor arguments, not the episode: reset the copy.
 
     ## Version History
-    - v0: initial release (cliffbot 0.1.0).
+    - v0: initial release (cliffbot 0.1.0). Before the release, the physics round changed
+      trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
+      anchor-end wrapping, signed load cells; success excludes failure): see the CHANGELOG.
     """
 
     metadata = {
