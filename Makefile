@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
 
-.PHONY: install eval demo paper test lint bench clean
+.PHONY: install eval demo paper test test-fast lint typecheck bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
@@ -30,8 +30,14 @@ lint: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
 
-test: lint  ## lint, then the whole test suite
+typecheck: $(STAMP)  ## mypy on the env and the controller (settings in pyproject.toml)
+	$(PY) -m mypy
+
+test: lint typecheck  ## lint, type check, then the whole test suite (doctests included)
 	$(PY) -m pytest -q
+
+test-fast: $(STAMP)  ## the suite without the tests marked slow (under a minute)
+	$(PY) -m pytest -q -m "not slow"
 
 bench: $(STAMP)  ## steps per second against LunarLander-v3 (and multiwalker)
 	$(VENV)/bin/cliffbot bench

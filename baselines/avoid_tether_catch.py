@@ -163,6 +163,8 @@ def detect_catch(
     raw = (bend(state, 0), bend(state, 1))
     a = 1.0 - math.exp(-dt / params.catch_tau)
     a_noise = 1.0 - math.exp(-dt / NOISE_TAU)
+    filt: tuple[float, ...]
+    noise: tuple[float, ...]
     if memory.last is None:
         filt, noise = raw, (0.0, 0.0)
     else:
@@ -379,6 +381,7 @@ def avoid_tether_catch(
         sub = memory.plan[0]
         repellers = [((c.x, c.y), params.obstacle_radius) for c in memory.corners]
         repellers += [((state.left.x, state.left.y), 0.0), ((state.right.x, state.right.y), 0.0)]
+        assert memory.catch_point is not None  # set together with freeing
         repellers.append((memory.catch_point, 0.0))
         theta = field_heading(p, sub, repellers, params)
         mu = triangle(theta, params.field_half_width_deg * DEG)

@@ -22,8 +22,46 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cliffbot_env.layout import N_OBS, OBS, OBS_NAMES
+
 RATE_HZ = 10.0  # the paper's radio rate (section 4.1)
-OBS_SIZE = 25
+# observation indices of each report's fields, in field order
+_LEFT = tuple(
+    OBS[n]
+    for n in (
+        "phi_anchor_l",
+        "beta_anchor_l",
+        "length_l",
+        "winch_speed_l",
+        "tension_l",
+        "anchor_l_x",
+        "anchor_l_y",
+    )
+)
+_RIGHT = tuple(
+    OBS[n]
+    for n in (
+        "phi_anchor_r",
+        "beta_anchor_r",
+        "length_r",
+        "winch_speed_r",
+        "tension_r",
+        "anchor_r_x",
+        "anchor_r_y",
+    )
+)
+_RAP = tuple(
+    OBS[n]
+    for n in (
+        "phi_rappeller_l",
+        "beta_rappeller_l",
+        "phi_rappeller_r",
+        "beta_rappeller_r",
+        "wheel_speed",
+    )
+)
+_STEER_COS, _STEER_SIN, _SLOPE = OBS["steer_cos"], OBS["steer_sin"], OBS["inclinometer"]
+_TASK = (OBS["waypoint_x"], OBS["waypoint_y"], OBS["time_left"])
 
 
 @dataclass(frozen=True)
@@ -118,12 +156,15 @@ def split_observation(obs: np.ndarray) -> tuple[AnchorReport, AnchorReport, Rapp
         obs: one observation vector, in the order of the env's observation table.
     """
     o = [float(v) for v in obs]
-    if len(o) != OBS_SIZE:
-        raise ValueError(f"observation has {len(o)} values, expected {OBS_SIZE}")
-    left = AnchorReport(o[0], o[1], o[4], o[5], o[6], o[18], o[19])
-    right = AnchorReport(o[7], o[8], o[11], o[12], o[13], o[20], o[21])
+    if len(o) != N_OBS:
+        raise ValueError(f"observation has {len(o)} values, expected {N_OBS}")
+    left = AnchorReport(*[o[i] for i in _LEFT])
+    right = AnchorReport(*[o[i] for i in _RIGHT])
+    phi_l, beta_l, phi_r, beta_r, wheel = (o[i] for i in _RAP)
+    goal_x, goal_y, left_t = (o[i] for i in _TASK)
+    steer = math.atan2(o[_STEER_SIN], o[_STEER_COS])
     rap = RappellerReport(
-        o[2], o[3], o[9], o[10], o[14], math.atan2(o[16], o[15]), o[17], o[22], o[23], o[24]
+        phi_l, beta_l, phi_r, beta_r, wheel, steer, o[_SLOPE], goal_x, goal_y, left_t
     )
     return left, right, rap
 
@@ -139,10 +180,7 @@ def snapshot(obs: np.ndarray) -> TeamState:
 
 def channel_names() -> tuple[str, ...]:
     """The observation's channel names, in order: the sensors, then the task values."""
-    from cliffbot_env.envs.cliff_descent import TASK_NAMES
-    from cliffbot_env.scenario import SENSOR_NAMES
-
-    return (*SENSOR_NAMES, *TASK_NAMES)
+    return OBS_NAMES
 
 
 def snapshot_from_channels(values: Mapping[str, float]) -> TeamState:

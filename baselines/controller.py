@@ -26,10 +26,13 @@ import numpy as np
 if TYPE_CHECKING:
     import gymnasium as gym
 
-from baselines.communicate import OBS_SIZE, snapshot
+from baselines.communicate import snapshot
 from baselines.maintain_safe_heading import static_regions
 from baselines.params import TeamConfig, split_params
 from baselines.waypoint_navigation import Memory, TeamCommand, navigate
+from cliffbot_env.layout import N_ACTIONS, N_OBS, OBS
+
+_TIME_LEFT = OBS["time_left"]
 
 
 class BehaviorController:
@@ -96,8 +99,10 @@ class BehaviorController:
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
         batch = obs.reshape(1, -1) if single else obs
-        if batch.shape[1] != OBS_SIZE:
-            raise ValueError(f"observation has shape {obs.shape}, expected (25,) or (n, 25)")
+        if batch.shape[1] != N_OBS:
+            raise ValueError(
+                f"observation has shape {obs.shape}, expected ({N_OBS},) or (n, {N_OBS})"
+            )
         n = len(batch)
         memories = list(state) if state is not None else list(self._memory)
         if len(memories) != n:
@@ -106,10 +111,10 @@ class BehaviorController:
         if len(self._time_left) != n:
             self._time_left = [np.inf] * n
         starts = np.zeros(n, bool) if episode_start is None else np.asarray(episode_start, bool)
-        actions = np.zeros((n, 8), dtype=np.float32)
+        actions = np.zeros((n, N_ACTIONS), dtype=np.float32)
         commands = []
         for k in range(n):
-            left = float(batch[k, 24])
+            left = float(batch[k, _TIME_LEFT])
             if starts.reshape(-1)[k] or left > self._time_left[k] + 1e-6:
                 memories[k] = Memory()
             self._time_left[k] = left

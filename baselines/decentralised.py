@@ -17,19 +17,7 @@ from typing import Any
 import numpy as np
 
 from baselines.controller import BehaviorController
-from cliffbot_env.envs.cliff_descent import ACTION_NAMES, TASK_NAMES
-from cliffbot_env.scenario import SENSOR_NAMES
-
-
-def _view_columns(agent: str) -> np.ndarray:
-    """Indices into ``agent``'s observation that give the team's 25-value observation."""
-    from cliffbot_env.envs.team import observation_names  # pettingzoo is an optional extra
-
-    names = observation_names(agent)
-    where = {}
-    for i, name in enumerate(names):
-        where.setdefault(name.split(".")[-1], i)  # own readings first, then the radio's copies
-    return np.array([where[c] for c in SENSOR_NAMES + TASK_NAMES])
+from cliffbot_env.layout import AGENT_ACTION_COLS, AGENTS, team_view_columns
 
 
 class DecentralisedController:
@@ -40,11 +28,9 @@ class DecentralisedController:
     """
 
     def __init__(self, scenario: Any = None, **params: Any) -> None:
-        from cliffbot_env.envs.team import AGENT_ACTIONS, AGENTS
-
         self.robots = {a: BehaviorController(scenario, **params) for a in AGENTS}
-        self._view = {a: _view_columns(a) for a in AGENTS}
-        self._part = {a: [ACTION_NAMES.index(n) for n in AGENT_ACTIONS[a]] for a in AGENTS}
+        self._view = {a: np.array(team_view_columns(a)) for a in AGENTS}
+        self._part = {a: list(AGENT_ACTION_COLS[a]) for a in AGENTS}
         self._start = True
 
     def reset(self) -> None:

@@ -152,6 +152,7 @@ def _readings(state, caught, supports, config, params) -> list[tuple]:
     for i in (0, 1):
         a = state.anchor(i)
         path = geometric_length(a.length, a.tension, config)
+        angles: tuple[float, ...]
         if caught[i]:
             c = supports[i]
             if c is None:

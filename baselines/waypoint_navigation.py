@@ -183,7 +183,9 @@ def navigate(
                 angle_sum = tuple(s + r for s, r in zip(angle_sum, res))  # type: ignore[assignment]
                 angle_count += 1
         else:
-            state = remove_angle_bias(state, tuple(s / angle_count for s in angle_sum))
+            sl, sa, sr, sb = angle_sum
+            bias = (sl / angle_count, sa / angle_count, sr / angle_count, sb / angle_count)
+            state = remove_angle_bias(state, bias)
     fix = estimate_position(state, caught, memory.estimate, config, params, memory.catch.supports)
     measured = rap.velocity
     moved = tether_velocity(state, memory.anchor_command, params.slack_tension) or measured
@@ -212,7 +214,8 @@ def navigate(
             anchors = anchor_placement(state, est, goal, start_y, config, params)
     haul_out, haul_mem = haul(desired or (0.0, 0.0), measured, rap.steer, memory.haul, params, dt)
     decision = arbitrate(singular, haul_out, desired, measured, anchors)
-    loaded = tuple(f > 2.0 * params.slack_tension for f in singular.tensions)
+    f_l, f_r = singular.tensions
+    loaded = (f_l > 2.0 * params.slack_tension, f_r > 2.0 * params.slack_tension)
     winch = winch_speeds(state, decision.follow, decision.anchors, caught, loaded, params)
     command = TeamCommand(
         decision.mode, decision.drive, winch, decision.anchors, est, heading, target, caught,

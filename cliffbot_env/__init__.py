@@ -20,6 +20,8 @@ subprocess, e.g. SB3's ``SubprocVecEnv``). ``max_episode_steps`` is each preset'
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 
 from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
@@ -34,7 +36,7 @@ from cliffbot_env.scenario import get_preset  # noqa: E402
 
 # id -> (scenario, max_episode_steps): the preset's own time budget at 10 Hz
 VARIANTS = {
-    env_id: (name, round(get_preset(name).time_limit_s * 10))
+    env_id: (name, get_preset(name).max_steps)
     for env_id, name in {
         "CliffDescent-v0": "default",
         "CliffDescentHard-v0": "hard",
@@ -57,16 +59,19 @@ def register_envs() -> None:
 register_envs()
 
 
-def make_env(scenario: object = "default", env_id: str = "CliffDescent-v0", **kwargs: object):
+def make_env(scenario: Any = "default", env_id: str = "CliffDescent-v0", **kwargs: Any) -> gym.Env:
     """``gym.make(env_id, scenario=scenario, **kwargs)`` with the scenario's own time budget.
 
     ``CliffDescent-v0``'s ``TimeLimit`` is the default scenario's 600 steps; a scenario with a
     longer ``time_limit_s`` (``field_cliff``: 400 s) would be cut there. This sets
-    ``max_episode_steps`` from the resolved scenario unless given.
+    ``max_episode_steps`` from the resolved scenario unless given. The scenario is resolved
+    once, here, and the env gets the resolved ``Scenario``.
     """
     from cliffbot_env.envs.cliff_descent import resolve_scenario
 
-    overrides = {k: v for k, v in kwargs.items() if k not in ("render_mode", "max_episode_steps")}
-    budget = resolve_scenario(scenario, overrides).time_limit_s
-    kwargs.setdefault("max_episode_steps", round(budget * 10))
-    return gym.make(env_id, scenario=scenario, **kwargs)
+    env_args = ("render_mode", "max_episode_steps")
+    overrides = {k: v for k, v in kwargs.items() if k not in env_args}
+    resolved = resolve_scenario(scenario, overrides)
+    kwargs = {k: v for k, v in kwargs.items() if k in env_args}
+    kwargs.setdefault("max_episode_steps", resolved.max_steps)
+    return gym.make(env_id, scenario=resolved, **kwargs)

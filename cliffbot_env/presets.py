@@ -92,6 +92,7 @@ def default() -> Scenario:
 
 def hard() -> Scenario:
     base = default()
+    assert base.randomize is not None  # default() randomises
     return dataclasses.replace(
         base,
         name="hard",

@@ -333,18 +333,23 @@ class Renderer:
                    "topright")  # fmt: skip
         self._text(surf, "tether tension", (x0, y + 27), 14, PANEL_DIM)
         y += 50
+
+        def rappeller(cx: int, cy: int) -> None:
+            pg.draw.circle(surf, RAPPELLER, (cx, cy), 6)
+            pg.draw.line(surf, RAPPELLER_LINE, (cx, cy), (cx, cy + 9), 2)
+
+        def path_and_trail(cx: int, cy: int) -> None:
+            self._dashed(surf, PATH, [(cx - 8, cy - 3), (cx + 8, cy - 3)], 2, 5.0, 3.0)
+            pg.draw.line(surf, TRAIL, (cx - 8, cy + 3), (cx + 8, cy + 3), 2)
+
         rows = [
             ("anchor", lambda cx, cy: pg.draw.rect(surf, ANCHOR, pg.Rect(cx - 6, cy - 6, 12, 12))),
-            ("rappeller", lambda cx, cy: (
-                pg.draw.circle(surf, RAPPELLER, (cx, cy), 6),
-                pg.draw.line(surf, RAPPELLER_LINE, (cx, cy), (cx, cy + 9), 2))),
+            ("rappeller", rappeller),
             ("waypoint (current)", lambda cx, cy: pg.draw.circle(surf, WP_CURRENT, (cx, cy), 5)),
             ("rock", lambda cx, cy: pg.draw.rect(surf, ROCK, pg.Rect(cx - 6, cy - 5, 12, 10))),
             ("unsafe region", lambda cx, cy: pg.draw.rect(surf, UNSAFE, pg.Rect(cx - 6, cy - 5,
                                                                                  12, 10), 2)),
-            ("planned path / trail", lambda cx, cy: (
-                self._dashed(surf, PATH, [(cx - 8, cy - 3), (cx + 8, cy - 3)], 2, 5.0, 3.0),
-                pg.draw.line(surf, TRAIL, (cx - 8, cy + 3), (cx + 8, cy + 3), 2))),
+            ("planned path / trail", path_and_trail),
             ("broken tether", lambda cx, cy: self._dashed(
                 surf, BROKEN, [(cx - 8, cy), (cx + 8, cy)], 3, 4.0, 3.0)),
         ]  # fmt: skip

@@ -217,6 +217,13 @@ class Scenario:
     def _check(self, where: str) -> None:
         _validate_scenario(self, where)
 
+    @property
+    def max_steps(self) -> int:
+        """The episode budget in control steps: ``time_limit_s`` at 10 Hz (600 for 60 s)."""
+        from cliffbot_env.sim import CONTROL_DT  # the sim imports this module
+
+        return round(self.time_limit_s / CONTROL_DT)
+
     def slope_at(self, x: float) -> float:
         """Slope alpha (rad) at down-slope coordinate ``x`` (0 on the plateau, ``x < 0``)."""
         alpha = 0.0

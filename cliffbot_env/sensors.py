@@ -26,6 +26,7 @@ paper's slack signature (section 3.1).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -111,6 +112,8 @@ class SensorSuite:
         self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
         self._drops = bool(self.dropout.any())
         self._last: np.ndarray | None = None
+        self._normal: Any = None  # pre-drawn noise blocks (arrays once drawn)
+        self._unit: Any = None
         self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
 
     def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:

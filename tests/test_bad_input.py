@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +10,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import REPO, subprocess_env
 
 import cliffbot_env  # noqa: F401  (registers the ids)
 from cliffbot_env import ScenarioError, make_scenario
@@ -19,15 +19,12 @@ from cliffbot_env.presets import PRESETS
 
 pytestmark = pytest.mark.filterwarnings("error")
 
-REPO = Path(__file__).resolve().parents[1]
 FUZZ = [sys.executable, str(REPO / "scripts" / "fuzz.py")]
 
 
 def _run_script(*args: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
     return subprocess.run(
-        [*FUZZ, *args], capture_output=True, text=True, timeout=120, cwd=REPO, env=env
+        [*FUZZ, *args], capture_output=True, text=True, timeout=120, cwd=REPO, env=subprocess_env()
     )
 
 

@@ -460,6 +460,7 @@ def test_default_success_rate() -> None:
     assert all(i["peak_tension_ratio"] < 1.0 for i in infos)
 
 
+@pytest.mark.slow
 def test_hard_success_rate() -> None:
     # measured: 47/50 (the three failures are waypoints drawn within the rappeller's radius of
     # a rock, reachable only by pressing against it); asserted >= 17/20 on CliffDescentHard-v0

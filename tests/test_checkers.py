@@ -9,15 +9,14 @@ interpreter, and idempotent registration (CONVENTIONS.md, "Peer checks to run in
 from __future__ import annotations
 
 import importlib.util
-import os
 import pickle
 import subprocess
 import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import REPO, subprocess_env
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from gymnasium.utils.env_match import check_environments_match
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -27,7 +26,6 @@ from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 
 pytestmark = pytest.mark.filterwarnings("error")
 
-REPO = Path(__file__).resolve().parents[1]
 HAS_RENDER = importlib.util.find_spec("cliffbot_env.render") is not None
 needs_render = pytest.mark.skipif(not HAS_RENDER, reason="cliffbot_env.render is not written yet")
 
@@ -222,14 +220,12 @@ def test_make_vec_async_spawn_matches_sync(env_id: str) -> None:
 
 # ---------------------------------------------------------------- registration
 def _run_fresh(code: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, SDL_VIDEODRIVER="dummy")
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
     return subprocess.run(
         [sys.executable, "-W", "error", "-c", code],
         capture_output=True,
         text=True,
         timeout=120,
-        env=env,
+        env=subprocess_env(),
         cwd=REPO.parent,
     )
 

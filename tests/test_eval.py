@@ -7,7 +7,6 @@ in a subprocess, the others call ``eval.benchmark.main`` in this process.
 from __future__ import annotations
 
 import json
-import os
 import shutil
 import signal
 import subprocess
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REPO, subprocess_env
 
 from eval import stats
 from eval.benchmark import main
@@ -24,12 +24,11 @@ from eval.episodes import ROW_KEYS
 from eval.policies import PolicyGroup
 from eval.report import summarize
 
-REPO = Path(__file__).resolve().parents[1]
 TINY = [
     "--policies", "behavior", "random", "--scenarios", "default", "slope_change_30",
     "--episodes", "3", "--seed", "7", "--trajectories", "2", "--no-progress",
 ]  # fmt: skip
-ENV = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(REPO)}
+ENV = subprocess_env()
 
 
 def cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
@@ -109,6 +108,7 @@ def test_pairing_same_seeds_and_start_states(tiny: Path) -> None:
     assert len(starts) == 2
 
 
+@pytest.mark.slow
 def test_deterministic_across_runs_and_workers(tiny: Path, tmp_path: Path) -> None:
     out = tmp_path / "again"
     assert (
@@ -139,6 +139,7 @@ def test_resume_after_lost_rows(tiny: Path, tmp_path: Path) -> None:
     assert json.loads((out / "summary.json").read_text())["run"]["timing"]["run_episodes"] == 0
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_episodes_and_resumes(tmp_path: Path) -> None:
     out = tmp_path / "interrupted"
     argv = [
@@ -194,6 +195,7 @@ def ppo_runs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_ppo_training_seeds_pooled(ppo_runs: Path, tmp_path: Path) -> None:
     out = tmp_path / "ppo"
     spec = f"ppo:{ppo_runs}/ppo_s*"

@@ -24,13 +24,14 @@ import torch as th
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("pettingzoo")
 
+from conftest import REPO  # noqa: E402
+
 from train import cli, config  # noqa: E402
 from train.adapter import RowNormalize, RowsVecEnv  # noqa: E402
 from train.envs import EnvSpec, make_team, make_vec_env  # noqa: E402
 from train.load import LoadError, load_policy  # noqa: E402
 from train.policies import TeamPolicy  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
 ROUTES = ("ppo", "ppo-shared", "mappo", "ppo-roles")
 TINY = [
     "--n-envs", "1", "--seed", "3",
@@ -64,6 +65,7 @@ def evals(run: Path) -> list[dict]:
 
 
 # ----------------------------------------------------------------------------- every route
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ROUTES)
 def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None:
     run = tmp_path / "run"
@@ -111,6 +113,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
 
 
 # ----------------------------------------------------------------------------- reproducibility
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "mappo"])
 def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     args = ["--algo", algo, "-n", "192", *TINY, "--eval-episodes", "0", "--save-freq", "0"]

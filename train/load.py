@@ -162,13 +162,10 @@ class LearnedPolicy:
 
     # ------------------------------------------------------------------ joint form
     def _build_joint_maps(self) -> None:
-        from cliffbot_env.envs.cliff_descent import ACTION_NAMES, TASK_NAMES
-        from cliffbot_env.envs.team import AGENT_ACTIONS, observation_names
-        from cliffbot_env.scenario import SENSOR_NAMES
+        from cliffbot_env.layout import AGENTS, N_OBS, OBS, joint_action_map, observation_names
 
         L = self._layout
-        core = {name: i for i, name in enumerate((*SENSOR_NAMES, *TASK_NAMES))}
-        zero = len(core)  # index of a 0 appended to the joint observation (radio ages)
+        zero = N_OBS  # index of a 0 appended to the joint observation (radio ages)
         n_rows = len(L.agents)
         src = np.full((n_rows, L.row_dim), zero + 1, np.intp)  # zero + 1: a 0 for padding
         const = np.zeros((n_rows, L.row_dim), np.float32)
@@ -176,16 +173,10 @@ class LearnedPolicy:
             const[k, : L.n_indicator] = L.indicator_row(agent)
             for j, name in enumerate(observation_names(agent)):
                 base = name.split(".", 1)[1] if "." in name else name
-                src[k, L.n_indicator + j] = zero if base == "age" else core[base]
+                src[k, L.n_indicator + j] = zero if base == "age" else OBS[base]
         src[:, : L.n_indicator] = zero + 1
         self._rows_index, self._rows_const = src, const
-        self._joint_index = [
-            (L.agents.index(a), i)
-            for name in ACTION_NAMES
-            for a, names in AGENT_ACTIONS.items()
-            for i, n in enumerate(names)
-            if n == name
-        ]
+        self._joint_index = [(L.agents.index(AGENTS[k]), i) for k, i in joint_action_map()]
 
     def rows_from_joint(self, obs: np.ndarray) -> np.ndarray:
         """Agent rows ``(..., n_agents, row_dim)`` from joint observations ``(..., 25)``.

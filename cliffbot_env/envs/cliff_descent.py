@@ -6,23 +6,21 @@ import dataclasses
 import math
 import os
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.scenario import Scenario, make_scenario, sample, scenario_from_dict
 from cliffbot_env.sensors import SensorSuite, sensor_bounds, workspace_reach
-from cliffbot_env.sim import CONTROL_DT, Sim
+from cliffbot_env.sim import Sim
 from cliffbot_env.task import Task
 
-ACTION_NAMES = (
-    "drive_x", "drive_y", "winch_l", "winch_r",
-    "anchor_l_x", "anchor_l_y", "anchor_r_x", "anchor_r_y",
-)  # fmt: skip
-TASK_NAMES = ("waypoint_x", "waypoint_y", "time_left")
+if TYPE_CHECKING:
+    from cliffbot_env.render import Renderer
 
 
 def resolve_scenario(scenario: Any, overrides: Mapping[str, Any]) -> Scenario:
@@ -124,6 +122,8 @@ class CliffDescentEnv(gym.Env, EzPickle):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+    action_space: spaces.Box
+    observation_space: spaces.Box
 
     def __init__(
         self,
@@ -139,14 +139,14 @@ class CliffDescentEnv(gym.Env, EzPickle):
         self.base_scenario = resolve_scenario(scenario, overrides)
         self.render_mode = render_mode
         s = self.base_scenario
-        self.action_space = spaces.Box(-1.0, 1.0, (len(ACTION_NAMES),), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (N_ACTIONS,), np.float32)
         lo, hi = sensor_bounds(s)
         reach = workspace_reach(s)
         self._bounds = (np.append(lo, [-reach, -reach, 0.0]), np.append(hi, [reach, reach, 1.0]))
         self.observation_space = spaces.Box(
             self._bounds[0].astype(np.float32), self._bounds[1].astype(np.float32)
         )
-        self._renderer = None
+        self._renderer: Renderer | None = None
         self.sim: Sim | None = None
 
     # ------------------------------------------------------------------ API
@@ -158,7 +158,7 @@ class CliffDescentEnv(gym.Env, EzPickle):
         self.sim = Sim(self.scenario)
         self.task = Task(self.scenario, self.sim)
         self.sensors = SensorSuite(self.scenario, self._bounds)
-        self._budget = round(self.scenario.time_limit_s / CONTROL_DT)
+        self._budget = self.scenario.max_steps
         self._steps = 0
         obs = self._observe()
         if self.render_mode == "human":
@@ -168,7 +168,7 @@ class CliffDescentEnv(gym.Env, EzPickle):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
-        a = check_action(action, self.action_space.shape)  # Python floats: a fast hot loop
+        a = check_action(action, (N_ACTIONS,))  # Python floats: a fast hot loop
         s = self.scenario
         v, w, u = s.rappeller.max_speed, s.tether.winch_speed, s.anchor.max_speed
         self.sim.step(
@@ -202,6 +202,7 @@ class CliffDescentEnv(gym.Env, EzPickle):
 
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:
+        assert self.sim is not None  # after reset()
         wx, wy = self.task.waypoint
         left = max(0.0, 1.0 - self._steps / self._budget)
         return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])

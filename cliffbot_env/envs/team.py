@@ -14,43 +14,29 @@ from gymnasium.utils import EzPickle
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseWrapper
 
-from cliffbot_env.envs.cliff_descent import ACTION_NAMES, TASK_NAMES, CliffDescentEnv, check_action
+from cliffbot_env.envs.cliff_descent import CliffDescentEnv, check_action
+from cliffbot_env.layout import (
+    AGENT_ACTION_COLS,
+    AGENT_ACTIONS,
+    AGENT_SENSOR_COLS,
+    AGENTS,
+    N_ACTIONS,
+    N_SENSORS,
+    N_TASK,
+    OBS,
+    TASK_NAMES,
+    joint_action_map,
+    observation_names,
+)
 from cliffbot_env.radio import Radio, RadioConfig
-from cliffbot_env.scenario import SENSOR_NAMES, Scenario
+from cliffbot_env.scenario import Scenario
 from cliffbot_env.sensors import true_readings
 from cliffbot_env.sim import CONTROL_DT, Sim
 
-AGENTS = ("anchor_0", "anchor_1", "rappeller_0")
-# Each agent's slice of the joint action (names from ACTION_NAMES) ...
-AGENT_ACTIONS: dict[str, tuple[str, ...]] = {
-    "anchor_0": ("winch_l", "anchor_l_x", "anchor_l_y"),
-    "anchor_1": ("winch_r", "anchor_r_x", "anchor_r_y"),
-    "rappeller_0": ("drive_x", "drive_y"),
-}
-# ... and the sensors on its own body (names from SENSOR_NAMES), in observation order.
-AGENT_SENSORS: dict[str, tuple[str, ...]] = {
-    "anchor_0": ("phi_anchor_l", "beta_anchor_l", "length_l", "winch_speed_l", "tension_l",
-                 "anchor_l_x", "anchor_l_y"),
-    "anchor_1": ("phi_anchor_r", "beta_anchor_r", "length_r", "winch_speed_r", "tension_r",
-                 "anchor_r_x", "anchor_r_y"),
-    "rappeller_0": ("phi_rappeller_l", "beta_rappeller_l", "phi_rappeller_r", "beta_rappeller_r",
-                    "wheel_speed", "steer_cos", "steer_sin", "inclinometer"),
-}  # fmt: skip
-STATE_NAMES = (*SENSOR_NAMES, *TASK_NAMES, "pos_x", "pos_y", "vel_x", "vel_y")
+__all__ = ["ActionCheckWrapper", "CliffDescentTeamEnv", "observation_names"]
 
-_N_SENSORS = len(SENSOR_NAMES)
-_N_TASK = len(TASK_NAMES)
-_N_CORE = _N_SENSORS + _N_TASK  # length of the single env's observation
-_TASK_COLS = list(range(_N_SENSORS, _N_CORE))
-
-
-def observation_names(agent: str) -> tuple[str, ...]:
-    """The channel names of ``agent``'s observation, in order (see :class:`CliffDescentTeamEnv`)."""
-    others = [a for a in AGENTS if a != agent]
-    names = [*AGENT_SENSORS[agent], *TASK_NAMES]
-    for other in others:
-        names += [f"{other}.{name}" for name in AGENT_SENSORS[other]]
-    return (*names, *(f"{other}.age" for other in others))
+_N_CORE = N_SENSORS + N_TASK  # length of the single env's observation
+_TASK_COLS = [OBS[name] for name in TASK_NAMES]
 
 
 class CliffDescentTeamEnv(ParallelEnv, EzPickle):
@@ -220,8 +206,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
 
-        col = {name: i for i, name in enumerate(SENSOR_NAMES)}
-        own = {a: [col[name] for name in AGENT_SENSORS[a]] for a in AGENTS}
+        own = {a: list(AGENT_SENSOR_COLS[a]) for a in AGENTS}
         self._own_cols = own
         self._radio = Radio(self.radio_config, [own[a] for a in AGENTS])
         # Index maps from a flat source vector to each agent's observation. Clean radio:
@@ -235,7 +220,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
             team = [c for k in others for c in own[AGENTS[k]]]
             head = own[agent] + _TASK_COLS
             self._fast_index[agent] = np.array(head + team + [_N_CORE] * len(others), np.intp)
-            base_k, base_a = _N_CORE + r * _N_SENSORS, _N_CORE + n * _N_SENSORS + r * n
+            base_k, base_a = _N_CORE + r * N_SENSORS, _N_CORE + n * N_SENSORS + r * n
             self._radio_index[agent] = np.array(
                 head + [base_k + c for c in team] + [base_a + k for k in others], np.intp
             )
@@ -243,7 +228,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         self._index = self._fast_index if self._clean else self._radio_index
         self._zero = np.zeros(1, np.float32)
 
-        budget = round(s.time_limit_s / CONTROL_DT)  # the single env's own time budget
+        budget = s.max_steps  # the single env's own time budget
         budget = min(max_cycles, budget) if max_cycles else budget
         self.age_max_s = float(np.float32(budget * CONTROL_DT))
         core_space = self._core.observation_space
@@ -256,9 +241,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         self.action_spaces = {
             a: spaces.Box(-1.0, 1.0, (len(AGENT_ACTIONS[a]),), np.float32) for a in AGENTS
         }
-        # joint action entry j is entry i of agent a's action
-        where = {name: (a, i) for a in AGENTS for i, name in enumerate(AGENT_ACTIONS[a])}
-        self._joint_map = [(AGENTS.index(a), i) for a, i in (where[n] for n in ACTION_NAMES)]
+        self._joint_map = joint_action_map()  # joint entry j is entry i of agent k's action
         self._shapes = {a: self.action_spaces[a].shape for a in AGENTS}
 
         reach = abs(s.anchor_x) + s.length + s.width + 2 * s.margin
@@ -272,7 +255,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         self._radio_seeded = False
         self._cycles = 0
         self._limit: int | None = max_cycles
-        self._task = np.zeros(_N_TASK, np.float32)
+        self._task = np.zeros(N_TASK, np.float32)
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> spaces.Box:
@@ -312,7 +295,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         self._limit = self.max_cycles
         core_obs, info = self._core.reset(seed=seed, options=options)
         self._radio.reset(
-            core_obs[:_N_SENSORS], seed, reseed=seed is not None or not self._radio_seeded
+            core_obs[:N_SENSORS], seed, reseed=seed is not None or not self._radio_seeded
         )
         self._radio_seeded = True
         self._cycles = 0
@@ -335,7 +318,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         if self._limit is not None and self._cycles >= self._limit and not terminated:
             truncated = True
         if not self._clean:
-            self._radio.step(core_obs[:_N_SENSORS])
+            self._radio.step(core_obs[:N_SENSORS])
         agents = self.agents
         observations = self._observe(core_obs)
         rewards = dict.fromkeys(agents, reward)
@@ -412,12 +395,9 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
     def split_action(self, joint: Any) -> dict[str, np.ndarray]:
         """Per-agent actions (float32) from a ``CliffDescent-v0`` joint action."""
         j = np.asarray(joint, dtype=np.float32)
-        if j.shape != (len(ACTION_NAMES),):
-            raise ValueError(f"joint action has shape {j.shape}, expected ({len(ACTION_NAMES)},)")
-        return {
-            a: np.array([j[ACTION_NAMES.index(name)] for name in AGENT_ACTIONS[a]], np.float32)
-            for a in AGENTS
-        }
+        if j.shape != (N_ACTIONS,):
+            raise ValueError(f"joint action has shape {j.shape}, expected ({N_ACTIONS},)")
+        return {a: j[list(AGENT_ACTION_COLS[a])].astype(np.float32) for a in AGENTS}
 
     def merge_observations(self, observations: Mapping[str, np.ndarray]) -> np.ndarray:
         """``CliffDescent-v0``'s observation (25 float32) from the robots' own sensor parts."""
@@ -426,11 +406,11 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
             obs = observations[agent]
             cols = self._own_cols[agent]
             out[cols] = obs[: len(cols)]
-        out[_N_SENSORS:] = observations[AGENTS[0]][len(self._own_cols[AGENTS[0]]) :][:_N_TASK]
+        out[N_SENSORS:] = observations[AGENTS[0]][len(self._own_cols[AGENTS[0]]) :][:N_TASK]
         return out
 
     def _observe(self, core_obs: np.ndarray) -> dict[str, np.ndarray]:
-        self._task = core_obs[_N_SENSORS:]
+        self._task = core_obs[N_SENSORS:]
         if self._clean:
             src = np.concatenate((core_obs, self._zero))
         else:
