@@ -26,7 +26,7 @@ Helpers: ``params`` (every gain and threshold, and the a priori :class:`TeamConf
 PettingZoo env runs the controller on its own sensors and the radio's team state).
 """
 
-from baselines.controller import BehaviorController
+from baselines.controller import BehaviorController, ControllerPolicy
 from baselines.params import Params, TeamConfig
 
-__all__ = ["BehaviorController", "Params", "TeamConfig"]
+__all__ = ["BehaviorController", "ControllerPolicy", "Params", "TeamConfig"]

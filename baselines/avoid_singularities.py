@@ -20,12 +20,11 @@ then the team holds (aborts).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from baselines.communicate import TeamState
-from baselines.motion_to_goal import tether_unit
 from baselines.params import Params, TeamConfig
+from cliffbot_env import geometry
 
 Vec = tuple[float, float]
 
@@ -33,38 +32,16 @@ Vec = tuple[float, float]
 def static_tensions(
     phi_l: float, phi_r: float, slope: float, mass: float, gravity: float
 ) -> tuple[float, float]:
-    """Exact static tether forces (N) of two straight tethers holding the rappeller.
-
-    Negative values mean the tether would have to push (the rappeller is outside the anchors'
-    span); ``inf`` when the tethers are parallel.
-
-    Args:
-        phi_l: left tether angle at the rappeller (rad).
-        phi_r: right tether angle at the rappeller (rad).
-        slope: slope alpha (rad).
-        mass: rappeller mass (kg).
-        gravity: gravitational acceleration (m/s^2).
-    """
-    w = mass * gravity * math.sin(slope)
-    ulx, uly = tether_unit(phi_l, 0)
-    urx, ury = tether_unit(phi_r, 1)
-    e0x, e0y, e1x, e1y = -ulx, -uly, -urx, -ury
-    det = e0x * e1y - e0y * e1x
-    if abs(det) < 1e-12:
-        return math.inf, math.inf
-    return (-w * e1y) / det, (w * e0y) / det
+    """Static tether forces (N) of two straight tethers at angles ``phi_l``, ``phi_r`` at the
+    rappeller: :func:`cliffbot_env.geometry.static_tensions` (negative: the tether would push;
+    ``inf``: parallel tethers)."""
+    return geometry.static_tensions(mass, gravity, slope, phi_l, phi_r)
 
 
 def symmetric_force(phi: float, slope: float, mass: float, gravity: float) -> float:
-    """The paper's static tether force ``m g sin(alpha) / (2 cos(phi))`` (N), section 3.3.
-
-    Args:
-        phi: tether angle of both tethers (rad).
-        slope: slope alpha (rad).
-        mass: rappeller mass (kg).
-        gravity: gravitational acceleration (m/s^2).
-    """
-    return mass * gravity * math.sin(slope) / (2.0 * math.cos(phi))
+    """The paper's ``m g sin(alpha) / (2 cos(phi))`` (N), section 3.3: both tethers at ``phi``
+    (:func:`cliffbot_env.geometry.static_tension_midpoint`)."""
+    return geometry.static_tension_midpoint(mass, gravity, slope, phi)
 
 
 @dataclass(frozen=True)

@@ -41,7 +41,7 @@ import numpy as np
 from baselines.communicate import TeamState
 from baselines.headings import triangle
 from baselines.maintain_safe_heading import Disc, WorkspaceMap
-from baselines.motion_to_goal import Estimate, goal_membership, tether_unit
+from baselines.motion_to_goal import Estimate, goal_membership
 from baselines.params import DEG, Params, TeamConfig
 from baselines.tether_geometry import (
     CLEARANCE,
@@ -59,6 +59,7 @@ from baselines.tether_geometry import (
     snap_corner,
     toward,
 )
+from cliffbot_env.geometry import tether_unit
 
 Point = tuple[float, float]
 Vec = tuple[float, float]

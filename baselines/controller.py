@@ -19,6 +19,7 @@ map), never per-episode randomised values: slope, anchor spacing and positions a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -31,6 +32,7 @@ from baselines.maintain_safe_heading import static_regions
 from baselines.params import TeamConfig, split_params
 from baselines.waypoint_navigation import Memory, TeamCommand, navigate
 from cliffbot_env.layout import N_ACTIONS, N_OBS, OBS
+from cliffbot_env.runner import FunctionPolicy, run_episodes
 
 _TIME_LEFT = OBS["time_left"]
 
@@ -135,18 +137,42 @@ class BehaviorController:
         return self.predict(observation)[0]
 
 
+class ControllerPolicy:
+    """The controller as a :class:`cliffbot_env.runner.BatchPolicy`: one per batch slot.
+
+    Each episode gets a fresh :class:`BehaviorController` (its per-episode memory) built for
+    ``scenario`` with ``options`` (any :class:`baselines.params.Params` field).
+    """
+
+    def __init__(self, scenario: Any = None, **options: Any) -> None:
+        self.scenario, self.options = scenario, options
+        self.slots: dict[int, BehaviorController] = {}
+
+    def begin(self, slot: int, seed: int) -> None:
+        """A fresh controller for the episode starting in ``slot``."""
+        self.slots[slot] = BehaviorController(self.scenario, **self.options)
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        """Each slot's controller on its own observation."""
+        start = np.array([False])
+        return np.stack(
+            [self.slots[s].predict(o, episode_start=start)[0] for s, o in zip(slots, obs)]
+        )
+
+
 def rollout(policy: BehaviorController, env: gym.Env, seed: int) -> dict:
-    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``.
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)`` (``env`` is left open).
 
     Returns the final ``info`` plus ``"modes"``: how many steps each arbitration mode
     (fusion, haul, singularity, ...) commanded the team.
     """
-    obs, info = env.reset(seed=seed)
     modes: dict[str, int] = {}
-    while True:
+
+    def act(obs: np.ndarray) -> np.ndarray:
         action, _ = policy.predict(obs)
         mode = policy.last_commands[0].mode
         modes[mode] = modes.get(mode, 0) + 1
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            return {**info, "modes": modes}
+        return action
+
+    (ep,) = run_episodes(lambda: env, FunctionPolicy(act), [seed], close=False)
+    return {**ep.info, "modes": modes}

@@ -18,14 +18,9 @@ import math
 from dataclasses import replace
 
 from baselines.communicate import AnchorReport, TeamState
-from baselines.motion_to_goal import (
-    Estimate,
-    geometric_length,
-    position_from_lengths,
-    tether_angle,
-    tether_unit,
-)
+from baselines.motion_to_goal import Estimate, geometric_length
 from baselines.params import TeamConfig
+from cliffbot_env.geometry import position_from_lengths, tether_angle, tether_unit
 
 Vec = tuple[float, float]
 Pair = tuple[Vec, Vec]

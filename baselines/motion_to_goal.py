@@ -1,6 +1,7 @@
 """Motion to Goal (paper section 4.1, Appendix): where the rappeller is, and a heading to the goal.
 
-Position from the tether measurements (Appendix, Fig. 16), for anchors at ``a_L``, ``a_R``:
+Position from the tether measurements (Appendix, Fig. 16), for anchors at ``a_L``, ``a_R``; the
+equations themselves are in :mod:`cliffbot_env.geometry`:
 
 * eq. 16 (angles): ``p = a_L + r_L (cos phi_L, sin phi_L) = a_R + r_R (cos phi_R, -sin phi_R)``,
   two rays that meet at the rappeller (:func:`position_from_angles`);
@@ -35,8 +36,13 @@ import numpy as np
 from baselines.communicate import TeamState
 from baselines.headings import triangle
 from baselines.params import DEG, Params, TeamConfig
+from cliffbot_env.geometry import (
+    SIDE,
+    position_from_angles,
+    position_from_lengths,
+    tether_unit,
+)
 
-SIDE = (1.0, -1.0)  # eq. 16: phi_L from +x toward +y, phi_R from +x toward -y
 Point = tuple[float, float]
 
 
@@ -55,29 +61,6 @@ class Estimate:
     source: str = "tethers"
 
 
-def tether_unit(phi: float, i: int) -> tuple[float, float]:
-    """Unit vector along tether ``i`` from its support toward the rappeller (eq. 16).
-
-    Args:
-        phi: the tether's in-plane angle (rad).
-        i: 0 for the left tether, 1 for the right.
-    """
-    return math.cos(phi), SIDE[i] * math.sin(phi)
-
-
-def tether_angle(x: float, y: float, ax: float, ay: float, i: int) -> float:
-    """Angle ``phi_i`` of a straight tether from ``(ax, ay)`` to ``(x, y)`` (eq. 16).
-
-    Args:
-        x: rappeller position down the slope (m).
-        y: rappeller position across (m).
-        ax: winch position down the slope (m).
-        ay: winch position across (m).
-        i: 0 for the left tether, 1 for the right.
-    """
-    return math.atan2(SIDE[i] * (y - ay), x - ax)
-
-
 def geometric_length(length: float, tension: float, config: TeamConfig) -> float:
     """Length of the tether path (m) from the paid-out length and the load cell.
 
@@ -90,57 +73,6 @@ def geometric_length(length: float, tension: float, config: TeamConfig) -> float
         config: the tether's EA and minimum length.
     """
     return length + max(tension, 0.0) * max(length, config.min_length) / config.ea
-
-
-def position_from_angles(
-    al: tuple[float, float], phi_l: float, ar: tuple[float, float], phi_r: float
-) -> tuple[float, float] | None:
-    """The rappeller where the two tether rays meet (eq. 16); ``None`` if they are parallel.
-
-    Args:
-        al: left winch position (m).
-        phi_l: left tether angle (rad).
-        ar: right winch position (m).
-        phi_r: right tether angle (rad).
-    """
-    ulx, uly = tether_unit(phi_l, 0)
-    urx, ury = tether_unit(phi_r, 1)
-    dx, dy = ar[0] - al[0], ar[1] - al[1]
-    det = -ulx * ury + urx * uly  # [u_L, -u_R] (r_L, r_R) = a_R - a_L
-    if abs(det) < 1e-9:
-        return None
-    r_l = (-dx * ury + urx * dy) / det
-    return al[0] + r_l * ulx, al[1] + r_l * uly
-
-
-def position_from_lengths(
-    al: tuple[float, float], s_l: float, ar: tuple[float, float], s_r: float
-) -> tuple[float, float] | None:
-    """The rappeller where the two length circles meet (eq. 15), on the down-slope side.
-
-    Of the two intersections the one below the line through the winches (larger ``x`` for
-    anchors level with each other) is the rappeller. ``None`` when the circles do not meet.
-
-    Args:
-        al: left winch position (m).
-        s_l: left tether length (m).
-        ar: right winch position (m).
-        s_r: right tether length (m).
-    """
-    dx, dy = ar[0] - al[0], ar[1] - al[1]
-    d = math.hypot(dx, dy)
-    if d < 1e-9:
-        return None
-    a = (s_l * s_l - s_r * s_r + d * d) / (2.0 * d)
-    h2 = s_l * s_l - a * a
-    if h2 < 0.0:
-        if h2 < -0.05 * s_l * s_l:
-            return None
-        h2 = 0.0
-    h = math.sqrt(h2)
-    mx, my = al[0] + a * dx / d, al[1] + a * dy / d
-    # the normal (dy, -dx) / d points down the slope for a left anchor at lower y
-    return mx + h * dy / d, my - h * dx / d
 
 
 def _readings(state, caught, supports, config, params) -> list[tuple]:

@@ -12,8 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from baselines.motion_to_goal import tether_unit
 from baselines.params import Params
+from cliffbot_env.geometry import tether_unit
 
 Point = tuple[float, float]
 CLEARANCE = 0.03  # m by which a straight tether must pass a known corner on its free side

@@ -23,8 +23,8 @@ from __future__ import annotations
 import math
 
 from baselines.communicate import TeamState
-from baselines.motion_to_goal import tether_unit
 from baselines.params import Params
+from cliffbot_env.geometry import tether_rates_moving as tether_rates
 
 Vec = tuple[float, float]
 
@@ -43,29 +43,6 @@ def sync_angles(state: TeamState, i: int, caught: bool) -> tuple[float, float]:
         return phi_r, phi_a
     mean = phi_a + 0.5 * math.remainder(phi_r - phi_a, math.tau)
     return mean, mean
-
-
-def tether_rates(
-    phi_rappeller: tuple[float, float],
-    phi_anchor: tuple[float, float],
-    v_rappeller: Vec,
-    v_anchors: tuple[Vec, Vec] = ((0.0, 0.0), (0.0, 0.0)),
-) -> tuple[float, float]:
-    """Tether length rates (m/s, + pays out) that follow the given motions (eq. 18).
-
-    Args:
-        phi_rappeller: both tethers' angles for the rappeller term (rad).
-        phi_anchor: both tethers' angles for the anchor term (rad).
-        v_rappeller: rappeller velocity (m/s).
-        v_anchors: left and right anchor velocities (m/s).
-    """
-    out = []
-    for i in (0, 1):
-        ux, uy = tether_unit(phi_rappeller[i], i)
-        ax, ay = tether_unit(phi_anchor[i], i)
-        vax, vay = v_anchors[i]
-        out.append(v_rappeller[0] * ux + v_rappeller[1] * uy - (vax * ax + vay * ay))
-    return out[0], out[1]
 
 
 def winch_speeds(

@@ -78,7 +78,7 @@ def scenario_digest(s: Scenario) -> str:
 
 #: the code that produces the episodes: a change there is another configuration
 CODE_PACKAGES = ("cliffbot_env", "baselines")
-CODE_MODULES = ("eval.play", "eval.episodes", "eval.policies", "train.load", "train.adapter")
+CODE_MODULES = ("eval.episodes", "eval.policies", "train.load", "train.adapter")
 
 
 def code_digest() -> str:

@@ -32,6 +32,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from cliffbot_env.envs import CliffDescentEnv
+from cliffbot_env.runner import EpisodeResult, run_episodes
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import CONTROL_DT
 from eval.policies import make_policy
@@ -163,55 +164,43 @@ class _Track:
 def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
     """Run the unit's episodes as one batch; ``emit`` each as it finishes. Returns their count."""
     policy = make_policy(unit.policy, unit.spec)
-    envs: list[CliffDescentEnv] = []
-    obs: list[np.ndarray] = []
-    returns = [0.0] * len(unit.seeds)
-    steps = [0] * len(unit.seeds)
     tracks: dict[int, _Track] = {}
     videos: dict[int, _Video] = {}
+
+    def on_reset(slot: int, index: int, env: CliffDescentEnv, info: dict) -> None:
+        seed = unit.seeds[index]
+        if seed in unit.record:
+            tracks[slot] = _Track(env, info)
+        if seed in unit.video:
+            videos[slot] = _Video(env)
+
+    def on_step(slot: int, env: CliffDescentEnv, info: dict, steps: int, end: bool) -> None:
+        if slot in tracks:
+            tracks[slot].add(info)
+        if slot in videos and (steps % VIDEO_EVERY == 0 or end):
+            videos[slot].add()
+
+    def on_end(ep: EpisodeResult, env: CliffDescentEnv) -> None:
+        row = episode_row(unit.policy, unit.scenario, ep.seed, ep.ret, ep.info, ep.truncated)
+        video = None
+        if ep.slot in videos:
+            name = unit.video_names[unit.video.index(ep.seed)]
+            video = videos.pop(ep.slot).write(os.path.join(str(unit.video_dir), name))
+        track = tracks.pop(ep.slot).done(row) if ep.slot in tracks else None
+        emit(Episode(row, track, ep.steps, video))
+
     try:
-        for slot, seed in enumerate(unit.seeds):
-            env = CliffDescentEnv(scenario=unit.spec)
-            envs.append(env)
-            o, info = env.reset(seed=seed)
-            obs.append(o)
-            policy.begin(slot, seed)
-            if seed in unit.record:
-                tracks[slot] = _Track(env, info)
-            if seed in unit.video:
-                videos[slot] = _Video(env)
-        active = list(range(len(unit.seeds)))
-        while active:
-            actions = policy.act(np.stack([obs[k] for k in active]), active)
-            still = []
-            for k, action in zip(active, actions):
-                o, reward, terminated, truncated, info = envs[k].step(action)
-                obs[k] = o
-                returns[k] += reward
-                steps[k] += 1
-                if k in tracks:
-                    tracks[k].add(info)
-                end = terminated or truncated
-                if k in videos and (steps[k] % VIDEO_EVERY == 0 or end):
-                    videos[k].add()
-                if not end:
-                    still.append(k)
-                    continue
-                seed = unit.seeds[k]
-                row = episode_row(unit.policy, unit.scenario, seed, returns[k], info, truncated)
-                video = None
-                if k in videos:
-                    name = unit.video_names[unit.video.index(seed)]
-                    video = videos.pop(k).write(os.path.join(str(unit.video_dir), name))
-                track = tracks.pop(k).done(row) if k in tracks else None
-                emit(Episode(row, track, steps[k], video))
-                envs[k].close()
-            active = still
+        run_episodes(
+            lambda: CliffDescentEnv(scenario=unit.spec),
+            policy,
+            unit.seeds,
+            on_reset=on_reset,
+            on_step=on_step,
+            on_end=on_end,
+        )
     finally:
         for v in videos.values():
             v.close()
-        for env in envs:
-            env.close()
     return len(unit.seeds)
 
 
@@ -405,7 +394,7 @@ def make_executor(workers: int, units: Sequence[Unit], backend: str = "auto") ->
     if backend == "inline" or workers <= 1 or len(units) <= 1:
         return InProcess()
     if backend == "auto":
-        steps = sum(len(u.seeds) * u.spec.time_limit_s / CONTROL_DT * u.cost for u in units)
+        steps = sum(len(u.seeds) * u.spec.max_steps * u.cost for u in units)
         if steps < 20_000:
             return InProcess()
     return LocalPool(workers)

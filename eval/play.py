@@ -7,13 +7,13 @@
     metrics = play("lab_triangle_60", "triangle.gif", policy="scripted", seed=0)
 
 Policies: ``"random"`` samples the action space (seeded); ``"scripted"`` is the simple
-:class:`ScriptedPolicy` below (waypoint navigation plus Velocity Sync, from observations only).
+:class:`baselines.reference.VelocitySyncPolicy` (waypoint navigation plus Velocity Sync, from
+observations only).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from collections.abc import Sequence
@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from baselines.reference import VelocitySyncPolicy
 from cliffbot_env.envs import CliffDescentEnv
-from cliffbot_env.scenario import Scenario
-from cliffbot_env.sim import CONTROL_DT
+from cliffbot_env.runner import FunctionPolicy, run_episodes
 
 POLICIES = ("scripted", "random")
 BULKY = ("reward_terms",)  # info keys left out of the printed metrics
@@ -31,71 +31,6 @@ BULKY = ("reward_terms",)  # info keys left out of the printed metrics
 
 class OutputError(ValueError):
     """The output path cannot be written (unknown extension, no MP4 plugin)."""
-
-
-class ScriptedPolicy:
-    """Drive to the current waypoint; pay the winches out at the rappeller's speed along them.
-
-    Everything comes from the observation (index layout in the env docstring) plus the
-    scenario's published limits (top speeds, steering rate):
-
-    * Position from each tether (Appendix eq. 15): ``x = x_a + L cos(phi)`` and
-      ``y = y_a + L sin(phi)`` for the left tether, ``y = y_a - L sin(phi)`` for the right one
-      (``phi_R`` is measured toward ``-y``), averaged over the tethers that are not broken.
-    * Desired velocity: toward the waypoint at the top speed, slowing down within ``slow_down``
-      metres of it (never below 30% of the top speed, so it always arrives).
-    * Velocity Sync (Appendix eq. 18): ``S_L = cos(phi_L) xdot + sin(phi_L) ydot`` and
-      ``S_R = cos(phi_R) xdot - sin(phi_R) ydot``. The velocity synced is the one the wheels will
-      actually deliver this step: the drive steers at a limited rate and drives at the commanded
-      speed times the cosine of the remaining steering error, so a winch never pays out for
-      motion that does not happen (which would drop the rappeller into a slack tether).
-    """
-
-    def __init__(self, scenario: Scenario, slow_down: float = 0.06) -> None:
-        self.max_speed = scenario.rappeller.max_speed
-        self.winch_speed = scenario.tether.winch_speed
-        self.turn = scenario.rappeller.steer_rate * CONTROL_DT
-        self.slow_down = slow_down
-
-    @staticmethod
-    def position(obs: np.ndarray) -> tuple[float, float]:
-        """The rappeller's position estimated from tether lengths, anchor angles and anchors."""
-        estimates = []
-        for phi_i, len_i, ax_i, sign in ((0, 4, 18, 1.0), (7, 11, 20, -1.0)):
-            phi, length = float(obs[phi_i]), float(obs[len_i])
-            if length <= 0.0:  # a broken tether reads zero length
-                continue
-            ax, ay = float(obs[ax_i]), float(obs[ax_i + 1])
-            estimates.append((ax + length * math.cos(phi), ay + sign * length * math.sin(phi)))
-        if not estimates:
-            return (math.nan, math.nan)
-        n = len(estimates)
-        return (sum(p[0] for p in estimates) / n, sum(p[1] for p in estimates) / n)
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """The normalised action (8 values in [-1, 1]) for one observation."""
-        x, y = self.position(obs)
-        wx, wy = float(obs[22]), float(obs[23])
-        dx, dy = wx - x, wy - y
-        d = math.hypot(dx, dy)
-        action = np.zeros(8, dtype=np.float32)
-        if not math.isfinite(d) or d < 1e-6:
-            return action
-        speed = self.max_speed * min(1.0, max(0.3, d / self.slow_down))
-        vx, vy = speed * dx / d, speed * dy / d
-        # the velocity the wheels will deliver (rate-limited steering, cosine speed reduction)
-        steer = math.atan2(float(obs[16]), float(obs[15]))
-        err = math.remainder(math.atan2(vy, vx) - steer, math.tau)
-        turned = max(-self.turn, min(self.turn, err))
-        actual = speed * max(0.0, math.cos(err - turned))
-        hx, hy = math.cos(steer + turned), math.sin(steer + turned)
-        ax_, ay_ = actual * hx, actual * hy
-        phi_l, phi_r = float(obs[0]), float(obs[7])
-        s_l = math.cos(phi_l) * ax_ + math.sin(phi_l) * ay_
-        s_r = math.cos(phi_r) * ax_ - math.sin(phi_r) * ay_
-        action[0], action[1] = vx / self.max_speed, vy / self.max_speed
-        action[2], action[3] = s_l / self.winch_speed, s_r / self.winch_speed
-        return np.clip(action, -1.0, 1.0)
 
 
 def _writer_check(out: str) -> str:
@@ -153,7 +88,8 @@ def play(
         scenario: a preset name (or a YAML path); bad names raise
             :class:`cliffbot_env.ScenarioError`.
         out: ``.gif`` (imageio + Pillow) or ``.mp4`` (needs an ffmpeg plugin for imageio).
-        policy: ``"scripted"`` (:class:`ScriptedPolicy`) or ``"random"`` (seeded samples).
+        policy: ``"scripted"`` (:class:`~baselines.reference.VelocitySyncPolicy`) or
+            ``"random"`` (seeded samples).
         seed: the episode's seed (reset and the random policy).
         max_steps: stop after this many steps (default: the episode's own end).
         fps: frame rate of the video.
@@ -169,33 +105,36 @@ def play(
         raise ValueError("fps and every must be at least 1")
     kind = _writer_check(out)
     env = CliffDescentEnv(scenario=scenario, render_mode="rgb_array")
+    frames: list[np.ndarray] = []
+    bar: Any = None
+
+    def on_reset(slot: int, index: int, env: CliffDescentEnv, info: dict) -> None:
+        nonlocal bar
+        frames.append(env.render())
+        total = env.scenario.max_steps
+        bar = _progress(min(total, max_steps) if max_steps is not None else total)
+
+    def on_step(slot: int, env: CliffDescentEnv, info: dict, steps: int, end: bool) -> None:
+        if steps % every == 0 or end:
+            frames.append(env.render())
+        if bar is not None:
+            bar.update(1)
+
+    if policy == "random":
+        env.action_space.seed(seed)
+        act = FunctionPolicy(lambda obs: env.action_space.sample()[None])
+    else:
+        act = VelocitySyncPolicy(env.base_scenario)
     try:
-        obs, info = env.reset(seed=seed)
-        if policy == "random":
-            env.action_space.seed(seed)
-            act = lambda _obs: env.action_space.sample()  # noqa: E731
-        else:
-            act = ScriptedPolicy(env.scenario)
-        budget = round(env.scenario.time_limit_s / CONTROL_DT)
-        total = min(budget, max_steps) if max_steps is not None else budget
-        frames = [env.render()]
-        ret, steps = 0.0, 0
-        terminated = truncated = False
-        bar = _progress(total)
-        while not (terminated or truncated) and (max_steps is None or steps < max_steps):
-            obs, reward, terminated, truncated, info = env.step(act(obs))
-            ret += reward
-            steps += 1
-            if steps % every == 0:
-                frames.append(env.render())
-            if bar is not None:
-                bar.update(1)
+        (ep,) = run_episodes(
+            lambda: env, act, [seed], max_steps=max_steps, on_reset=on_reset, on_step=on_step
+        )
+    finally:
         if bar is not None:
             bar.close()
-        if steps % every:
-            frames.append(env.render())
-    finally:
         env.close()
+    info, ret, steps = ep.info, ep.ret, ep.steps
+    terminated, truncated = ep.terminated, ep.truncated
     _write(out, kind, frames, fps)
     metrics = {k: v for k, v in info.items() if k not in BULKY}
     metrics.update(

@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from eval import stats  # noqa: E402
+from train import stats  # noqa: E402
 
 DPI = 110
 FAIL_MARK = {"success": "o", "timeout": "s"}  # anything else (a failure): "X"

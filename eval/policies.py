@@ -9,7 +9,7 @@ spec                                   policy
 ``behavior:anchor_placement=true,...`` the same with options (any :class:`baselines.Params` field)
 ``random``                             uniform actions in [-1, 1], seeded by the episode seed
 ``velocity-sync``                      Velocity Sync alone toward the goal (a weak scripted
-                                       reference: :class:`eval.play.ScriptedPolicy`)
+                                       reference: :class:`baselines.reference.VelocitySyncPolicy`)
 ``ppo:PATH``                           a trained run folder, policy folder or ``model.zip``
 ``ppo-shared:PATH``, ``mappo:PATH``,   the multi-agent routes (the same ``PATH`` forms)
 ``ppo-roles:PATH``
@@ -23,8 +23,9 @@ Learned policies load through :func:`train.load_policy` (model, VecNormalize sta
 PettingZoo env builds it under the default (clean) radio, so every policy meets bit-identical
 episodes.
 
-The runner sees a policy through :class:`Policy`: :meth:`Policy.begin` when the episode in a
-batch slot starts (with its seed), :meth:`Policy.act` for a batch of observations.
+The runner (:func:`cliffbot_env.runner.run_episodes`) sees a policy through
+:class:`cliffbot_env.runner.BatchPolicy`: ``begin`` when the episode in a batch slot starts
+(with its seed), ``act`` for a batch of observations.
 """
 
 from __future__ import annotations
@@ -36,26 +37,17 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
+from cliffbot_env.runner import BatchPolicy
 from cliffbot_env.scenario import Scenario
 
 SCRIPTED = ("behavior", "random", "velocity-sync")
 LEARNED = ("ppo", "ppo-shared", "mappo", "ppo-roles")
 KINDS = (*SCRIPTED, *LEARNED, "pretrained")
 GLOB_CHARS = frozenset("*?[")
-
-
-class Policy(Protocol):
-    """What the episode runner needs from a policy: batched, with per-slot episode starts."""
-
-    def begin(self, slot: int, seed: int) -> None:
-        """The episode in batch slot ``slot`` starts now, reset with ``seed``."""
-
-    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        """Actions ``(n, 8)`` in [-1, 1] for observations ``(n, 25)`` of the slots ``slots``."""
 
 
 @dataclass(frozen=True)
@@ -251,40 +243,6 @@ class RandomPolicy:
         return np.stack([self._rng[s].uniform(-1.0, 1.0, 8) for s in slots]).astype(np.float32)
 
 
-class VelocitySyncPolicy:
-    """Velocity Sync alone toward the goal: :class:`eval.play.ScriptedPolicy`, anchors still."""
-
-    def __init__(self, scenario: Scenario) -> None:
-        from eval.play import ScriptedPolicy
-
-        self._policy = ScriptedPolicy(scenario)
-
-    def begin(self, slot: int, seed: int) -> None:
-        """Stateless: nothing to reset."""
-
-    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        return np.stack([self._policy(o) for o in obs])
-
-
-class BehaviorPolicy:
-    """The paper's controller, one instance (its per-episode memory) per batch slot."""
-
-    def __init__(self, scenario: Scenario, options: dict[str, Any]) -> None:
-        from baselines import BehaviorController
-
-        self._make = lambda: BehaviorController(scenario, **options)
-        self._slots: dict[int, Any] = {}
-
-    def begin(self, slot: int, seed: int) -> None:
-        self._slots[slot] = self._make()
-
-    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        start = np.array([False])
-        return np.stack(
-            [self._slots[s].predict(o, episode_start=start)[0] for s, o in zip(slots, obs)]
-        )
-
-
 class LearnedBatchPolicy:
     """A trained policy (any route) on the joint observation, the whole batch in one call.
 
@@ -305,15 +263,19 @@ class LearnedBatchPolicy:
 _LOADED: dict[str, Any] = {}  # member spec -> LearnedPolicy, per process
 
 
-def make_policy(member: str, scenario: Scenario) -> Policy:
-    """The :class:`Policy` for one member spec on ``scenario`` (the a priori, unsampled one)."""
+def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
+    """The runner's policy for one member spec on ``scenario`` (the a priori, unsampled one)."""
     kind, arg = split_spec(member)
     if kind == "random":
         return RandomPolicy()
     if kind == "velocity-sync":
+        from baselines.reference import VelocitySyncPolicy
+
         return VelocitySyncPolicy(scenario)
     if kind == "behavior":
-        return BehaviorPolicy(scenario, parse_options(member, arg))
+        from baselines import ControllerPolicy
+
+        return ControllerPolicy(scenario, **parse_options(member, arg))
     if kind in LEARNED:
         if member not in _LOADED:
             import torch

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from eval import stats
+from train import stats
 
 MEAN_METRICS = (
     "max_deviation_m", "time_s", "slack_time_s", "anchor_slip_m", "winch_energy_j",

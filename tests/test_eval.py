@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 from conftest import REPO, subprocess_env
 
-from eval import stats
 from eval.benchmark import main
 from eval.episodes import ROW_KEYS
 from eval.policies import PolicyGroup
 from eval.report import summarize
+from train import stats
 
 TINY = [
     "--policies", "behavior", "random", "--scenarios", "default", "slope_change_30",

@@ -10,10 +10,11 @@ import pytest
 
 pytest.importorskip("pygame")
 
+from baselines.reference import VelocitySyncPolicy  # noqa: E402
 from cliffbot_env import ScenarioError  # noqa: E402
 from cliffbot_env.envs import CliffDescentEnv  # noqa: E402
 from cliffbot_env.render import Renderer, tension_color  # noqa: E402
-from eval.play import OutputError, ScriptedPolicy, play  # noqa: E402
+from eval.play import OutputError, play  # noqa: E402
 
 
 def _actions(n: int, seed: int = 0) -> np.ndarray:
@@ -29,7 +30,7 @@ def test_rgb_array_frames_have_shape_dtype_and_follow_the_robot() -> None:
     w, h = env._renderer.size
     assert first.shape == (h, w, 3) and w <= 800 and h <= 800
     keep = first.copy()
-    policy = ScriptedPolicy(env.scenario)
+    policy = VelocitySyncPolicy(env.scenario)
     for _ in range(20):
         obs, *_ = env.step(policy(obs))
     later = env.render()
@@ -132,7 +133,7 @@ def test_pygame_is_imported_lazily() -> None:
 def test_scripted_policy_reaches_the_triangle() -> None:
     env = CliffDescentEnv("lab_triangle_60")
     obs, info = env.reset(seed=0)
-    policy = ScriptedPolicy(env.scenario)
+    policy = VelocitySyncPolicy(env.scenario)
     done = False
     while not done:
         obs, _, term, trunc, info = env.step(policy(obs))

@@ -130,6 +130,7 @@ def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     assert policy_bytes(a / "final" / "model.zip") != policy_bytes(c / "final" / "model.zip")
 
 
+@pytest.mark.slow
 def test_resume_is_reproducible(tmp_path: Path) -> None:
     import shutil
 
@@ -144,6 +145,7 @@ def test_resume_is_reproducible(tmp_path: Path) -> None:
     assert policy_bytes(run / "final" / "model.zip") == policy_bytes(copy / "final" / "model.zip")
 
 
+@pytest.mark.slow
 def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     run = tmp_path / "run"
     args = ["-n", "100000", *TINY, "--eval-freq", "64", "--save-freq", "0", "--out", str(run)]
@@ -173,6 +175,7 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
 
 
 # ----------------------------------------------------------------------------- loading
+@pytest.mark.slow
 def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     from cliffbot_env import cliff_descent_v0
 
@@ -195,6 +198,7 @@ def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     assert np.allclose(par.joint_action(team), np.clip(joint, -1, 1))
 
 
+@pytest.mark.slow
 def test_broken_model_and_stats_files_give_one_line(tmp_path: Path) -> None:
     run = tmp_path / "run"
     assert run_cli("-n", "64", *TINY, "--eval-episodes", "0", "--out", str(run)).returncode == 0

@@ -6,8 +6,9 @@ error to the last waypoint (``info["final_error_m"]``, ground truth) and the fai
 Evaluation episode ``i`` resets with seed ``eval_seed + i``: every evaluation of every run
 meets the same cliffs, and so does the behavior controller's reference level.
 
-Episodes run in a small batch of envs stepped together, so the policy is called once per step
-for the whole batch.
+Episodes run through :func:`cliffbot_env.runner.run_episodes`, a small batch of envs stepped
+together, so the policy is called once per step for the whole batch. Success intervals come
+from :mod:`train.stats`, the statistics module the benchmark uses too.
 """
 
 from __future__ import annotations
@@ -18,7 +19,24 @@ from typing import Any
 
 import numpy as np
 
+from baselines import ControllerPolicy
+from cliffbot_env import runner
+from cliffbot_env.runner import EpisodeResult, FunctionPolicy
+from train.stats import wilson_interval
+
 EVAL_BATCH = 10
+
+
+def _episode(ep: EpisodeResult) -> dict[str, Any]:
+    info = ep.info
+    return {
+        "seed": ep.seed,
+        "success": bool(info.get("is_success", False)),
+        "return": ep.ret,
+        "final_error_m": float(info.get("final_error_m", math.nan)),
+        "failure_reason": info.get("failure_reason"),
+        "steps": ep.steps,
+    }
 
 
 def run_episodes(
@@ -27,55 +45,9 @@ def run_episodes(
     seeds: Sequence[int],
     batch: int = EVAL_BATCH,
 ) -> list[dict[str, Any]]:
-    """Run one episode per seed; ``act`` maps a batch of observations to a batch of actions."""
-    seeds = list(seeds)
-    envs = [make_env() for _ in range(min(batch, len(seeds)))]
-    queue = list(enumerate(seeds))
-    results: dict[int, dict[str, Any]] = {}
-    active: dict[int, list[Any]] = {}  # env index -> [episode index, seed, obs, return, steps]
-
-    def start(i: int) -> None:
-        k, seed = queue.pop(0)
-        obs, _ = envs[i].reset(seed=seed)
-        active[i] = [k, seed, obs, 0.0, 0]
-
-    try:
-        for i in range(len(envs)):
-            start(i)
-        while active:
-            idx = list(active)
-            actions = act(np.stack([active[i][2] for i in idx]))
-            for i, action in zip(idx, actions):
-                obs, reward, terminated, truncated, info = envs[i].step(action)
-                ep = active[i]
-                ep[2], ep[3], ep[4] = obs, ep[3] + float(reward), ep[4] + 1
-                if terminated or truncated:
-                    results[ep[0]] = {
-                        "seed": ep[1],
-                        "success": bool(info.get("is_success", False)),
-                        "return": ep[3],
-                        "final_error_m": float(info.get("final_error_m", math.nan)),
-                        "failure_reason": info.get("failure_reason"),
-                        "steps": ep[4],
-                    }
-                    del active[i]
-                    if queue:
-                        start(i)
-    finally:
-        for env in envs:
-            env.close()
-    return [results[k] for k in range(len(seeds))]
-
-
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score 95% interval of a success rate."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = successes / n
-    denom = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    """One episode per seed; ``act`` maps a batch of observations to a batch of actions."""
+    done = runner.run_episodes(make_env, FunctionPolicy(act), seeds, batch=batch)
+    return [_episode(ep) for ep in done]
 
 
 def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
@@ -88,7 +60,7 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     for e in episodes:
         if e["failure_reason"]:
             failures[e["failure_reason"]] = failures.get(e["failure_reason"], 0) + 1
-    lo, hi = wilson(wins, n)
+    lo, hi = wilson_interval(wins, n)
     return {
         "episodes": n,
         "success_rate": wins / n if n else 0.0,
@@ -101,59 +73,17 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def controller_level(
-    make_single_env: Callable[[], Any], seeds: Sequence[int]
-) -> dict[str, Any] | None:
-    """The behavior controller's summary on ``seeds`` (single-agent env), or ``None``.
+def controller_level(make_single_env: Callable[[], Any], seeds: Sequence[int]) -> dict[str, Any]:
+    """The behavior controller's summary on ``seeds`` (single-agent env).
 
-    ``baselines.BehaviorController`` is imported lazily: until it exists (or if it fails to
-    build) the learning curve simply has no controller band. One fresh controller per episode
-    (it keeps per-episode state such as filters).
+    One fresh controller per episode (it keeps per-episode state such as filters), built for
+    the env's a priori scenario; the episodes run one at a time.
     """
-    try:
-        from baselines import BehaviorController
-    except Exception:  # not written yet, or broken: no band
-        return None
-    episodes = []
-    for seed in seeds:
-        env = make_single_env()
-        try:
-            controller = _make_controller(BehaviorController, env)
-            if controller is None:
-                return None
-            obs, _ = env.reset(seed=seed)
-            ret, steps, start = 0.0, 0, True
-            while True:
-                action, _ = controller.predict(obs, episode_start=np.array([start]))
-                start = False
-                obs, reward, terminated, truncated, info = env.step(action)
-                ret += float(reward)
-                steps += 1
-                if terminated or truncated:
-                    break
-            episodes.append(
-                {
-                    "seed": seed,
-                    "success": bool(info.get("is_success", False)),
-                    "return": ret,
-                    "final_error_m": float(info.get("final_error_m", math.nan)),
-                    "failure_reason": info.get("failure_reason"),
-                    "steps": steps,
-                }
-            )
-        finally:
-            env.close()
+    env = make_single_env()
+    scenario = env.unwrapped.base_scenario
+    env.close()
+    policy = ControllerPolicy(scenario)
+    episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, seeds, batch=1)]
     out = summarize(episodes)
     out["per_episode"] = episodes
     return out
-
-
-def _make_controller(cls: Any, env: Any) -> Any:
-    """Build the controller for the env's scenario (what the team knows before the mission)."""
-    scenario = getattr(env.unwrapped, "base_scenario", None)
-    for args in ((scenario,), ()):
-        try:
-            return cls(*args)
-        except TypeError:
-            continue
-    return None

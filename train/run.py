@@ -454,8 +454,6 @@ class Trainer:
         spec = self.spec
         self.controller = ev.controller_level(lambda: make_single(spec), self.eval_seeds())
         self.eval_time += time.perf_counter() - t
-        if self.controller is None:
-            return
         (self.run_dir / "controller.json").write_text(json.dumps(self.controller, indent=1))
         self.say(
             f"behavior controller on the same seeds: success "

@@ -1,4 +1,9 @@
-"""Statistics of the benchmark, from maintained libraries (scipy), on plain arrays.
+"""Statistics of evaluation episodes, from maintained libraries (scipy), on plain arrays.
+
+The one statistics module: training's learning curve (:mod:`train.evaluate`) and the
+benchmark (:mod:`eval.report`, :mod:`eval.plots`) both use it. It lives in ``train`` because
+the dependency rule lets ``eval`` import ``train`` and not the other way round; it needs
+scipy and numpy only (no torch).
 
 * Success rates: the Wilson score interval (``scipy.stats.binomtest(...).proportion_ci``).
 * Interquartile mean (IQM): ``scipy.stats.trim_mean(x, 0.25)``, the mean of the middle 50%.
