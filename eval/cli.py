@@ -1,26 +1,75 @@
 """The ``cliffbot`` command: one subcommand per module, each parsing its own flags.
 
-cliffbot bench   environment steps per second against a peer env
-cliffbot play    render one episode of a simple policy to a GIF
-cliffbot train   PPO training, single- and multi-agent (``train.cli``)
+``pyproject.toml`` points the ``cliffbot`` console script at :func:`main` here. It lives in
+``eval`` because ``eval`` is the top layer: it may import ``train``, ``baselines`` and
+``cliffbot_env``, and nothing below imports it. Each subcommand is a plain function that
+imports its module when it runs, so ``cliffbot play`` never loads torch and ``cliffbot -h``
+loads nothing:
+
+=============== ======================= ==================================================
+command         module                  what it does
+=============== ======================= ==================================================
+cliffbot eval   :mod:`eval.benchmark`   benchmark policies against the behavior controller
+cliffbot paper  :mod:`eval.paper`       reproduce the paper's figures side by side
+cliffbot train  :mod:`train.cli`        PPO training, single- and multi-agent
+cliffbot play   :mod:`eval.play`        render one episode of a simple policy to a GIF
+cliffbot bench  :mod:`eval.bench`       environment steps per second against a peer env
+=============== ======================= ==================================================
+
+To add a command: a module with ``main(argv) -> int``, a function below, a row in
+:data:`COMMANDS`.
 """
 
 from __future__ import annotations
 
 import difflib
-import importlib
 import sys
+from collections.abc import Callable, Sequence
 
-COMMANDS = {
-    "bench": ("eval.bench", "environment steps per second against a peer env"),
-    "play": ("eval.play", "render one episode of a simple policy to a GIF"),
-    "train": ("train.cli", "train PPO policies (single- and multi-agent)"),
-    "eval": ("eval.benchmark", "benchmark policies against the behavior controller"),
-    "paper": ("eval.paper", "reproduce the paper's figures side by side"),
+
+def _bench(argv: Sequence[str]) -> int | None:
+    from eval import bench
+
+    return bench.main(list(argv))
+
+
+def _play(argv: Sequence[str]) -> int | None:
+    from eval import play
+
+    return play.main(list(argv))
+
+
+def _train(argv: Sequence[str]) -> int | None:
+    from train import cli
+
+    return cli.main(list(argv))
+
+
+def _eval(argv: Sequence[str]) -> int | None:
+    from eval import benchmark
+
+    return benchmark.main(list(argv))
+
+
+def _paper(argv: Sequence[str]) -> int | None:
+    import eval.paper
+
+    return eval.paper.main(list(argv))
+
+
+Command = Callable[[Sequence[str]], "int | None"]
+#: subcommand -> (its entry point, one line of help)
+COMMANDS: dict[str, tuple[Command, str]] = {
+    "bench": (_bench, "environment steps per second against a peer env"),
+    "play": (_play, "render one episode of a simple policy to a GIF"),
+    "train": (_train, "train PPO policies (single- and multi-agent)"),
+    "eval": (_eval, "benchmark policies against the behavior controller"),
+    "paper": (_paper, "reproduce the paper's figures side by side"),
 }
 
 
 def usage() -> str:
+    """The command list printed by ``cliffbot -h``."""
     lines = ["usage: cliffbot COMMAND [options]   (cliffbot COMMAND -h for its options)", ""]
     lines += [f"  {name:8s} {text}" for name, (_, text) in COMMANDS.items()]
     return "\n".join(lines)
@@ -41,8 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cliffbot: unknown command {name!r}{hint}\n\n{usage()}", file=sys.stderr)
         return 2
     try:
-        module = importlib.import_module(COMMANDS[name][0])
-        return int(module.main(rest) or 0)
+        run, _ = COMMANDS[name]
+        return int(run(rest) or 0)
     except (ScenarioError, OSError, ValueError) as e:
         print(f"cliffbot {name}: error: {e}", file=sys.stderr)
         return 2

@@ -2,10 +2,14 @@
 
 * :mod:`train.cli`: the command line (flags, config resolution, "did you mean").
 * :mod:`train.config`: hyperparameter files ``train/configs/<route>.yaml`` and validation.
-* :mod:`train.run`: one run (run folder, evaluation, checkpoints, resume, Ctrl-C).
+* :mod:`train.run`: one run, top to bottom (build, learn, evaluate, checkpoint, resume, Ctrl-C).
+* :mod:`train.hyperparams`: a resolved config as SB3's ``PPO`` / ``VecNormalize`` arguments.
+* :mod:`train.checkpoints`: checkpoint folders, RNG states, atomic saves.
+* :mod:`train.provenance`: ``config.yaml``, ``command.txt``, ``versions.json``; ``--export``.
 * :mod:`train.adapter`: PettingZoo ``ParallelEnv`` -> SB3 ``VecEnv`` (one row per robot).
 * :mod:`train.policies`: the multi-agent policy (shared, MAPPO critic, per-role) and TeamPPO.
 * :mod:`train.evaluate`: team-level evaluation over fixed seeds.
+* :mod:`train.stats`: the statistics of evaluation episodes (training and the benchmark).
 * :mod:`train.load`: :func:`load_policy` for trained runs and the pretrained policies.
 
 Pretrained policies live in ``train/pretrained/`` (see its README)::

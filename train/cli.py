@@ -276,8 +276,8 @@ def _default_out(cfg: dict[str, Any]) -> Path:
 
 
 def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
+    from train.checkpoints import latest_checkpoint
     from train.load import CONFIG, load_config
-    from train.run import latest_checkpoint
 
     run_dir = Path(args.resume)
     if not run_dir.is_dir():
@@ -329,7 +329,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     try:
-        from train.run import Trainer, check_export_dir, command_line, write_run_files
+        from train.provenance import check_export_dir, command_line, write_run_files
+        from train.run import Trainer
 
         if args.resume:
             cfg, run_dir = _resume_config(args)
@@ -354,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         trainer.run()
         if args.export:
-            from train.run import export_policy
+            from train.provenance import export_policy
 
             folder = export_policy(run_dir, Path(args.export))
             print(f"exported the final policy to {folder}")

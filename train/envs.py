@@ -13,16 +13,16 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import signal
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecEnvWrapper
 
 import cliffbot_env
-from cliffbot_env.sim import CONTROL_DT
 from train.adapter import RngAccess, RowLayout, RowsVecEnv, TeamRowsEnv
 from train.config import MULTI_AGENT, ConfigError, suggest
 
@@ -94,7 +94,7 @@ def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
 
         overrides = {k: v for k, v in kwargs.items() if k not in NOT_SCENARIO}
         scenario = resolve_scenario(spec.scenario_name, overrides)
-        limit = round(scenario.time_limit_s / CONTROL_DT)
+        limit = scenario.max_steps
     return kwargs, limit
 
 
@@ -202,3 +202,31 @@ def check_spec(spec: EnvSpec) -> None:
         env.reset(seed=0)
     finally:
         env.close()
+
+
+class TimedVecEnv(VecEnvWrapper):
+    """Measures the wall time spent inside the environments (step and reset)."""
+
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
+        self.env_time = 0.0
+
+    def reset(self) -> Any:
+        """Reset, timed."""
+        t = time.perf_counter()
+        obs = self.venv.reset()
+        self.env_time += time.perf_counter() - t
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        """Send actions, timed."""
+        t = time.perf_counter()
+        self.venv.step_async(actions)
+        self.env_time += time.perf_counter() - t
+
+    def step_wait(self) -> Any:
+        """Wait for the step, timed."""
+        t = time.perf_counter()
+        out = self.venv.step_wait()
+        self.env_time += time.perf_counter() - t
+        return out

@@ -36,204 +36,34 @@ is discarded and its steps are not counted.
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import json
-import os
-import platform
-import random
-import shlex
-import shutil
-import subprocess
-import sys
 import time
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
-import yaml
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger, make_output_format
-from stable_baselines3.common.utils import LinearSchedule
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
+from stable_baselines3.common.vec_env import VecNormalize
 
 from train import evaluate as ev
 from train.adapter import RowNormalize
+from train.checkpoints import (
+    STATE,
+    latest_checkpoint,
+    read_state,
+    rng_state,
+    save_folder,
+    set_rng_state,
+)
 from train.config import ConfigError
-from train.envs import EnvSpec, make_single, make_team, make_vec_env
-from train.load import CONFIG, MODEL, STATS, LoadError, load_model, load_stats
-from train.policies import ACTIVATIONS, TeamPolicy, TeamPPO
-
-PPO_KEYS = (
-    "learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range",
-    "clip_range_vf", "normalize_advantage", "ent_coef", "vf_coef", "max_grad_norm", "target_kl",
-)  # fmt: skip
-POLICY_KEYS = ("net_arch", "activation_fn", "ortho_init", "log_std_init")
-PACKAGES = (
-    "cliffbot", "stable-baselines3", "torch", "gymnasium", "pettingzoo", "numpy", "pymunk",
-    "pyyaml", "tensorboard",
-)  # fmt: skip
-REPO = Path(__file__).resolve().parents[1]
-
-
-# ----------------------------------------------------------------------------- helpers
-def spec_of(cfg: dict[str, Any]) -> EnvSpec:
-    """The env spec of a resolved config."""
-    return EnvSpec(
-        route=cfg["algo"],
-        env_id=cfg["env"],
-        scenario=cfg.get("scenario"),
-        env_kwargs=dict(cfg.get("env_kwargs") or {}),
-        indicator=cfg["hyperparams"].get("indicator", "type"),
-    )
-
-
-def _schedule(value: float | str) -> Any:
-    if isinstance(value, str) and value.startswith("lin_"):
-        return LinearSchedule(float(value[4:]), 0.0, 1.0)
-    return value
-
-
-def ppo_arguments(cfg: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """SB3 ``PPO`` keyword arguments and ``policy_kwargs`` from a resolved config."""
-    hp = cfg["hyperparams"]
-    kwargs = {k: hp[k] for k in PPO_KEYS if k in hp}
-    for key in ("learning_rate", "clip_range"):
-        if key in kwargs:
-            kwargs[key] = _schedule(kwargs[key])
-    kwargs["batch_size"] = cfg["batch_size"]
-    policy_kwargs: dict[str, Any] = {}
-    for key in POLICY_KEYS:
-        if key in hp:
-            policy_kwargs[key] = hp[key]
-    if "activation_fn" in policy_kwargs:
-        policy_kwargs["activation_fn"] = ACTIVATIONS[policy_kwargs["activation_fn"]]
-    if cfg["algo"] != "ppo":
-        layout = cfg["layout"]
-        policy_kwargs.update(
-            n_indicator=layout["n_indicator"],
-            indicator_types=layout["indicator_types"],
-            type_act_dims=layout["type_act_dims"],
-            actor_dim=layout["actor_dim"],
-            separate_roles=cfg["algo"] == "ppo-roles",
-            critic="state" if cfg["algo"] == "mappo" else "own",
-            value_norm=bool(hp.get("value_norm", cfg["algo"] == "mappo")),
-        )
-    return kwargs, policy_kwargs
-
-
-def normalize_arguments(cfg: dict[str, Any]) -> dict[str, Any]:
-    """``VecNormalize`` keyword arguments (defaults: normalise observations and rewards)."""
-    norm = {"norm_obs": True, "norm_reward": True, **cfg["hyperparams"].get("normalize", {})}
-    norm["gamma"] = cfg["hyperparams"].get("gamma", 0.99)
-    return norm
-
-
-def versions(threads: int | None = None) -> dict[str, Any]:
-    """Python, platform, package versions, torch threads and the repository's git commit."""
-    out: dict[str, Any] = {"python": sys.version.split()[0], "platform": platform.platform()}
-    pkgs = {}
-    for name in PACKAGES:
-        try:
-            pkgs[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pkgs[name] = None
-    out["packages"] = pkgs
-    out["torch_threads"] = threads or th.get_num_threads()
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=REPO, capture_output=True, text=True, timeout=10,
-        ).stdout.strip()  # fmt: skip
-        out["git_commit"] = commit or None
-        out["git_dirty"] = bool(dirty)
-    except (OSError, subprocess.SubprocessError):
-        out["git_commit"], out["git_dirty"] = None, None
-    return out
-
-
-def rng_state() -> dict[str, Any]:
-    """The global RNG states SB3 uses (python, numpy, torch) as JSON-able data."""
-    py = random.getstate()
-    name, keys, pos, has_gauss, cached = np.random.get_state()
-    return {
-        "python": [py[0], list(py[1]), py[2]],
-        "numpy": [name, keys.tolist(), int(pos), int(has_gauss), float(cached)],
-        "torch": base64.b64encode(th.get_rng_state().numpy().tobytes()).decode("ascii"),
-    }
-
-
-def set_rng_state(state: dict[str, Any]) -> None:
-    """Restore :func:`rng_state`'s states."""
-    py = state["python"]
-    random.setstate((py[0], tuple(py[1]), py[2]))
-    name, keys, pos, has_gauss, cached = state["numpy"]
-    np.random.set_state((name, np.array(keys, dtype=np.uint32), pos, has_gauss, cached))
-    raw = np.frombuffer(base64.b64decode(state["torch"]), dtype=np.uint8).copy()
-    th.set_rng_state(th.from_numpy(raw))
-
-
-def latest_checkpoint(run_dir: Path) -> Path | None:
-    """The checkpoint with the most team steps that holds a model, stats and state."""
-    best: tuple[int, Path] | None = None
-    for d in (run_dir / "checkpoints").glob("step_*"):
-        if not (d / MODEL).exists() or not (d / "state.json").exists():
-            continue
-        try:
-            steps = int(d.name[5:])
-        except ValueError:
-            continue
-        if best is None or steps > best[0]:
-            best = (steps, d)
-    return None if best is None else best[1]
-
-
-def _atomic_dir(final: Path) -> Path:
-    tmp = final.parent / f".tmp-{final.name}-{os.getpid()}"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir(parents=True)
-    return tmp
-
-
-def _commit_dir(tmp: Path, final: Path) -> None:
-    if final.exists():
-        shutil.rmtree(final)
-    tmp.rename(final)
-
-
-class TimedVecEnv(VecEnvWrapper):
-    """Measures the wall time spent inside the environments (step and reset)."""
-
-    def __init__(self, venv: VecEnv) -> None:
-        super().__init__(venv)
-        self.env_time = 0.0
-
-    def reset(self) -> Any:
-        """Reset, timed."""
-        t = time.perf_counter()
-        obs = self.venv.reset()
-        self.env_time += time.perf_counter() - t
-        return obs
-
-    def step_async(self, actions: np.ndarray) -> None:
-        """Send actions, timed."""
-        t = time.perf_counter()
-        self.venv.step_async(actions)
-        self.env_time += time.perf_counter() - t
-
-    def step_wait(self) -> Any:
-        """Wait for the step, timed."""
-        t = time.perf_counter()
-        out = self.venv.step_wait()
-        self.env_time += time.perf_counter() - t
-        return out
+from train.envs import TimedVecEnv, make_single, make_team, make_vec_env
+from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
+from train.load import MODEL, STATS, LoadError, load_model, load_stats
+from train.policies import TeamPolicy, TeamPPO
 
 
 def _fmt_time(seconds: float) -> str:
@@ -353,12 +183,7 @@ class Trainer:
         self.model.set_logger(self._make_logger())
 
     def _restore(self, ckpt: Path) -> None:
-        try:
-            state = json.loads((ckpt / "state.json").read_text())
-        except (OSError, ValueError) as e:
-            raise LoadError(
-                f"checkpoint state {str(ckpt / 'state.json')!r} is broken: {e}"
-            ) from None
+        state = read_state(ckpt)
         self.model.num_timesteps = state["num_timesteps"]
         t = state["timers"]
         self.train_time_prev, self.env_time_prev, self.wall_prev = t["train"], t["env"], t["wall"]
@@ -463,12 +288,8 @@ class Trainer:
 
     # ------------------------------------------------------------------ saving
     def _save_policy(self, folder: Path, extra: dict[str, Any] | None = None) -> None:
-        tmp = _atomic_dir(folder)
-        self.model.save(tmp / MODEL)
-        self.venv.save(str(tmp / STATS))
-        for name, data in (extra or {}).items():
-            (tmp / f"{name}.json").write_text(json.dumps(data, indent=1))
-        _commit_dir(tmp, folder)
+        files = {f"{name}.json": json.dumps(data, indent=1) for name, data in (extra or {}).items()}
+        save_folder(folder, self.model, self.venv, files)
 
     def checkpoint(self, reason: str) -> Path:
         """Save a checkpoint of everything resume needs; returns its folder."""
@@ -489,11 +310,7 @@ class Trainer:
             "rng": rng_state(),
             "env_rng": self.env_rng,
         }
-        tmp = _atomic_dir(folder)
-        self.model.save(tmp / MODEL)
-        self.venv.save(str(tmp / STATS))
-        (tmp / "state.json").write_text(json.dumps(state))
-        _commit_dir(tmp, folder)
+        save_folder(folder, self.model, self.venv, {STATE: json.dumps(state)})
         self.save_time += time.perf_counter() - t
         return folder
 
@@ -663,58 +480,3 @@ class _Callback(BaseCallback):
         if bar is not None:
             bar.update(self.trainer.n_teams)
         return True
-
-
-# ----------------------------------------------------------------------------- run folders
-def write_run_files(run_dir: Path, cfg: dict[str, Any], command: str, resume: bool) -> None:
-    """config.yaml, command.txt (appended on resume) and versions.json."""
-    run_dir.mkdir(parents=True, exist_ok=True)
-    with (run_dir / CONFIG).open("w") as fh:
-        fh.write("# Resolved config of this run (cliffbot train); every value used is here.\n")
-        yaml.safe_dump(cfg, fh, sort_keys=False)
-    mode = "a" if resume else "w"
-    with (run_dir / "command.txt").open(mode) as fh:
-        fh.write(("# resume\n" if resume else "") + command + "\n")
-    (run_dir / "versions.json").write_text(json.dumps(versions(cfg.get("threads")), indent=1))
-
-
-def command_line(argv: list[str]) -> str:
-    """The command as typed: ``cd <cwd> && cliffbot train <args>``."""
-    return f"cd {shlex.quote(os.getcwd())} && cliffbot train {shlex.join(argv)}"
-
-
-#: what ``--export`` copies from a run folder (``final/`` files first)
-EXPORT_FILES = (
-    "final/" + MODEL, "final/" + STATS, CONFIG, "learning_curve.png", "summary.json",
-    "evaluations.jsonl", "controller.json", "versions.json", "command.txt",
-)  # fmt: skip
-
-
-def check_export_dir(folder: Path) -> None:
-    """``folder`` must be absent, empty or a previous export (nothing else is overwritten)."""
-    if not folder.exists():
-        return
-    if not folder.is_dir():
-        raise ConfigError(f"--export: {str(folder)!r} is a file, not a folder")
-    ours = {Path(f).name for f in EXPORT_FILES} | {"README.md"}
-    other = sorted(p.name for p in folder.iterdir() if p.name not in ours)
-    if other:
-        raise ConfigError(
-            f"--export: {str(folder)!r} holds files that are not an exported policy "
-            f"({', '.join(other[:3])}); choose an empty folder"
-        )
-
-
-def export_policy(run_dir: Path, folder: Path) -> Path:
-    """Copy a finished run's final policy, stats, config, curve and logs into ``folder``.
-
-    The result is a policy folder (:func:`train.load.load_policy` loads it) small enough to
-    commit: no checkpoints, no TensorBoard events, per-episode results kept.
-    """
-    check_export_dir(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    for name in EXPORT_FILES:
-        src = run_dir / name
-        if src.exists():
-            shutil.copyfile(src, folder / Path(name).name)
-    return folder
