@@ -28,72 +28,42 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cliffbot_env.render_style import (
+    ANCHOR,
+    BROKEN,
+    BUMP_BASE,
+    BUMP_TOP,
+    EDGE,
+    GRID,
+    PANEL,
+    PANEL_DIM,
+    PANEL_TEXT,
+    PANEL_W,
+    PATH,
+    PLATEAU,
+    RAPPELLER,
+    RAPPELLER_LINE,
+    ROCK,
+    ROCK_LINE,
+    TRAIL,
+    TRAIL_MAX,
+    UNSAFE,
+    WP_CURRENT,
+    WP_FUTURE,
+    WP_REACHED,
+    Color,
+    Px,
+    fmt_deg,
+    fmt_m,
+    nice_step,
+    slope_color,
+    tension_color,
+)
+
 if TYPE_CHECKING:
     from cliffbot_env.scenario import Scenario
     from cliffbot_env.sim import Sim
     from cliffbot_env.task import Task
-
-Color = tuple[int, int, int]
-Px = tuple[float, float]
-
-# palette
-PLATEAU = (196, 206, 178)
-FACE_SHALLOW = (242, 230, 200)  # slope colour at 0 deg
-FACE_STEEP = (112, 70, 44)  # slope colour at 90 deg
-EDGE = (60, 44, 34)
-GRID = (0, 0, 0)
-ROCK = (92, 88, 86)
-ROCK_LINE = (40, 38, 38)
-BUMP_BASE = (178, 140, 96)
-BUMP_TOP = (120, 86, 52)
-UNSAFE = (214, 40, 40)
-PATH = (28, 48, 128)
-TRAIL = (255, 255, 255)
-ANCHOR = (36, 52, 96)
-RAPPELLER = (250, 250, 250)
-RAPPELLER_LINE = (20, 24, 40)
-WP_FUTURE = (70, 130, 235)
-WP_CURRENT = (230, 40, 150)
-WP_REACHED = (214, 214, 214)
-BROKEN = (150, 0, 0)
-PANEL = (34, 38, 48)
-PANEL_TEXT = (232, 234, 240)
-PANEL_DIM = (160, 166, 180)
-GREEN, YELLOW, RED = (40, 170, 70), (235, 200, 30), (215, 35, 30)
-
-PANEL_W = 200  # px
-TRAIL_MAX = 4000  # points kept
-
-
-def tension_color(tension: float, f_max: float) -> Color:
-    """Green at 0 N, yellow at ``f_max / 2``, red at ``f_max`` and above."""
-    r = min(max(tension / f_max, 0.0), 1.0) if f_max > 0 else 1.0
-    a, b, t = (GREEN, YELLOW, 2 * r) if r < 0.5 else (YELLOW, RED, 2 * r - 1)
-    return tuple(round(p + (q - p) * t) for p, q in zip(a, b))  # type: ignore[return-value]
-
-
-def slope_color(deg: float) -> Color:
-    """Face colour for a slope of ``deg`` degrees: pale when gentle, dark brown when steep."""
-    t = min(max(deg / 90.0, 0.0), 1.0)
-    return tuple(round(p + (q - p) * t) for p, q in zip(FACE_SHALLOW, FACE_STEEP))  # type: ignore[return-value]
-
-
-def _nice_step(span_px_per_m: float, min_px: float = 55.0) -> float:
-    """The smallest 1-2-5 grid step (m) at least ``min_px`` pixels long."""
-    for exp in range(-2, 4):
-        for mant in (1.0, 2.0, 2.5, 5.0):
-            step = mant * 10.0**exp
-            if step * span_px_per_m >= min_px:
-                return step
-    return 1000.0
-
-
-def _fmt_m(v: float) -> str:
-    return f"{v:g} m"
-
-
-def _fmt_deg(deg: float) -> str:
-    return f"{deg:.1f}".rstrip("0").rstrip(".") + "\u00b0"
 
 
 class Renderer:
@@ -222,7 +192,7 @@ class Renderer:
             bg.fill(slope_color(deg), pg.Rect(0, round(top), w, math.ceil(bottom - top) + 1))
         # grid (translucent), labelled along the left and top sides
         grid = pg.Surface((w, h), pg.SRCALPHA)
-        step = _nice_step(scale)
+        step = nice_step(scale)
         k0 = math.ceil(self.x_min / step)
         xs = [k * step for k in range(k0, int(self.x_max / step) + 1)]
         ys = [k * step for k in range(math.ceil(self.y_min / step), int(self.y_max / step) + 1)]
@@ -235,7 +205,7 @@ class Renderer:
         bg.blit(grid, (0, 0))
         for gx in xs:
             if abs(gx) > 1e-9:
-                self._text(bg, _fmt_m(round(gx, 6)), (3, self.to_px(gx, 0.0)[1] - 1), 14,
+                self._text(bg, fmt_m(round(gx, 6)), (3, self.to_px(gx, 0.0)[1] - 1), 14,
                            (70, 60, 50), "bottomleft")  # fmt: skip
         for gy in ys:
             self._text(bg, f"y {gy:g}", (self.to_px(0.0, gy)[0] + 2, 2), 14, (70, 80, 60))
@@ -246,7 +216,7 @@ class Renderer:
         for j, (x0, deg) in enumerate(bands):
             top = self.to_px(x0, 0.0)[1]
             dark = deg > 50.0
-            self._text(bg, f"\u03b1 = {_fmt_deg(deg)}", (w - 5, top + 14), 18,
+            self._text(bg, f"\u03b1 = {fmt_deg(deg)}", (w - 5, top + 14), 18,
                        (250, 244, 230) if dark else (60, 44, 34), "topright")  # fmt: skip
             if j > 0:
                 self._dashed(bg, EDGE, [(0, top), (w, top)], 2, 10.0, 6.0)

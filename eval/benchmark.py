@@ -31,13 +31,14 @@ import os
 import shlex
 import sys
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
 from eval import plots, report
 from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, video_name
+from eval.output import Output, append_to, atomic_write, dumps, read_jsonl, row_key
 from eval.policies import PolicyGroup, parse_policies, step_cost
 
 PROG = "cliffbot eval"
@@ -140,103 +141,6 @@ def build_config(
         "block": BLOCK,
         "code": code_digest(),
     }
-
-
-def _first_difference(old: dict[str, Any], new: dict[str, Any]) -> str:
-    for key in new:
-        if old.get(key) != new[key]:
-            return key
-    return next((k for k in old if k not in new), "format")
-
-
-class Output:
-    """The output folder: run.json, the partial files and the final files."""
-
-    def __init__(self, root: str | Path) -> None:
-        self.root = Path(root)
-        self.run = self.root / "run.json"
-        self.episodes = self.root / "episodes.jsonl"
-        self.trajectories = self.root / "trajectories.jsonl"
-        self.partial = self.root / "episodes.partial.jsonl"
-        self.partial_tracks = self.root / "trajectories.partial.jsonl"
-        self.summary = self.root / "summary.json"
-        self.report = self.root / "report.md"
-        self.plots = self.root / "plots"
-        self.videos = self.root / "videos"
-
-    def claim(self, config: dict[str, Any], command: str) -> bool:
-        """Take the folder for ``config``; ``True`` if it already holds this run (resume).
-
-        Raises:
-            ValueError: the folder holds another run's results, or results without run.json.
-        """
-        if self.run.exists():
-            try:
-                old = json.loads(self.run.read_text())
-                old_config, old_command = old["config"], old.get("command", "?")
-            except (ValueError, KeyError, TypeError):
-                raise ValueError(
-                    f"{self.run} is not a cliffbot eval run file; use another --out"
-                ) from None
-            if old_config != config:
-                key = _first_difference(old_config, config)
-                why = " (the simulator, controller or runner code changed)" if key == "code" else ""
-                raise ValueError(
-                    f"--out {str(self.root)!r} holds another run's results (its {key!r} "
-                    f"differs{why}; made by `{old_command}`): use another --out or delete "
-                    "that folder"
-                )
-            return True
-        ours = (self.episodes, self.partial, self.summary, self.report)
-        if any(p.exists() for p in ours):
-            raise ValueError(
-                f"--out {str(self.root)!r} holds results without a run.json: "
-                "use another --out or delete that folder"
-            )
-        self.root.mkdir(parents=True, exist_ok=True)
-        _atomic_write(self.run, json.dumps({"command": command, "config": config}, indent=1) + "\n")
-        return False
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
-def read_jsonl(paths: Iterable[Path]) -> list[dict[str, Any]]:
-    """Rows of JSON-lines files; a torn last line (a killed write) is skipped."""
-    rows = []
-    for p in paths:
-        if not p.exists():
-            continue
-        for line in p.read_text().splitlines():
-            try:
-                rows.append(json.loads(line))
-            except ValueError:
-                continue
-    return rows
-
-
-def _append(path: Path) -> Any:
-    """``path`` opened for appending, after ending a line torn by a kill, if any."""
-    torn = False
-    if path.exists() and path.stat().st_size:
-        with path.open("rb") as fh:
-            fh.seek(-1, os.SEEK_END)
-            torn = fh.read(1) != b"\n"
-    fh = path.open("a")
-    if torn:
-        fh.write("\n")
-    return fh
-
-
-def _key(row: dict[str, Any]) -> tuple[str, str, int]:
-    return (row["policy"], row["scenario"], int(row["seed"]))
-
-
-def _dumps(rows: Iterable[dict[str, Any]]) -> str:
-    return "".join(json.dumps(r) + "\n" for r in rows)
 
 
 # ----------------------------------------------------------------------------- the run
@@ -380,8 +284,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Output(args.out)
     out.claim(config, command)
 
-    rows = {_key(r): r for r in read_jsonl([out.episodes, out.partial])}
-    tracks = {_key(t): t for t in read_jsonl([out.trajectories, out.partial_tracks])}
+    rows = {row_key(r): r for r in read_jsonl([out.episodes, out.partial])}
+    tracks = {row_key(t): t for t in read_jsonl([out.trajectories, out.partial_tracks])}
     units = plan_units(groups, scenarios, args, out)
     todo = [u for u in units if _needed(u, set(rows), set(tracks), out)]
     total = sum(len(u.seeds) for u in units)
@@ -393,10 +297,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ran = {"episodes": 0, "steps": 0}
     t_run = time.perf_counter()
 
-    with _append(out.partial) as fh_rows, _append(out.partial_tracks) as fh_tracks:
+    with append_to(out.partial) as fh_rows, append_to(out.partial_tracks) as fh_tracks:
 
         def on_episode(ep: Episode) -> None:
-            key = _key(ep.row)
+            key = row_key(ep.row)
             if ep.trajectory is not None and key not in tracks:
                 fh_tracks.write(json.dumps(ep.trajectory) + "\n")
                 fh_tracks.flush()
@@ -431,8 +335,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     final_rows = [rows[k] for k in sorted(wanted)]
     recorded = {(u.policy, u.scenario, s) for u in units for s in u.record}
     final_tracks = [tracks[k] for k in sorted(recorded) if k in tracks]
-    _atomic_write(out.episodes, _dumps(final_rows))
-    _atomic_write(out.trajectories, _dumps(final_tracks))
+    atomic_write(out.episodes, dumps(final_rows))
+    atomic_write(out.trajectories, dumps(final_tracks))
     out.partial.unlink(missing_ok=True)
     out.partial_tracks.unlink(missing_ok=True)
 
@@ -469,8 +373,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     }
     text = report.markdown(summary, meta, plot_files, videos)
     timing["total_s"] = time.perf_counter() - t0
-    _atomic_write(out.summary, json.dumps({**summary, "run": meta}, indent=1) + "\n")
-    _atomic_write(out.report, text)
+    atomic_write(out.summary, json.dumps({**summary, "run": meta}, indent=1) + "\n")
+    atomic_write(out.report, text)
     print(report.aggregate_table(summary))
     print(
         f"\n{len(final_rows)} episodes; {ran['episodes']} run in {wall:.1f} s "
