@@ -24,7 +24,7 @@ class Params:
     Motion to Goal and position estimate:
         goal_half_width_deg: half-width of the triangular Motion-to-Goal heading membership
             centred on the goal direction. 7.5 deg is the width that gives Fig. 6's -2.5 deg
-            (DESIGN.md section 8).
+            (docs/design.md, Reconstructions).
         goal_widening_deg: half-widths tried in turn when the fused membership with the narrow
             one is empty (the goal direction points into an unsafe region); only when all are
             empty does the team abort. Ours: the paper aborts at once, which stops a rappeller
@@ -76,7 +76,7 @@ class Params:
             Tethers still catch on them: that is Avoid Tether Catch's job.
     Avoid Tether Catch:
         catch_threshold_deg: a tether is caught when its angles at the anchor and at the
-            rappeller differ by more than this (DESIGN.md section 9: 3 deg).
+            rappeller differ by more than this (assumed; docs/design.md, Reconstructions).
         catch_confirm: consecutive steps the filtered difference must stay over the
             threshold (0.5 s): a catch persists, noise does not.
         catch_tau: time constant (s) of the low-pass filter on the difference.

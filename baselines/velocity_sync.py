@@ -4,7 +4,7 @@ The winch speeds are the projection of the rappeller's velocity on the tether un
 
     S_L' = cos(phi_L) x' + sin(phi_L) y'        S_R' = cos(phi_R) x' - sin(phi_R) y'     (eq. 18)
 
-(eq. 1 prints ``T = [-cos phi, sin phi]``, a misprint: DESIGN.md section 7). In normal operation
+(eq. 1 prints ``T = [-cos phi, sin phi]``, a misprint: docs/physics.md). In normal operation
 the velocity is the *measured* one, "measured by averaging wheel encoders": the encoder speed
 along the steering angle. With moving anchors the line also shortens by the anchor's velocity
 along the tether, so ``S_i' = v_rappeller . u_i - v_anchor_i . u_i``.

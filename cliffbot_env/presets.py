@@ -1,7 +1,8 @@
 """Named scenarios: the paper's experiments (section 7) and the training distribution.
 
 Each preset cites the figure it comes from. Lab presets use the paper's ramp: a 1 m wide by
-2.5 m long workspace below fixed winches (anchors with ``max_speed = 0``), DESIGN.md section 8.
+2.5 m long workspace below fixed winches (anchors with ``max_speed = 0``; docs/design.md,
+Reconstructions).
 Field presets use mobile anchors on the plateau.
 
 ====================  =======================================================================

@@ -1,6 +1,6 @@
 """Top-view drawing of the cliff plane for ``render_mode`` ``"rgb_array"`` and ``"human"``.
 
-The picture is the unrolled cliff plane seen from above (DESIGN.md section 3): ``y`` (across)
+The picture is the unrolled cliff plane seen from above (docs/design.md, Frame): ``y`` (across)
 runs to the right of the screen and ``x`` (down the slope) runs down the screen, so the plateau
 with the anchors is at the top and the cliff edge ``x = 0`` is a horizontal line. One fixed pixel
 scale fits the whole workspace (plateau with the anchors, the face down to ``length``, and the

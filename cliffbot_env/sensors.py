@@ -1,4 +1,4 @@
-"""What the robots can measure (paper sections 1, 3.1, 4.1; DESIGN.md section 4), with noise.
+"""What the robots can measure (paper sections 1, 3.1, 4.1; docs/design.md), with noise.
 
 Channels, in observation order (:data:`cliffbot_env.scenario.SENSOR_NAMES`):
 

@@ -3,7 +3,7 @@
 Gymnasium's ``check_env`` (with and without the render check) and ``check_environments_match``
 (two fresh envs, ``render_mode=None`` vs ``"rgb_array"``, an env vs its pickled copy), SB3's
 ``check_env``, ``gym.make_vec`` in ``"sync"`` and ``"async"`` (spawn) mode, ``gym.make`` in a fresh
-interpreter, and idempotent registration (CONVENTIONS.md, "Peer checks to run in tests").
+interpreter, and idempotent registration (CONTRIBUTING.md, "Peer checks").
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """From the PettingZoo team env to a Stable-Baselines3 ``VecEnv``: one row per robot.
 
-Why our own adapter and not SuperSuit: see CONVENTIONS.md (``PPO(seed=N)`` crashes on
+Why our own adapter and not SuperSuit: see docs/design.md, Training (``PPO(seed=N)`` crashes on
 ``concat_vec_envs_v1`` with SB3 2.9.2; padding heterogeneous action spaces widens bounds and
 adds log-prob noise). The adapter has two layers:
 

@@ -35,7 +35,7 @@ def load_model(path: str | Path, algo: str, device: str = "cpu", env: Any = None
 
     SB3 raises ``ValueError ... wasn't a zip-file`` for garbage, ``AssertionError: No data
     found`` for a truncated archive and ``FileNotFoundError`` for a missing one
-    (CONVENTIONS.md); each becomes a :class:`LoadError`.
+    (docs/design.md, Known pitfalls); each becomes a :class:`LoadError`.
     """
     from stable_baselines3 import PPO
 
