@@ -27,18 +27,12 @@ from baselines.maintain_safe_heading import (
     static_regions,
     workspace_map,
 )
-from baselines.motion_to_goal import (
-    Estimate,
-    estimate_position,
-    goal_membership,
-    position_from_angles,
-    position_from_lengths,
-    tether_angle,
-)
+from baselines.motion_to_goal import Estimate, estimate_position, goal_membership
 from baselines.params import Params, TeamConfig
 from baselines.tether_geometry import Corner, crosses_beyond, encloses, estimate_corner
 from baselines.velocity_sync import tether_rates, winch_speeds
 from baselines.waypoint_navigation import Memory, navigate
+from cliffbot_env.geometry import position_from_angles, position_from_lengths, tether_angle
 
 DEG = math.pi / 180.0
 CONFIG = TeamConfig()  # 10 kg, Earth, F_max 200 N, EA 2e4 N, mobile anchors

@@ -33,6 +33,7 @@ def fast_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
     return out, json.loads(text, parse_constant=_strict)
 
 
+@pytest.mark.slow
 def test_files_and_keys(fast_run: tuple[Path, dict]) -> None:
     out, data = fast_run
     assert set(KEYS) <= set(data) and set(FIGURES) <= set(data) and "meta" in data
@@ -50,6 +51,7 @@ def test_files_and_keys(fast_run: tuple[Path, dict]) -> None:
     assert data["meta"]["fast"] is True
 
 
+@pytest.mark.slow
 def test_rows_carry_units(fast_run: tuple[Path, dict]) -> None:
     _, data = fast_run
     row = data["fig12"]["rows"][0]
@@ -58,6 +60,7 @@ def test_rows_carry_units(fast_run: tuple[Path, dict]) -> None:
     assert {"alpha_deg", "phi_deg", "rel_error_pct"} <= set(data["static_tension"]["rows"][0])
 
 
+@pytest.mark.slow
 def test_fig6_heading_is_minus_2_5_deg(fast_run: tuple[Path, dict]) -> None:
     _, data = fast_run
     s = data["fig6"]["summary"]
@@ -65,6 +68,7 @@ def test_fig6_heading_is_minus_2_5_deg(fast_run: tuple[Path, dict]) -> None:
     assert s["controller_heading_deg"] == pytest.approx(-2.5, abs=0.1)
 
 
+@pytest.mark.slow
 def test_static_tension_within_1pct(fast_run: tuple[Path, dict]) -> None:
     _, data = fast_run
     rows = [r for r in data["static_tension"]["rows"] if "rel_error_pct" in r]
@@ -72,6 +76,7 @@ def test_static_tension_within_1pct(fast_run: tuple[Path, dict]) -> None:
     assert data["static_tension"]["summary"]["dynamic_steady_max_pct"] < 2.0
 
 
+@pytest.mark.slow
 def test_stability_energy_rate_never_positive(fast_run: tuple[Path, dict]) -> None:
     _, data = fast_run
     s = data["stability"]
@@ -81,12 +86,14 @@ def test_stability_energy_rate_never_positive(fast_run: tuple[Path, dict]) -> No
     assert s["summary"]["printed_sign_energy_growth"] > 1.0  # the printed sign is unstable
 
 
+@pytest.mark.slow
 def test_fig10_rises_at_least_threefold(fast_run: tuple[Path, dict]) -> None:
     _, data = fast_run
     assert data["fig10"]["summary"]["ratio_bottom_over_top"] >= 3.0
     assert data["fig10"]["summary"]["spread_across_over_down"] < 1.0
 
 
+@pytest.mark.slow
 def test_paper_orderings_where_the_model_says_so(fast_run: tuple[Path, dict]) -> None:
     _, data = fast_run
     assert data["fig13"]["checks"]["kinematic_orderings_match"]
