@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import pytest
 
 from baselines.controller import rollout
 from cliffbot_env.runner import EpisodeResult, FunctionPolicy, run_episodes
@@ -112,3 +113,33 @@ def test_rollout_counts_one_mode_per_step() -> None:
     steps = round(info["time_s"] / 0.1)
     assert sum(info["modes"].values()) == steps
     env.close()
+
+
+def test_training_evaluation_on_known_episodes() -> None:
+    """train.evaluate: episodes in seed order, the team return, and a closed-form Wilson CI."""
+    import math
+
+    from scipy.stats import norm
+
+    from train.evaluate import run_episodes as evaluate
+    from train.evaluate import summarize
+
+    class Scored(Countdown):
+        def step(self, action):  # succeeds on even seeds
+            obs, r, term, trunc, info = super().step(action)
+            return obs, r, term, trunc, {"is_success": self.seed % 2 == 0, "final_error_m": 0.1}
+
+    seeds = [4, 1, 2, 3, 6, 5, 8]
+    episodes = evaluate(lambda: Scored([]), lambda obs: np.zeros(len(obs)), seeds, batch=3)
+    assert [e["seed"] for e in episodes] == seeds
+    assert [e["steps"] for e in episodes] == seeds
+    assert [e["return"] for e in episodes] == [0.25 * s * (s + 1) for s in seeds]
+    summary = summarize(episodes)
+    wins, n = 4, 7
+    z = norm.ppf(0.975)
+    p = wins / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    assert summary["success_rate"] == wins / n
+    assert summary["success_ci95"] == pytest.approx([centre - half, centre + half], abs=1e-12)
+    assert summary["return_mean"] == pytest.approx(np.mean([0.25 * s * (s + 1) for s in seeds]))
