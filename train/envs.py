@@ -95,6 +95,9 @@ def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
         overrides = {k: v for k, v in kwargs.items() if k not in NOT_SCENARIO}
         scenario = resolve_scenario(spec.scenario_name, overrides)
         limit = scenario.max_steps
+        # the env gets the resolved scenario: it is resolved once, here
+        kwargs = {k: v for k, v in kwargs.items() if k in NOT_SCENARIO}
+        kwargs["scenario"] = scenario
     return kwargs, limit
 
 
