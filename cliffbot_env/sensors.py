@@ -1,4 +1,4 @@
-"""What the robots can measure (paper sections 1, 3.1, 4.1; DESIGN.md section 4), with noise.
+"""What the robots can measure (paper sections 1, 3.1, 4.1; docs/design.md), with noise.
 
 Channels, in observation order (:data:`cliffbot_env.scenario.SENSOR_NAMES`):
 
@@ -26,6 +26,7 @@ paper's slack signature (section 3.1).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -112,6 +113,8 @@ class SensorSuite:
         self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
         self._drops = bool(self.dropout.any())
         self._last: np.ndarray | None = None
+        self._normal: Any = None  # pre-drawn noise blocks (arrays once drawn)
+        self._unit: Any = None
         self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
 
     def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:

@@ -3,21 +3,20 @@
 Gymnasium's ``check_env`` (with and without the render check) and ``check_environments_match``
 (two fresh envs, ``render_mode=None`` vs ``"rgb_array"``, an env vs its pickled copy), SB3's
 ``check_env``, ``gym.make_vec`` in ``"sync"`` and ``"async"`` (spawn) mode, ``gym.make`` in a fresh
-interpreter, and idempotent registration (CONVENTIONS.md, "Peer checks to run in tests").
+interpreter, and idempotent registration (CONTRIBUTING.md, "Peer checks").
 """
 
 from __future__ import annotations
 
 import importlib.util
-import os
 import pickle
 import subprocess
 import sys
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import REPO, subprocess_env
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from gymnasium.utils.env_match import check_environments_match
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
@@ -27,7 +26,6 @@ from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 
 pytestmark = pytest.mark.filterwarnings("error")
 
-REPO = Path(__file__).resolve().parents[1]
 HAS_RENDER = importlib.util.find_spec("cliffbot_env.render") is not None
 needs_render = pytest.mark.skipif(not HAS_RENDER, reason="cliffbot_env.render is not written yet")
 
@@ -222,14 +220,12 @@ def test_make_vec_async_spawn_matches_sync(env_id: str) -> None:
 
 # ---------------------------------------------------------------- registration
 def _run_fresh(code: str) -> subprocess.CompletedProcess:
-    env = dict(os.environ, SDL_VIDEODRIVER="dummy")
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO), env.get("PYTHONPATH")]))
     return subprocess.run(
         [sys.executable, "-W", "error", "-c", code],
         capture_output=True,
         text=True,
         timeout=120,
-        env=env,
+        env=subprocess_env(),
         cwd=REPO.parent,
     )
 

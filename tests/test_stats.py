@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from eval import stats
 from eval.episodes import ROW_KEYS
 from eval.policies import PolicyGroup
 from eval.report import summarize
+from train import stats
 
 # pooled over two strata: sorted -50, 0, 1, 2, 3, 10, 20, 1000. The 25%-trimmed mean drops two
 # values at each end and averages 1, 2, 3, 10 -> 4. The mean is 986 / 8 = 123.25; a 10% trim of

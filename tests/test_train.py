@@ -24,13 +24,14 @@ import torch as th
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("pettingzoo")
 
+from conftest import REPO  # noqa: E402
+
 from train import cli, config  # noqa: E402
 from train.adapter import RowNormalize, RowsVecEnv  # noqa: E402
 from train.envs import EnvSpec, make_team, make_vec_env  # noqa: E402
 from train.load import LoadError, load_policy  # noqa: E402
 from train.policies import TeamPolicy  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
 ROUTES = ("ppo", "ppo-shared", "mappo", "ppo-roles")
 TINY = [
     "--n-envs", "1", "--seed", "3",
@@ -64,6 +65,7 @@ def evals(run: Path) -> list[dict]:
 
 
 # ----------------------------------------------------------------------------- every route
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ROUTES)
 def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None:
     run = tmp_path / "run"
@@ -111,6 +113,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
 
 
 # ----------------------------------------------------------------------------- reproducibility
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "mappo"])
 def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     args = ["--algo", algo, "-n", "192", *TINY, "--eval-episodes", "0", "--save-freq", "0"]
@@ -127,6 +130,7 @@ def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     assert policy_bytes(a / "final" / "model.zip") != policy_bytes(c / "final" / "model.zip")
 
 
+@pytest.mark.slow
 def test_resume_is_reproducible(tmp_path: Path) -> None:
     import shutil
 
@@ -141,6 +145,7 @@ def test_resume_is_reproducible(tmp_path: Path) -> None:
     assert policy_bytes(run / "final" / "model.zip") == policy_bytes(copy / "final" / "model.zip")
 
 
+@pytest.mark.slow
 def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     run = tmp_path / "run"
     args = ["-n", "100000", *TINY, "--eval-freq", "64", "--save-freq", "0", "--out", str(run)]
@@ -170,6 +175,7 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
 
 
 # ----------------------------------------------------------------------------- loading
+@pytest.mark.slow
 def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     from cliffbot_env import cliff_descent_v0
 
@@ -192,6 +198,7 @@ def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     assert np.allclose(par.joint_action(team), np.clip(joint, -1, 1))
 
 
+@pytest.mark.slow
 def test_broken_model_and_stats_files_give_one_line(tmp_path: Path) -> None:
     run = tmp_path / "run"
     assert run_cli("-n", "64", *TINY, "--eval-episodes", "0", "--out", str(run)).returncode == 0
