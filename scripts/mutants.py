@@ -259,11 +259,13 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "fallback: training loses the controller reference quietly",
         "train/evaluate.py",
-        "            controller = BehaviorController(env.unwrapped.base_scenario)",
-        "            try:\n"
-        "                controller = BehaviorController(env.unwrapped.base_scenario)\n"
-        "            except Exception:\n"
-        "                return None",
+        "    episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, seeds, "
+        "batch=1)]",
+        "    try:\n"
+        "        episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, "
+        "seeds, batch=1)]\n"
+        "    except Exception:\n"
+        "        return None",
         (f"{FALL}::test_controller_level_raises_instead_of_returning_none",),
     ),
     Mutation(

@@ -13,7 +13,7 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-import baselines
+import baselines.controller
 import train
 from eval.benchmark import cli, default_policies
 from eval.policies import parse_policies
@@ -74,7 +74,7 @@ class _Broken:
 def test_controller_level_raises_instead_of_returning_none(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    monkeypatch.setattr(baselines, "BehaviorController", _Broken)
+    monkeypatch.setattr(baselines.controller, "BehaviorController", _Broken)
     with pytest.raises(RuntimeError, match="broken"):
         controller_level(lambda: gym.make("cliffbot_env:CliffDescent-v0"), [0])
 
