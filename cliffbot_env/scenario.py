@@ -6,7 +6,7 @@ ranges. It can be given as a preset name, a dict, a dataclass or a YAML file pat
 :func:`make_scenario`. Every field is checked at construction, and an unknown key or an
 out-of-range value is rejected with one line naming the field (and the closest valid name).
 
-Frame (DESIGN.md section 3): the cliff surface unrolled into a plane, ``x`` down the slope (m),
+Frame (docs/design.md, docs/physics.md): the cliff surface unrolled into a plane, ``x`` down the slope (m),
 ``y`` across (m); the cliff edge is ``x = 0``; the anchors stand on the plateau at ``x < 0``.
 """
 
@@ -182,9 +182,12 @@ class Randomization:
                     f"randomize.{name}={r} must be (low, high) with {lo} <= low <= high <= {hi}"
                 )
         w = self.waypoints
-        lo, hi = (w, w) if isinstance(w, int) or w is None else w
-        if w is not None and not 1 <= lo <= hi <= 20:
+        if w is not None and not 1 <= min(_pair(w)) <= max(_pair(w)) <= 20:
             raise ScenarioError(f"randomize.waypoints={w} must be n or (low, high), 1 <= n <= 20")
+
+
+def _pair(n: int | tuple[int, int]) -> tuple[int, int]:
+    return (n, n) if isinstance(n, int) else n
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """The cliff world: rappeller, two tethers on winches, two mobile anchors, rocks and bumps.
 
-Model (paper section 5.1, DESIGN.md section 3), with the paper's misprints corrected:
+Model (paper section 5.1; docs/physics.md), with the paper's misprints corrected:
 
 * Rappeller: a non-rotating point mass ``m`` (a pymunk body with infinite moment, colliding with
   the rocks). Down-slope gravity is ``m g sin(alpha)`` along ``+x`` and the normal load is
@@ -68,7 +68,7 @@ class Sim:
         self.space.collision_slop = 0.002
         self.body = pymunk.Body(r.mass, float("inf"))
         self.body.position = s.start
-        self.pos = tuple(map(float, s.start))  # rappeller state as Python floats, for readers
+        self.pos = (float(s.start[0]), float(s.start[1]))  # rappeller state, for readers
         self.vel = (0.0, 0.0)
         self._body_stale = False  # True while the body lags pos/vel (steps with no contact)
         self.space.add(self.body, pymunk.Circle(self.body, r.radius))
@@ -92,9 +92,8 @@ class Sim:
         self.paths = [TetherPath(), TetherPath()]
         for i in (0, 1):  # a start whose straight line crosses a rock starts wrapped
             hulls = [self._vertices[a:b] for *_, a, b in self._boxes]
-            self.paths[i].lay(
-                tuple(self.anchor_pos[i]), self.pos, hulls, self._vertices, self._boxes
-            )
+            ax, ay = self.anchor_pos[i]
+            self.paths[i].lay((ax, ay), self.pos, hulls, self._vertices, self._boxes)
         self.tension = [0.0, 0.0]  # N, mean over the last control step (load cells)
         self.peak_tension = [0.0, 0.0]  # N, max over the last control step's substeps
         self.broken = [not s.tethered, not s.tethered]
@@ -222,7 +221,7 @@ class Sim:
         stalled = [False, False]  # winch stopped for the rest of the step (drum, floor, pull)
         lmin, lmax, pull = self._lmin, self.scenario.tether.max_length, self._winch_force
         apos, avel = self.anchor_pos, self.anchor_vel
-        old_anchors = [tuple(a) for a in apos]
+        old_anchors = [(a[0], a[1]) for a in apos]
         paths = self.paths
         tsum = [0.0, 0.0]
         tpeak = [0.0, 0.0]
@@ -559,8 +558,8 @@ class Sim:
             return
         new = self.pos
         for i in (0, 1):
-            anchor = tuple(self.anchor_pos[i])
-            self.paths[i].update(old_anchors[i], anchor, old, new, self._vertices, self._boxes)
+            ax, ay = self.anchor_pos[i]
+            self.paths[i].update(old_anchors[i], (ax, ay), old, new, self._vertices, self._boxes)
 
     # ----------------------------------------------------------------- state queries
     def in_unsafe_region(self) -> bool:
