@@ -6,8 +6,9 @@ ranges. It can be given as a preset name, a dict, a dataclass or a YAML file pat
 :func:`make_scenario`. Every field is checked at construction, and an unknown key or an
 out-of-range value is rejected with one line naming the field (and the closest valid name).
 
-Frame (docs/design.md, docs/physics.md): the cliff surface unrolled into a plane, ``x`` down the slope (m),
-``y`` across (m); the cliff edge is ``x = 0``; the anchors stand on the plateau at ``x < 0``.
+Frame (docs/design.md, docs/physics.md): the cliff surface unrolled into a plane, ``x`` down
+the slope (m), ``y`` across (m); the cliff edge is ``x = 0``; the anchors stand on the plateau
+at ``x < 0``.
 """
 
 from __future__ import annotations

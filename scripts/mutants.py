@@ -259,8 +259,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "fallback: training loses the controller reference quietly",
         "train/evaluate.py",
-        "    episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, seeds, "
-        "batch=1)]",
+        "    episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, "
+        "seeds, batch=1)]",
         "    try:\n"
         "        episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, "
         "seeds, batch=1)]\n"
