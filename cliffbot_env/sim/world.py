@@ -7,13 +7,16 @@ Model (paper section 5.1; docs/physics.md), with the paper's misprints corrected
   ``N = m g cos(alpha)`` (eq. 3 prints ``g cos`` and ``mu g sin``: swapped, see docs/physics.md).
 * Wheels: steered to the heading ``theta`` (rate-limited) and speed-controlled. Each substep the
   wheels supply the force that would bring the velocity along the heading to the commanded
-  speed and the velocity across it to zero, limited to ``traction_mu N`` (and the motor force)
-  along and ``lateral_mu N`` across: past those limits the wheels slip. Coulomb rolling
-  resistance ``rolling_mu N`` opposes rolling. Encoders read the wheel rim speed: the commanded
-  speed while the wheels slip, the body's speed otherwise (so a stall or slip shows).
+  speed and the velocity across it to zero, within the friction ellipse
+  ``(F_along / traction_mu N)^2 + (F_across / lateral_mu N)^2 <= 1`` (past it the wheels slip)
+  and, along the heading, the motor force while driving forward or the brake force while
+  holding or overspeeding. Coulomb rolling resistance ``rolling_mu N`` opposes rolling.
+  Encoders read the wheel rim speed: the commanded speed while the wheels slip, the body's
+  speed otherwise (so a stall or slip shows).
 * Tethers: ``F = max(0, k stretch + b stretch_rate)`` along the path, zero when slack (no damping
   then), ``k = EA / max(L, min_length)``, ``b = 2 zeta sqrt(k m)``; ``L`` is the paid-out length.
-  Winches follow their commanded speed within speed and acceleration limits. A tether parts
+  Winches follow their commanded speed within speed and acceleration limits, stop at the drum's
+  end and at the floor, and cannot reel in against more than their rated pull. A tether parts
   above its breaking force.
 * Anchors: on flat ground with traction ``mu_a M g``; they move at their commanded velocity
   unless the tether pulls harder than the traction, and then they slide. Past the edge they fall.
@@ -26,7 +29,9 @@ Euler update inline (the same floating-point operations, bit for bit; a test hol
 pymunk) on ``pos`` and ``vel``, and the body is brought up to date before pymunk next steps
 (:meth:`Sim.sync_body`): the solver is skipped only when it has nothing to solve. The anchors
 collide with nothing, so they are integrated here. Slope and bump forces are evaluated once per
-control step (the rappeller moves about 1 cm in one).
+control step (the rappeller moves about 1 cm in one). A step runs ``substeps`` substeps, more
+where the stiffest line needs them to stay stable, and ``snatch_substeps`` where a slack line
+may go taut (:meth:`Sim._substeps_for_step`; docs/physics.md gives the figures).
 """
 
 from __future__ import annotations
@@ -53,8 +58,8 @@ class Sim:
     def __init__(self, scenario: Scenario) -> None:
         s = self.scenario = scenario
         r, a = s.rappeller, s.anchor
-        self.n_sub = s.substeps
-        self.h = CONTROL_DT / s.substeps
+        self.n_sub = s.substeps  # the least substeps of a step (see _substeps_for_step)
+        self.h = CONTROL_DT / s.substeps  # the longest substep (s)
         self._mg = r.mass * s.gravity
         self._turn = r.steer_rate * CONTROL_DT
         self.time = 0.0
