@@ -62,12 +62,26 @@ class TetherPath:
         vertices: list[Point],
         boxes: list[tuple[float, float, float, float, int, int]],
     ) -> None:
-        """Follow the anchor from ``old_anchor`` to ``anchor`` (pivoting on the first point),
-        then the rappeller from ``old`` to ``new``: release straightened corners at each end,
-        then catch the vertices its segment swept."""
+        """Follow the anchor from ``old_anchor`` to ``anchor``, then the rappeller from ``old``
+        to ``new``: at each end, release straightened corners, then catch the swept vertices.
+
+        The anchor's end is the rappeller's mirror: the path is walked reversed for it.
+        """
         if old_anchor != anchor:
-            self._follow_anchor(old_anchor, anchor, old, vertices, boxes)
-        ax, ay = anchor
+            self._reverse()
+            self._follow_end(old, old_anchor, anchor, vertices, boxes)
+            self._reverse()
+        self._follow_end(anchor, old, new, vertices, boxes)
+        self._refresh_fixed()
+
+    def _reverse(self) -> None:
+        """Walk the path from the other end: corners reversed, each turn's sign flipped."""
+        self.corners.reverse()
+        self.signs = [-sign for sign in reversed(self.signs)]
+
+    def _follow_end(self, fixed: Point, old: Point, new: Point, vertices, boxes) -> None:
+        """Move the path's last end from ``old`` to ``new``; ``fixed`` is its first end."""
+        ax, ay = fixed
         nx, ny = new
         ox, oy = old
         while self.corners:
@@ -94,36 +108,6 @@ class TetherPath:
             self.catches += 1
             # the rest of the sweep pivots on the new corner, from where the line met it
             c0, c1 = _cross(sx, sy, vx, vy, ox, oy), _cross(sx, sy, vx, vy, nx, ny)
-            t = c0 / (c0 - c1) if c0 != c1 else 1.0
-            ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
-        self._refresh_fixed()
-
-    def _follow_anchor(self, old_anchor, anchor, rappeller, vertices, boxes) -> None:
-        """The anchor's end: the mirror of the rappeller's (corners taken at the front)."""
-        ox, oy = old_anchor
-        nx, ny = anchor
-        while self.corners:
-            cx, cy = self.corners[0]
-            fx, fy = self.corners[1] if len(self.corners) > 1 else rappeller
-            c1 = _cross(nx, ny, cx, cy, fx, fy)
-            if c1 * self.signs[0] >= 0.0:
-                break
-            self.corners.pop(0)
-            self.signs.pop(0)
-            self.frees += 1
-            c0 = _cross(ox, oy, cx, cy, fx, fy)
-            t = c0 / (c0 - c1) if c0 != c1 else 0.0
-            ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
-        for _ in range(8):
-            fx, fy = self.first(*rappeller)
-            hit = self._first_swept(fx, fy, ox, oy, nx, ny, vertices, boxes)
-            if hit is None:
-                break
-            vx, vy = hit
-            self.corners.insert(0, hit)
-            self.signs.insert(0, math.copysign(1.0, _cross(nx, ny, vx, vy, fx, fy)))
-            self.catches += 1
-            c0, c1 = _cross(fx, fy, vx, vy, ox, oy), _cross(fx, fy, vx, vy, nx, ny)
             t = c0 / (c0 - c1) if c0 != c1 else 1.0
             ox, oy = ox + t * (nx - ox), oy + t * (ny - oy)
 
