@@ -48,6 +48,11 @@ FUS = "tests/test_fusion.py"
 ROLL = "tests/test_rolling.py"
 SHIP = "tests/test_shipped_policies.py"
 FALL = "tests/test_fallbacks.py"
+ACT = "tests/test_actuators.py"
+SNATCH = "tests/test_snatch.py"
+WRAP = "tests/test_wrapping.py"
+END = "tests/test_episode_end.py"
+WORLD = "cliffbot_env/sim/world.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------------ statistics (eval/)
@@ -275,6 +280,77 @@ MUTATIONS: tuple[Mutation, ...] = (
         '{CONFIG}")',
         "            continue",
         (f"{FALL}::test_broken_pretrained_folder_fails_in_one_line",),
+    ),
+    Mutation(
+        "physics: friction box instead of the ellipse",
+        WORLD,
+        "            scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same "
+        "direction",
+        "            scale = min(1.0, 1.0 / abs(qa)) if qa else 1.0",
+        (f"{ACT}::test_braked_slide_follows_the_friction_ellipse",),
+    ),
+    Mutation(
+        "physics: the motor caps braking (no separate brake)",
+        WORLD,
+        "            cap = motor if drive > 0.0 and v_cmd else brake",
+        "            cap = motor if v_cmd else brake",
+        (f"{ACT}::test_brake_holds_a_downhill_crawl_that_the_motor_cannot",),
+    ),
+    Mutation(
+        "physics: no snatch substeps",
+        WORLD,
+        "        if fine <= n:\n            return n\n",
+        "        if True:\n            return n\n",
+        (f"{SNATCH}::test_breaking_decision_converges",),
+    ),
+    Mutation(
+        "physics: no substep floor for stiff lines",
+        WORLD,
+        "        if stable > n:\n",
+        "        if False:\n",
+        (f"{ACT}::test_substep_counts_that_were_unstable_are_now_stable",),
+    ),
+    Mutation(
+        "physics: winches ignore their rated pull",
+        WORLD,
+        "                if w < 0.0 and f > pull:",
+        "                if False:",
+        (f"{ACT}::test_winch_cannot_reel_in_against_more_than_its_rated_pull",),
+    ),
+    Mutation(
+        "physics: drum capacity not enforced",
+        WORLD,
+        "                if L > lmax and w > 0.0:",
+        "                if False:",
+        (f"{ACT}::test_drum_capacity_stops_payout_exactly",),
+    ),
+    Mutation(
+        "physics: braking work counted as motoring",
+        WORLD,
+        "                        braking += f * w * h",
+        "                        motoring += f * w * h",
+        (f"{ACT}::test_winch_work_of_a_lift_and_a_descent",),
+    ),
+    Mutation(
+        "physics: anchors do not wrap their lines",
+        "cliffbot_env/sim/tether_path.py",
+        "        if old_anchor != anchor:",
+        "        if False:",
+        (f"{WRAP}::test_anchor_sweep_catches_the_corner",),
+    ),
+    Mutation(
+        "physics: load cells clipped at 0",
+        "cliffbot_env/sensors.py",
+        "               -2 * t.breaking_force]  # fmt: skip",
+        "               0.0]  # fmt: skip",
+        (f"{ACT}::test_load_cells_read_signed_noise_around_zero",),
+    ),
+    Mutation(
+        "task: success despite a failure in the same step",
+        "cliffbot_env/envs/cliff_descent.py",
+        'info["is_success"] = self.task.success',
+        'info["is_success"] = self.task.done',
+        (f"{END}::test_goal_reached_as_a_tether_parts_is_a_failure",),
     ),
 )
 
