@@ -69,7 +69,7 @@ def make_env(scenario: Any = "default", env_id: str = "CliffDescent-v0", **kwarg
     """
     from cliffbot_env.envs.cliff_descent import resolve_scenario
 
-    env_args = ("render_mode", "max_episode_steps")
+    env_args = ("render_mode", "max_episode_steps", "info_format")
     overrides = {k: v for k, v in kwargs.items() if k not in env_args}
     resolved = resolve_scenario(scenario, overrides)
     kwargs = {k: v for k, v in kwargs.items() if k in env_args}

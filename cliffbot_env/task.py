@@ -22,17 +22,32 @@ in the step that reaches the last waypoint makes the episode a failure.
 Failures (``info["failure_reason"]``): ``tether_broken``, ``anchor_fell``, ``left_workspace``,
 ``unsafe_region``, ``unstable`` (non-finite state; never seen, guarded anyway).
 All metrics come from ground truth, never from the sensors.
+
+Two info formats (the envs' ``info_format``): ``"dict"`` (the default) is :meth:`Task.metrics`
+with ``reward_terms`` (a dict, empty at reset), ``is_success`` and ``failure_reason`` (``None``
+or a name); ``"tensor"`` (:func:`tensor_info`) has only numpy scalars (``float64``, ``int64``,
+``bool_``) and fixed-shape ``float64`` arrays, the same keys at reset and at every step, for
+libraries that stack infos into tensors (TorchRL, Gymnasium vector envs): tuples become arrays,
+each reward term its own ``reward/<term>`` (0 at reset), and the failure is ``failure_code``, 0
+for none or ``1 + FAILURE_REASONS.index(reason)``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
 
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import SLACK_TENSION, Sim
 
 SIN_STEEP = math.sin(math.radians(30.0))
+
+FAILURE_REASONS = ("tether_broken", "anchor_fell", "left_workspace", "unsafe_region", "unstable")
+"""The failure names; ``failure_code`` is 0 for none, else 1 + the index here."""
+INFO_FORMATS = ("dict", "tensor")
 
 
 @dataclass(frozen=True)
@@ -54,6 +69,46 @@ def _seg_distance(p, a, b) -> float:
     L2 = dx * dx + dy * dy
     t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
     return math.hypot(px - ax - t * dx, py - ay - t * dy)
+
+
+TERM_NAMES = tuple(f.name for f in fields(Weights))
+"""The reward terms, in the order of :class:`Weights` and of ``Task.update``'s dict."""
+
+
+def failure_code(reason: str | None) -> int:
+    """0 for no failure, else ``1 + FAILURE_REASONS.index(reason)``."""
+    return 0 if reason is None else 1 + FAILURE_REASONS.index(reason)
+
+
+def tensor_info(
+    metrics: dict[str, Any], terms: dict[str, float], success: bool, failure: str | None
+) -> dict[str, Any]:
+    """The ``"tensor"`` info: numpy scalars and fixed-shape float64 arrays, the same keys always.
+
+    ``metrics`` is :meth:`Task.metrics`; ``terms`` the step's reward terms (empty at reset:
+    each ``reward/<term>`` is then 0.0).
+    """
+    info: dict[str, Any] = {k: _numpy(v) for k, v in metrics.items()}
+    for name in TERM_NAMES:
+        info[f"reward/{name}"] = np.float64(terms.get(name, 0.0))
+    info["is_success"] = np.bool_(success)
+    info["failure_code"] = np.int64(failure_code(failure))
+    return info
+
+
+def _numpy(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return np.asarray(value, np.float64)
+    if isinstance(value, bool):
+        return np.bool_(value)
+    return np.int64(value) if isinstance(value, int) else np.float64(value)
+
+
+def check_info_format(info_format: str) -> str:
+    """``info_format`` itself, or ``ValueError`` naming the accepted ones."""
+    if info_format not in INFO_FORMATS:
+        raise ValueError(f"info_format={info_format!r} is not one of {INFO_FORMATS}")
+    return info_format
 
 
 class Task:

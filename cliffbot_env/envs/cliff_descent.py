@@ -17,7 +17,7 @@ from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.scenario import Scenario, make_scenario, sample, scenario_from_dict
 from cliffbot_env.sensors import SensorSuite, sensor_bounds, workspace_reach
 from cliffbot_env.sim import Sim
-from cliffbot_env.task import Task
+from cliffbot_env.task import Task, check_info_format, tensor_info
 
 if TYPE_CHECKING:
     from cliffbot_env.render import Renderer
@@ -116,11 +116,19 @@ class CliffDescentEnv(gym.Env, EzPickle):
     ``scenario`` is a preset name (``cliffbot_env.presets``), a dict, a ``Scenario`` or a YAML
     path; ``overrides`` are scenario fields (e.g. ``gravity="mars"``,
     ``rappeller={"mass": 20}``). ``render_mode``: ``"human"`` or ``"rgb_array"``.
+    ``info_format``: ``"dict"`` (the default, as above) or ``"tensor"``: only numpy scalars
+    and fixed-shape ``float64`` arrays, the same keys at reset and step (``reward/<term>`` for each
+    term, ``failure_code`` for ``failure_reason``: 0 none, 1 ``tether_broken``, 2
+    ``anchor_fell``, 3 ``left_workspace``, 4 ``unsafe_region``, 5 ``unstable``;
+    ``cliffbot_env.task.FAILURE_REASONS``), for TorchRL and vector envs. It changes the info
+    only, never the trajectory.
 
     ## Version History
     - v0: initial release (cliffbot 0.1.0). Before the release, the physics round changed
       trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
       anchor-end wrapping, signed load cells; success excludes failure): see the CHANGELOG.
+      Added ``info_format="tensor"`` (infos TorchRL and vector envs can stack); the default
+      ``"dict"`` info is unchanged.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
@@ -131,9 +139,12 @@ class CliffDescentEnv(gym.Env, EzPickle):
         self,
         scenario: str | Mapping[str, Any] | Scenario | os.PathLike | None = "default",
         render_mode: str | None = None,
+        *,
+        info_format: str = "dict",
         **overrides: Any,
     ) -> None:
-        EzPickle.__init__(self, scenario, render_mode, **overrides)
+        EzPickle.__init__(self, scenario, render_mode, info_format=info_format, **overrides)
+        self.info_format = check_info_format(info_format)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']}"
@@ -210,6 +221,8 @@ class CliffDescentEnv(gym.Env, EzPickle):
         return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])
 
     def _info(self, reward: float, terms: dict[str, float]) -> dict[str, Any]:
+        if self.info_format == "tensor":
+            return tensor_info(self.task.metrics(), terms, self.task.success, self.task.failure)
         info = self.task.metrics()
         info["reward_terms"] = terms
         info["is_success"] = self.task.success

@@ -147,7 +147,7 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
     sum of the terms of ``cliffbot_env.task`` reported in ``infos[agent]["reward_terms"]``.
     There are no per-agent terms. ``infos[agent]`` carries the same metrics as
     ``CliffDescent-v0``'s ``info`` (ground truth: position, tensions, ``is_success``,
-    ``failure_reason``, ...).
+    ``failure_reason``, ...), in either ``info_format``.
 
     ## Starting State
     As ``CliffDescent-v0``: the scenario's start at rest with both tethers holding it in static
@@ -172,12 +172,15 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
     dict, a ``Scenario`` or a YAML path; scenario fields such as ``gravity="mars"``);
     ``radio``: ``None``, a dict or a :class:`~cliffbot_env.radio.RadioConfig`;
     ``render_mode``: ``"human"`` or ``"rgb_array"`` (the single-agent env's renderer).
+    ``info_format``: ``"dict"`` or ``"tensor"``, as for ``CliffDescent-v0`` (``"tensor"`` for
+    TorchRL's ``PettingZooWrapper``).
     Pickling (``EzPickle``) keeps the constructor arguments, not the episode: reset the copy.
 
     ## Version History
     - v0: initial release (cliffbot 0.1.0). Before the release, the physics round changed
       trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
       anchor-end wrapping, signed load cells; success excludes failure): see the CHANGELOG.
+      Added ``info_format="tensor"``; the default ``"dict"`` infos are unchanged.
     """
 
     metadata = {
@@ -193,16 +196,21 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         scenario: str | Mapping[str, Any] | Scenario | os.PathLike | None = "default",
         render_mode: str | None = None,
         radio: RadioConfig | Mapping[str, Any] | None = None,
+        *,
+        info_format: str = "dict",
         **overrides: Any,
     ) -> None:
-        EzPickle.__init__(self, max_cycles, scenario, render_mode, radio, **overrides)
+        EzPickle.__init__(
+            self, max_cycles, scenario, render_mode, radio, info_format=info_format, **overrides
+        )
         if max_cycles is not None and (
             isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or max_cycles < 1
         ):
             raise ValueError(f"max_cycles must be a positive int or None, got {max_cycles!r}")
         self.max_cycles = max_cycles
         self.radio_config = RadioConfig.make(radio)
-        self._core = CliffDescentEnv(scenario, render_mode, **overrides)
+        self._core = CliffDescentEnv(scenario, render_mode, info_format=info_format, **overrides)
+        self.info_format = info_format
         self.render_mode = render_mode
         self.base_scenario = s = self._core.base_scenario
         self.possible_agents = list(AGENTS)
@@ -423,6 +431,11 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         return {a: src[index[a]] for a in self.agents}
 
     def _infos(self, info: dict[str, Any]) -> dict[str, dict[str, Any]]:
+        if self.info_format == "tensor":  # numbers and arrays: each agent its own copy
+            arrays = {k for k, v in info.items() if isinstance(v, np.ndarray)}
+            return {
+                a: {k: v.copy() if k in arrays else v for k, v in info.items()} for a in self.agents
+            }
         terms = info["reward_terms"]
         return {a: {**info, "reward_terms": dict(terms)} for a in self.agents}
 
