@@ -8,7 +8,7 @@ import pytest
 
 import cliffbot_env  # noqa: F401  (registers the ids)
 from cliffbot_env import make_env
-from tests.test_episode_end import goal_and_break_in_one_step
+from test_episode_end import goal_and_break_in_one_step
 
 # Written out here, not imported: the names and codes the docstring documents.
 DOCUMENTED_CODES = {

@@ -25,7 +25,12 @@ the whole team). For the multi-agent routes SB3 counts agent rows (3 per team st
 
 Evaluations and checkpoints happen at rollout boundaries (after an update): the first boundary
 at or after each multiple of ``eval_freq`` / ``save_freq``, plus one at the start (evaluation)
-and one at the end (both). ``--resume`` loads the latest checkpoint: weights, optimizer,
+and one at the end (both). Each evaluation is written to ``progress.csv`` and TensorBoard at its
+own step (its own row, flushed then, as SB3's ``EvalCallback`` does); ``team/steps`` is logged
+with SB3's row at the end of each rollout. ``train_time_s`` is one clock (evaluations,
+checkpoints, ``summary.json``, the console): it starts at the first rollout and leaves out
+evaluation and saving. A budget that is not a whole number of rollouts is rounded up (the
+console says so). ``--resume`` loads the latest checkpoint: weights, optimizer,
 VecNormalize statistics, step counter, timers and RNG states (python, numpy, torch and each
 env's generator, so the scenario stream continues instead of replaying the first seeds). The
 episodes that were in progress at the checkpoint restart (the simulator state is not saved):
@@ -103,6 +108,9 @@ class Trainer:
         self.env_rng: list[Any] = []
         self.session_start_steps = 0
         self._bar: Any = None
+        self._clock: float | None = None  # the training clock's start, this session
+        self._stopped: float | None = None  # training time when learning ended
+        self._paused0 = self._env0 = 0.0
 
     # ------------------------------------------------------------------ output
     def say(self, text: str) -> None:
@@ -120,13 +128,43 @@ class Trainer:
         return self.model.num_timesteps // self.rows
 
     def train_time(self) -> float:
-        """Training wall time so far (all sessions), evaluation and saving excluded."""
-        now = time.perf_counter() - self.t0
-        return self.train_time_prev + now - self.eval_time - self.save_time
+        """Training wall time so far (all sessions), evaluation and saving excluded.
+
+        One clock for evaluations, checkpoints, ``summary.json`` and the console: it starts at
+        the first rollout of a session (building the model and SB3's set-up are not training)
+        and stops when learning ends, so the final evaluation and the summary agree.
+        """
+        if self._stopped is not None:
+            return self._stopped
+        if self._clock is None:
+            return self.train_time_prev
+        now = time.perf_counter() - self._clock
+        return self.train_time_prev + now - (self.eval_time + self.save_time - self._paused0)
+
+    def _log_now(self, values: dict[str, Any]) -> None:
+        """Write ``values`` to progress.csv and TensorBoard at the current step, now.
+
+        SB3's pending values (the last update's ``train/*``) stay pending for its own dump, so
+        its rows are unchanged and an evaluation gets its own row at its own step.
+        """
+        logger = self.model.logger
+        pending = (
+            dict(logger.name_to_value), dict(logger.name_to_count), dict(logger.name_to_excluded)
+        )
+        logger.name_to_value.clear()
+        logger.name_to_count.clear()
+        logger.name_to_excluded.clear()
+        for key, value in values.items():
+            logger.record(key, value)
+        logger.record("time/total_timesteps", self.model.num_timesteps)
+        logger.dump(step=self.model.num_timesteps)
+        logger.name_to_value.update(pending[0])
+        logger.name_to_count.update(pending[1])
+        logger.name_to_excluded.update(pending[2])
 
     def env_fraction(self) -> float:
         """Fraction of the training wall time spent inside the environments."""
-        env = self.env_time_prev + self.timed.env_time
+        env = self.env_time_prev + self.timed.env_time - self._env0
         return env / max(self.train_time(), 1e-9)
 
     # ------------------------------------------------------------------ setup
@@ -225,6 +263,7 @@ class Trainer:
 
     def evaluate(self) -> dict[str, Any]:
         """Evaluate the current policy on the fixed seeds; log, keep the best."""
+        train_s = self.train_time()  # before the episodes: evaluating is not training
         t = time.perf_counter()
         spec = self.spec
         make = (lambda: make_team(spec)) if spec.multi_agent else (lambda: make_single(spec))
@@ -233,15 +272,16 @@ class Trainer:
         entry = {
             "team_steps": self.team_steps,
             "sb3_timesteps": self.model.num_timesteps,
-            "train_time_s": round(self.train_time(), 3),
+            "train_time_s": round(train_s, 3),
             "wall_time_s": round(self.wall_prev + time.perf_counter() - self.t0, 3),
             **summary,
             "per_episode": episodes,
         }
         self.evals.append(entry)
         self._write_evals()
-        for key in ("success_rate", "return_mean", "final_error_m_mean"):
-            self.model.logger.record(f"eval/{key}", summary[key])
+        logged = {f"eval/{k}": summary[k] for k in ("success_rate", "return_mean")}
+        logged["eval/final_error_m_mean"] = summary["final_error_m_mean"]
+        self._log_now({**logged, "team/steps": self.team_steps})
         improved = self.best is None or (summary["success_rate"], summary["return_mean"]) > (
             self.best["success_rate"],
             self.best["return_mean"],
@@ -266,10 +306,9 @@ class Trainer:
                 fh.write(json.dumps(e) + "\n")
 
     def throughput(self) -> float:
-        """Team steps per second of training wall time, this session."""
+        """Team steps per second of training time (:meth:`train_time`), this session."""
         done = self.team_steps - self.session_start_steps
-        session = time.perf_counter() - self.t0 - self.eval_time - self.save_time
-        return done / max(session, 1e-9)
+        return done / max(self.train_time() - self.train_time_prev, 1e-9)
 
     def controller_reference(self) -> None:
         """The behavior controller on the evaluation seeds, once per run."""
@@ -331,6 +370,10 @@ class Trainer:
     # ------------------------------------------------------------------ rollout hook
     def on_rollout_start(self) -> None:
         """Called after each update: evaluation and checkpoints when due."""
+        if self._clock is None:  # the first rollout of this session: training starts now
+            self._clock = time.perf_counter()
+            self._paused0 = self.eval_time + self.save_time  # before the clock started
+            self._env0 = self.timed.env_time  # SB3's first reset is set-up too
         steps = self.team_steps
         self.env_rng = self.team_venv.env_method("get_rng_state")
         eval_freq, save_freq = self.cfg["eval_freq"], self.cfg["save_freq"]
@@ -342,8 +385,11 @@ class Trainer:
             self.next_save = (steps // save_freq + 1) * save_freq
             self.checkpoint("periodic")
             self.plot()
+
+    def on_rollout_end(self) -> None:
+        """Called after each rollout, before SB3 writes its row at this step."""
         logger = self.model.logger
-        logger.record("team/steps", steps)
+        logger.record("team/steps", self.team_steps)
         logger.record("team/steps_per_s", self.throughput())
         logger.record("team/env_time_fraction", self.env_fraction())
 
@@ -381,6 +427,7 @@ class Trainer:
         except KeyboardInterrupt:
             if callback.in_rollout:
                 self.model.num_timesteps = callback.rollout_start
+            self._stopped = self.train_time()
             if self._bar is not None:
                 self._bar.close()
                 self._bar = None
@@ -395,6 +442,7 @@ class Trainer:
         if self._bar is not None:
             self._bar.close()
             self._bar = None
+        self._stopped = self.train_time()
         if cfg["eval_episodes"] and (
             not self.evals or self.evals[-1]["team_steps"] != self.team_steps
         ):
@@ -429,7 +477,19 @@ class Trainer:
             f"  budget {cfg['timesteps']:,} team steps{start} (1 team step = one 0.1 s control "
             f"cycle of all three robots{rows}); rollout {self.rollout_team_steps:,} team steps"
         )
+        end = self.planned_end()
+        if end != cfg["timesteps"]:
+            self.say(
+                f"  note: the budget is rounded up to {end:,} team steps: SB3 trains whole "
+                f"rollouts ({self.rollout_team_steps:,} team steps = n_steps x n_envs)"
+            )
         self.say(f"  run folder {self.run_dir}")
+
+    def planned_end(self) -> int:
+        """The team steps training will end at: the budget rounded up to whole rollouts."""
+        remaining = self.cfg["timesteps"] - self.team_steps
+        rollouts = -(-remaining // self.rollout_team_steps)
+        return self.team_steps + rollouts * self.rollout_team_steps
 
     def _summary(self) -> dict[str, Any]:
         final = self.evals[-1] if self.evals else None
@@ -438,7 +498,7 @@ class Trainer:
             "env": self.cfg["env"],
             "team_steps": self.team_steps,
             "sb3_timesteps": self.model.num_timesteps,
-            "train_time_s": round(self.train_time(), 2),
+            "train_time_s": round(self.train_time(), 3),
             "eval_time_s_session": round(self.eval_time, 2),
             "team_steps_per_s": round(self.throughput(), 1),
             "env_time_fraction": round(self.env_fraction(), 4),
@@ -474,6 +534,7 @@ class _Callback(BaseCallback):
 
     def _on_rollout_end(self) -> None:
         self.in_rollout = False
+        self.trainer.on_rollout_end()
 
     def _on_step(self) -> bool:
         bar = self.trainer._bar
