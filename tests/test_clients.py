@@ -5,10 +5,10 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from test_episode_end import goal_and_break_in_one_step
 
 import cliffbot_env  # noqa: F401  (registers the ids)
 from cliffbot_env import make_env
-from test_episode_end import goal_and_break_in_one_step
 
 # Written out here, not imported: the names and codes the docstring documents.
 DOCUMENTED_CODES = {

@@ -149,7 +149,9 @@ class Trainer:
         """
         logger = self.model.logger
         pending = (
-            dict(logger.name_to_value), dict(logger.name_to_count), dict(logger.name_to_excluded)
+            dict(logger.name_to_value),
+            dict(logger.name_to_count),
+            dict(logger.name_to_excluded),
         )
         logger.name_to_value.clear()
         logger.name_to_count.clear()
