@@ -91,6 +91,7 @@ def test_vector_env_stacks_tensor_infos_into_numeric_arrays() -> None:
 
 
 def test_pettingzoo_tensor_infos_are_per_agent_copies() -> None:
+    pytest.importorskip("pettingzoo")
     from cliffbot_env import cliff_descent_v0
 
     env = cliff_descent_v0.parallel_env(info_format="tensor")
@@ -104,10 +105,10 @@ def test_pettingzoo_tensor_infos_are_per_agent_copies() -> None:
 
 
 # ----------------------------------------------------------------------------- TorchRL
-torchrl = pytest.importorskip("torchrl")
 
 
 def test_torchrl_pettingzoo_wrapper_rolls_out_and_passes_check_env_specs() -> None:
+    pytest.importorskip("torchrl")
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
     from torchrl.envs.utils import check_env_specs
 
@@ -127,6 +128,7 @@ def test_torchrl_pettingzoo_wrapper_rolls_out_and_passes_check_env_specs() -> No
 
 def test_torchrl_pettingzoo_wrapper_fails_on_the_dict_infos() -> None:
     """The reason the tensor format exists (if this starts passing, reconsider the default)."""
+    pytest.importorskip("torchrl")
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
 
     from cliffbot_env import cliff_descent_v0
@@ -136,6 +138,7 @@ def test_torchrl_pettingzoo_wrapper_fails_on_the_dict_infos() -> None:
 
 
 def test_torchrl_gym_wrapper_reads_the_tensor_infos() -> None:
+    pytest.importorskip("torchrl")
     from torchrl.envs.libs.gym import GymWrapper
     from torchrl.envs.utils import check_env_specs
 
