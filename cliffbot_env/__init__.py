@@ -28,7 +28,8 @@ from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
 
 __version__ = "0.1.0"
 __all__ = [
-    "Scenario", "ScenarioError", "make_env", "make_scenario", "register_envs", "__version__",
+    "Scenario", "ScenarioError", "check_step_limit", "make_env", "make_scenario", "register_envs",
+    "__version__",
 ]  # fmt: skip
 
 ENTRY = "cliffbot_env.envs.cliff_descent:CliffDescentEnv"
@@ -74,4 +75,21 @@ def make_env(scenario: Any = "default", env_id: str = "CliffDescent-v0", **kwarg
     resolved = resolve_scenario(scenario, overrides)
     kwargs = {k: v for k, v in kwargs.items() if k in env_args}
     kwargs.setdefault("max_episode_steps", resolved.max_steps)
+    check_step_limit(kwargs["max_episode_steps"], resolved)
     return gym.make(env_id, scenario=resolved, **kwargs)
+
+
+def check_step_limit(max_episode_steps: int | None, scenario: Scenario) -> None:
+    """Warn when ``max_episode_steps`` exceeds ``scenario``'s own budget (``time_limit_s``).
+
+    The env truncates at its budget whatever ``TimeLimit`` says, so the larger limit would be
+    silently ignored. (A bare ``gym.make(id, max_episode_steps=N)`` cannot be checked: Gymnasium
+    gives that number to the ``TimeLimit`` wrapper only, never to the env.)
+    """
+    budget = scenario.max_steps
+    if max_episode_steps is not None and max_episode_steps > budget:
+        gym.logger.warn(
+            f"max_episode_steps={max_episode_steps} exceeds the scenario's time budget of "
+            f"{budget} steps (time_limit_s={scenario.time_limit_s:g}): episodes still end at "
+            f"{budget} steps; raise time_limit_s too (time_limit_s={max_episode_steps / 10:g})"
+        )

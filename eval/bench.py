@@ -96,7 +96,11 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
     import platform
 
-    parser = argparse.ArgumentParser(prog="cliffbot bench", description=__doc__.splitlines()[0])
+    from eval.cli import HelpFormatter, plain
+
+    parser = argparse.ArgumentParser(
+        prog="cliffbot bench", description=plain(__doc__), formatter_class=HelpFormatter
+    )
     parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
     args = parser.parse_args(argv)

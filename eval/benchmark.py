@@ -231,10 +231,12 @@ def notes_for(scenarios: Sequence[tuple[str, Scenario]]) -> list[str]:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``cliffbot eval``."""
+    from eval.cli import HelpFormatter
+
     p = argparse.ArgumentParser(
         prog=PROG,
         description="Benchmark policies against the behavior controller on paired episodes.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
         epilog="policies: behavior[:key=value,...], random, velocity-sync, ppo:PATH, "
         "ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy folder or "
         "model.zip; RUN1,RUN2 or a glob: training seeds pooled), pretrained\n"

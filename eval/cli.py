@@ -17,14 +17,46 @@ cliffbot bench  :mod:`eval.bench`       environment steps per second against a p
 =============== ======================= ==================================================
 
 To add a command: a module with ``main(argv) -> int``, a function below, a row in
-:data:`COMMANDS`.
+:data:`COMMANDS`. Its parser uses :class:`HelpFormatter` (every default shown) and
+:func:`plain` for text taken from a docstring (no reStructuredText markup in ``--help``).
+``cliffbot --version`` prints the package version.
 """
 
 from __future__ import annotations
 
+import argparse
 import difflib
+import re
 import sys
 from collections.abc import Callable, Sequence
+
+_ROLE = re.compile(r":[a-z]+:`~?([^`]+)`")  # :mod:`eval.bench` -> eval.bench
+
+
+def plain(text: str) -> str:
+    """``text`` without reStructuredText markup: roles, double backticks, ``::``."""
+    text = _ROLE.sub(
+        lambda m: m.group(1).rsplit(".", 1)[-1] if "~" in m.group(0) else m.group(1), text
+    )
+    text = text.replace("``", "")
+    return re.sub(r"::$", ":", text, flags=re.MULTILINE)
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """The description as written; every option's default appended to its help.
+
+    A help text that already says "default" keeps its own wording; options whose default is
+    ``None`` or ``False`` (flags, or resolved later) are left as they are.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = action.help or ""
+        default = action.default
+        unset = default is None or default is False or default is argparse.SUPPRESS
+        if unset or "default" in text or not action.option_strings:
+            return action.help
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else default
+        return f"{text} (default: {shown})" if text else f"default: {shown}"
 
 
 def _bench(argv: Sequence[str]) -> int | None:
@@ -70,7 +102,8 @@ COMMANDS: dict[str, tuple[Command, str]] = {
 
 def usage() -> str:
     """The command list printed by ``cliffbot -h``."""
-    lines = ["usage: cliffbot COMMAND [options]   (cliffbot COMMAND -h for its options)", ""]
+    lines = ["usage: cliffbot COMMAND [options]   (cliffbot COMMAND -h for its options)"]
+    lines += ["       cliffbot --version", ""]
     lines += [f"  {name:8s} {text}" for name, (_, text) in COMMANDS.items()]
     return "\n".join(lines)
 
@@ -80,6 +113,11 @@ def main(argv: list[str] | None = None) -> int:
     from cliffbot_env.scenario import ScenarioError
 
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in ("-V", "--version"):
+        from cliffbot_env import __version__
+
+        print(f"cliffbot {__version__}")
+        return 0
     if not argv or argv[0] in ("-h", "--help"):
         print(usage())
         return 0 if argv else 2

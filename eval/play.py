@@ -1,14 +1,17 @@
-"""Play one episode, record it as a GIF (or MP4) and print its metrics.
+"""Play one episode, record it as a GIF (or MP4) or show it in a window, print its metrics.
 
 ``cliffbot play --scenario lab_triangle_60 --out runs/triangle.gif`` (wired by ``eval.cli``), or
-``python -m eval.play ...``; from Python::
+``python -m eval.play ...``; ``--render human`` opens a window instead of writing a file. From
+Python::
 
     from eval.play import play
     metrics = play("lab_triangle_60", "triangle.gif", policy="scripted", seed=0)
 
 Policies: ``"random"`` samples the action space (seeded); ``"scripted"`` is the simple
 :class:`baselines.reference.VelocitySyncPolicy` (waypoint navigation plus Velocity Sync, from
-observations only).
+observations only); any policy spec of ``cliffbot eval`` also plays (``behavior``,
+``velocity-sync``, ``ppo:PATH``, ``mappo:PATH``, ... for a trained run, as RL Zoo's
+``enjoy``), through :func:`eval.policies.make_policy`.
 """
 
 from __future__ import annotations
@@ -23,9 +26,10 @@ import numpy as np
 
 from baselines.reference import VelocitySyncPolicy
 from cliffbot_env.envs import CliffDescentEnv
-from cliffbot_env.runner import FunctionPolicy, run_episodes
+from cliffbot_env.runner import BatchPolicy, FunctionPolicy, run_episodes
 
-POLICIES = ("scripted", "random")
+POLICIES = ("scripted", "random")  # play's own; every spec of eval.policies plays too
+RENDERS = ("file", "human")
 BULKY = ("reward_terms",)  # info keys left out of the printed metrics
 
 
@@ -73,58 +77,85 @@ def _progress(total: int) -> Any:
     return tqdm(total=total, unit="step", leave=False, disable=not sys.stderr.isatty())
 
 
+def _policy(policy: str, env: CliffDescentEnv, seed: int) -> BatchPolicy:
+    """The runner's policy for a play name or a ``cliffbot eval`` spec (checked first)."""
+    if policy == "random":
+        env.action_space.seed(seed)
+        return FunctionPolicy(lambda obs: env.action_space.sample()[None])
+    if policy == "scripted":
+        return VelocitySyncPolicy(env.base_scenario)
+    from eval import policies
+
+    kind, arg = policies.split_spec(policy)  # ValueError naming the known policies
+    if kind == "pretrained" or (kind in policies.LEARNED and "," in arg):
+        raise ValueError(f"play runs one policy: give one path ({kind}:PATH), not {policy!r}")
+    if kind in policies.LEARNED:
+        policies.check_learned(policy)  # one-line errors for a missing or wrong-route model
+    elif kind == "behavior":
+        policies.check_behavior(policy, policies.parse_options(policy, arg))
+    return policies.make_policy(policy, env.base_scenario)
+
+
 def play(
     scenario: str,
-    out: str,
+    out: str | None,
     policy: str = "scripted",
     seed: int = 0,
     max_steps: int | None = None,
     fps: int = 10,
     every: int = 1,
+    render: str = "file",
 ) -> dict[str, Any]:
     """Run one episode of ``scenario`` with ``policy``, write its frames to ``out``, return metrics.
 
     Args:
         scenario: a preset name (or a YAML path); bad names raise
             :class:`cliffbot_env.ScenarioError`.
-        out: ``.gif`` (imageio + Pillow) or ``.mp4`` (needs an ffmpeg plugin for imageio).
-        policy: ``"scripted"`` (:class:`~baselines.reference.VelocitySyncPolicy`) or
-            ``"random"`` (seeded samples).
+        out: ``.gif`` (imageio + Pillow) or ``.mp4`` (needs an ffmpeg plugin for imageio);
+            ignored with ``render="human"``.
+        policy: ``"scripted"`` (:class:`~baselines.reference.VelocitySyncPolicy`),
+            ``"random"`` (seeded samples) or a ``cliffbot eval`` spec (``behavior``,
+            ``ppo:RUN``, ``mappo:RUN``, ...).
         seed: the episode's seed (reset and the random policy).
         max_steps: stop after this many steps (default: the episode's own end).
         fps: frame rate of the video.
         every: record every ``every``-th step (the first and last frames are always kept).
+        render: ``"file"`` writes ``out``; ``"human"`` shows the episode in a window at
+            ``fps`` (the env's ``render_mode="human"``) and writes nothing.
 
     Returns:
         The final ``info`` without its bulky keys, plus ``return``, ``steps``, ``success``,
         ``failure_reason``, ``terminated``, ``truncated``, ``frames`` and ``out``.
     """
-    if policy not in POLICIES:
-        raise ValueError(f"unknown policy {policy!r}; choose one of {', '.join(POLICIES)}")
     if every < 1 or fps < 1:
         raise ValueError("fps and every must be at least 1")
-    kind = _writer_check(out)
-    env = CliffDescentEnv(scenario=scenario, render_mode="rgb_array")
+    if render not in RENDERS:
+        raise ValueError(f"render must be one of {', '.join(RENDERS)}, got {render!r}")
+    human = render == "human"
+    kind = None if human else _writer_check(out or "")
+    env = CliffDescentEnv(scenario=scenario, render_mode="human" if human else "rgb_array")
+    env.metadata = {**env.metadata, "render_fps": fps}
     frames: list[np.ndarray] = []
     bar: Any = None
+    try:
+        act = _policy(policy, env, seed)
+    except BaseException:
+        env.close()
+        raise
 
     def on_reset(slot: int, index: int, env: CliffDescentEnv, info: dict) -> None:
         nonlocal bar
-        frames.append(env.render())
+        if not human:
+            frames.append(env.render())
         total = env.scenario.max_steps
         bar = _progress(min(total, max_steps) if max_steps is not None else total)
 
     def on_step(slot: int, env: CliffDescentEnv, info: dict, steps: int, end: bool) -> None:
-        if steps % every == 0 or end:
+        if not human and (steps % every == 0 or end):
             frames.append(env.render())
         if bar is not None:
             bar.update(1)
 
-    if policy == "random":
-        env.action_space.seed(seed)
-        act = FunctionPolicy(lambda obs: env.action_space.sample()[None])
-    else:
-        act = VelocitySyncPolicy(env.base_scenario)
     try:
         (ep,) = run_episodes(
             lambda: env, act, [seed], max_steps=max_steps, on_reset=on_reset, on_step=on_step
@@ -135,7 +166,8 @@ def play(
         env.close()
     info, ret, steps = ep.info, ep.ret, ep.steps
     terminated, truncated = ep.terminated, ep.truncated
-    _write(out, kind, frames, fps)
+    if kind is not None and out is not None:
+        _write(out, kind, frames, fps)
     metrics = {k: v for k, v in info.items() if k not in BULKY}
     metrics.update(
         {
@@ -146,7 +178,7 @@ def play(
             "terminated": terminated,
             "truncated": truncated,
             "frames": len(frames),
-            "out": out,
+            "out": None if human else out,
         }
     )
     _print(metrics)
@@ -169,11 +201,23 @@ def _print(metrics: dict[str, Any]) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``cliffbot play``."""
-    p = argparse.ArgumentParser(prog="cliffbot play", description=__doc__.split("\n")[0])
+    from eval.cli import HelpFormatter, plain
+
+    p = argparse.ArgumentParser(
+        prog="cliffbot play",
+        description=plain(__doc__.split("\n")[0]),
+        formatter_class=HelpFormatter,
+        epilog="policies: scripted, random, or any cliffbot eval spec: behavior[:key=value,...], "
+        "velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run "
+        "folder, policy folder or model.zip)",
+    )
     p.add_argument("--scenario", default="lab_triangle_60", help="preset name or YAML path")
     p.add_argument("--out", default="runs/play.gif", help="output video (.gif or .mp4)")
-    p.add_argument("--policy", choices=POLICIES, default="scripted")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policy", default="scripted", metavar="SPEC", help="policy to play")
+    p.add_argument(
+        "--render", choices=RENDERS, default="file", help="file: write --out; human: a window"
+    )
+    p.add_argument("--seed", type=int, default=0, help="the episode's seed")
     p.add_argument("--max-steps", type=int, default=None, help="stop after this many steps")
     p.add_argument("--fps", type=int, default=10, help="video frame rate")
     p.add_argument("--every", type=int, default=1, help="record every n-th step")
@@ -183,11 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cliffbot play``; returns the exit status."""
     args = build_parser().parse_args(argv)
-    try:
-        _writer_check(args.out)
-    except OutputError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
+    if args.render == "file":
+        try:
+            _writer_check(args.out)
+        except OutputError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
     play(
         args.scenario,
         args.out,
@@ -196,6 +241,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         max_steps=args.max_steps,
         fps=args.fps,
         every=args.every,
+        render=args.render,
     )
     return 0
 

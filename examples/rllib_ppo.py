@@ -10,7 +10,8 @@ virtual environment (cliffbot itself declares ``gymnasium>=1.1`` and runs on 1.2
 (``torch==2.13.0`` with ``--index-url https://download.pytorch.org/whl/cpu`` where no local CPU
 wheel exists, or pip pulls the CUDA build.) The env is wrapped in RLlib's
 ``ParallelPettingZooEnv``; the two anchors share the ``anchor`` policy and the rappeller has
-its own. Each iteration prints the mean team return of the episodes that ended.
+its own. Each iteration prints the mean episode return (RLlib sums the three agents' rewards:
+three times the team return).
 """
 
 from __future__ import annotations
@@ -66,8 +67,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
             }
             results.append(row)
             print(
-                f"iteration {i}: {row['episodes']} episodes so far, mean team return "
-                f"{row['return_mean']}",
+                f"iteration {i}: {row['episodes']} episodes so far, mean return (the three agents "
+                f"summed) {row['return_mean']}",
                 flush=True,
             )
     finally:

@@ -118,7 +118,12 @@ def build_parser() -> Parser:
     p.add_argument("--algo", choices=ROUTES, help="training route (default ppo)")
     p.add_argument("--env", help="env id, e.g. CliffDescent-v0 (default) or CliffDescentHard-v0")
     p.add_argument("--scenario", help="scenario preset name or YAML file (default: the env's)")
-    p.add_argument("-n", "--timesteps", type=_positive, help="budget in team steps")
+    p.add_argument(
+        "-n",
+        "--timesteps",
+        type=_positive,
+        help="budget in team steps (default: n_timesteps of train/configs/<algo>.yaml)",
+    )
     p.add_argument("--seed", type=_count, help="random seed (default 0)")
     p.add_argument("--n-envs", type=_positive, help="parallel team copies (default: config)")
     p.add_argument("--vec-env", choices=("dummy", "subproc"), help="VecEnv type (default dummy)")

@@ -105,9 +105,12 @@ def main(argv: list[str] | None = None) -> int:
     Args:
         argv: arguments (default: ``sys.argv[1:]``).
     """
+    from eval.cli import HelpFormatter
+
     ap = argparse.ArgumentParser(
         prog="cliffbot paper",
         description="Reproduce every result of Mumm et al. (2004) side by side with the paper.",
+        formatter_class=HelpFormatter,
         epilog="figures: " + "; ".join(f"{k}: {v}" for k, v in FIGURES.items()),
     )
     ap.add_argument(
