@@ -5,11 +5,11 @@ limit exceeds the scenario's budget."""
 from __future__ import annotations
 
 import re
-import tomllib
 import warnings
 
 import numpy as np
 import pytest
+import tomllib
 from conftest import REPO
 
 from eval.cli import main, plain
@@ -68,9 +68,7 @@ def test_plain_strips_roles_and_literals() -> None:
 
 # ----------------------------------------------------------------------------- play
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("route", "folder"), [("ppo", "ppo_default"), ("mappo", "mappo_default")]
-)
+@pytest.mark.parametrize(("route", "folder"), [("ppo", "ppo_default"), ("mappo", "mappo_default")])
 def test_play_a_trained_policy_to_a_gif(tmp_path, route: str, folder: str) -> None:
     import imageio.v3 as iio
 
