@@ -17,6 +17,7 @@ whatever ``--workers`` is. Output folder ``--out``:
 ``trajectories.jsonl``       per-step position, tensions, anchors of the recorded episodes
 ``summary.json``             the statistics (:func:`eval.report.summarize`) and the timing
 ``report.md``                tables, plots (``plots/*.png``), links to videos (``videos/*.gif``)
+``report.html``              the same as one HTML file with the plots inline (``eval.html``)
 ``*.partial.jsonl``          episodes finished so far; Ctrl-C keeps them and a rerun resumes
 ===========================  =================================================================
 """
@@ -40,6 +41,7 @@ from typing import Any
 from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
 from eval import plots, report
 from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, video_name
+from eval.html import to_html
 from eval.output import Output, append_to, atomic_write, dumps, read_jsonl, row_key
 from eval.policies import PolicyGroup, parse_policies, step_cost
 
@@ -398,6 +400,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     timing["total_s"] = time.perf_counter() - t0
     atomic_write(out.summary, json.dumps({**summary, "run": meta}, indent=1) + "\n")
     atomic_write(out.report, text)
+    atomic_write(out.root / "report.html", to_html(text, out.root))  # one file, images inline
     print(report.aggregate_table(summary))
     print(
         f"\n{len(final_rows)} episodes; {ran['episodes']} run in {wall:.1f} s "

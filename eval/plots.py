@@ -213,8 +213,55 @@ def tensions(
     return _save(fig, path)
 
 
+MAX_LOG_TICKS = 4
+
+
+def log_ticks(lo: float, hi: float) -> list[float]:
+    """At most :data:`MAX_LOG_TICKS` ticks in ``[lo, hi]`` (``0 < lo <= hi``): 1-2-5 steps,
+    else decades (every k-th if there are many); on a short range the ends (two digits) too."""
+    decades = range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+    inside: list[float] = []
+    for subs in ((1.0, 2.0, 5.0), (1.0,)):
+        inside = [m * 10.0**d for d in decades for m in subs if lo <= m * 10.0**d <= hi]
+        if len(inside) <= MAX_LOG_TICKS:
+            break
+    if len(inside) > MAX_LOG_TICKS:
+        inside = inside[:: math.ceil(len(inside) / MAX_LOG_TICKS)]
+    if len(inside) < 2:  # a short range: its ends too, where they clear the tick inside
+        span = math.log10(hi / lo) if hi > lo else 1.0
+        for end in (float(f"{lo:.2g}"), float(f"{hi:.2g}")):
+            if all(abs(math.log10(end / t)) > 0.2 * span for t in inside):
+                inside.append(end)
+    return sorted(set(inside))
+
+
+def log_axis(ax: Any, values: Sequence[float]) -> None:
+    """A log x-axis over ``values``, labelled with :func:`log_ticks` in plain numbers.
+
+    Matplotlib's default labels minor ticks (``2x10^0``, ``3x10^0``, ...) on short ranges,
+    where they collide; here there are no minor labels.
+    """
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
+
+    ax.set_xscale("log")
+    finite = [v for v in values if v > 0 and math.isfinite(v)]
+    if not finite:
+        return
+    lo, hi = min(finite), max(finite)
+    ticks = log_ticks(lo / 1.1, hi * 1.1)
+    ax.set_xlim(min(lo, *ticks) / 1.15, max(hi, *ticks) * 1.15)
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def intervals(summary: dict[str, Any], path: Path) -> Path:
     """Aggregate scores with 95% intervals, one panel per score, one row per policy."""
+    return _save(intervals_figure(summary), path)
+
+
+def intervals_figure(summary: dict[str, Any]) -> Any:
+    """The figure of :func:`intervals` (not saved)."""
     policies = summary["policies"]
     col = colors(policies)
     agg = summary["aggregate"]
@@ -237,10 +284,12 @@ def intervals(summary: dict[str, Any], path: Path) -> Path:
         1, len(panels), figsize=(3.0 * len(panels), 0.45 * len(policies) + 1.0), squeeze=False
     )
     for ax, (title, key) in zip(axes[0], panels):
+        shown: list[float] = []
         for i, p in enumerate(policies):
             value, ci = get(agg[p], key)
             if value is None:
                 continue
+            shown += [value, *(c for c in ci if c is not None)]
             y = len(policies) - 1 - i
             if ci[0] is not None:
                 ax.plot(
@@ -248,7 +297,7 @@ def intervals(summary: dict[str, Any], path: Path) -> Path:
                 )
             ax.plot([value], [y], "|", color=col[p], ms=14, mew=2.5)
         if "error" in title:
-            ax.set_xscale("log")
+            log_axis(ax, shown)
         if "P(" in title:
             ax.axvline(0.5, color="#888", ls=":", lw=1)
         if "normalised" in title:
@@ -266,7 +315,7 @@ def intervals(summary: dict[str, Any], path: Path) -> Path:
         "All scenarios: point estimate and 95% interval (stratified bootstrap / Wilson)", fontsize=9
     )
     fig.tight_layout()
-    return _save(fig, path)
+    return fig
 
 
 def _profile_panel(

@@ -157,7 +157,9 @@ def summarize(
 
     labels = [g.label for g in groups]
     per = {p: {s: cell(p, [s], s) for s in scenarios} for p in labels}
-    agg = {p: cell(p, scenarios, "all") for p in labels}
+    # One scenario: "All scenarios" is that scenario's cell (one computation, one interval).
+    one = len(scenarios) == 1
+    agg = {p: per[p][scenarios[0]] if one else cell(p, scenarios, "all") for p in labels}
     return {
         "policies": labels,
         "members": {g.label: list(g.members) for g in groups},
