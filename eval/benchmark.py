@@ -241,7 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=HelpFormatter,
         epilog="policies: behavior[:key=value,...], random, velocity-sync, ppo:PATH, "
         "ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy folder or "
-        "model.zip; RUN1,RUN2 or a glob: training seeds pooled), pretrained\n"
+        "model.zip; RUN1,RUN2 or a glob: training seeds pooled), "
+        "sb3:MODEL.zip[,VECNORMALIZE.pkl] (plain SB3 PPO on CliffDescent-v0), pretrained\n"
         "suites: " + ", ".join(f"{k} ({' '.join(v)})" for k, v in SUITES.items()),
     )
     p.add_argument(

@@ -89,7 +89,7 @@ def _policy(policy: str, env: CliffDescentEnv, seed: int) -> BatchPolicy:
     kind, arg = policies.split_spec(policy)  # ValueError naming the known policies
     if kind == "pretrained" or (kind in policies.LEARNED and "," in arg):
         raise ValueError(f"play runs one policy: give one path ({kind}:PATH), not {policy!r}")
-    if kind in policies.LEARNED:
+    if kind in policies.LEARNED or kind == policies.SB3:
         policies.check_learned(policy)  # one-line errors for a missing or wrong-route model
     elif kind == "behavior":
         policies.check_behavior(policy, policies.parse_options(policy, arg))

@@ -15,6 +15,8 @@ spec                                   policy
 ``ppo-roles:PATH``
 ``ppo:RUN1,RUN2,...`` or ``ppo:runs/*``  several training seeds evaluated as one policy
 ``pretrained``                         every policy shipped in ``train/pretrained/``
+``sb3:MODEL.zip[,VECNORMALIZE.pkl]``   a plain SB3 ``PPO`` trained on ``CliffDescent-v0`` (no
+                                       run folder; :func:`train.load.load_sb3`)
 =====================================  ===========================================================
 
 Learned policies load through :func:`train.load_policy` (model, VecNormalize statistics with
@@ -46,7 +48,8 @@ from cliffbot_env.scenario import Scenario
 
 SCRIPTED = ("behavior", "random", "velocity-sync")
 LEARNED = ("ppo", "ppo-shared", "mappo", "ppo-roles")
-KINDS = (*SCRIPTED, *LEARNED, "pretrained")
+SB3 = "sb3"  # a plain SB3 model zip and its VecNormalize, no run folder
+KINDS = (*SCRIPTED, *LEARNED, SB3, "pretrained")
 GLOB_CHARS = frozenset("*?[")
 
 
@@ -69,7 +72,7 @@ def _usage() -> str:
     return (
         "behavior[:key=value,...], random, velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, "
         "ppo-roles:PATH (PATH: run folder, policy folder, model.zip; RUN1,RUN2 or a glob for "
-        "training seeds), pretrained"
+        "training seeds), sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
     )
 
 
@@ -179,6 +182,9 @@ def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
                 member = f"{route}:{folder}"
                 groups.append(PolicyGroup(member, route, (member,), (check_learned(member),)))
             continue
+        if kind == SB3:
+            groups.append(PolicyGroup(spec, kind, (spec,), (check_learned(spec),)))
+            continue
         if kind in LEARNED:
             paths = _expand_paths(spec, kind, arg)
             members = tuple(f"{kind}:{p}" for p in paths)
@@ -222,9 +228,38 @@ def _policy_files(path: str) -> list[Path]:
     return [f for f in (model, d / STATS) if f.exists()]
 
 
+def sb3_files(member: str) -> tuple[str, str | None]:
+    """``(model zip, VecNormalize pickle or None)`` of an ``sb3:`` spec."""
+    _, arg = split_spec(member)
+    parts = [p.strip() for p in arg.split(",")]
+    if not parts[0] or len(parts) > 2 or not parts[0].endswith(".zip"):
+        raise ValueError(f"policy {member!r}: expected sb3:MODEL.zip or sb3:MODEL.zip,STATS.pkl")
+    return parts[0], (parts[1] if len(parts) == 2 else None)
+
+
+def _load(member: str) -> Any:
+    """The :class:`train.load.LearnedPolicy` of a learned or ``sb3:`` member."""
+    kind, path = split_spec(member)
+    if kind == SB3:
+        from train.load import load_sb3
+
+        return load_sb3(*sb3_files(member))
+    from train import load_policy
+
+    return load_policy(path)
+
+
 def check_learned(member: str) -> str:
     """Load a learned member once (one-line errors); returns the fingerprint of its files."""
     kind, path = split_spec(member)
+    if kind == SB3:
+        try:
+            _load(member)  # LoadError (a ValueError) names the file and the problem
+        except ImportError as e:
+            raise ValueError(
+                f"policy {member!r}: the train package cannot be imported ({e})"
+            ) from e
+        return _digest([Path(f) for f in sb3_files(member) if f is not None])
     try:
         from train import load_policy
     except ImportError as e:
@@ -235,8 +270,12 @@ def check_learned(member: str) -> str:
             f"policy {member!r}: the run was trained with route {policy.algo!r}; "
             f"use {policy.algo}:{path}"
         )
+    return _digest(_policy_files(path))
+
+
+def _digest(files: Sequence[Path]) -> str:
     digest = hashlib.sha256()
-    for f in _policy_files(path):
+    for f in files:
         digest.update(f.name.encode())
         digest.update(f.read_bytes())
     return digest.hexdigest()[:16]
@@ -289,14 +328,12 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
         from baselines import ControllerPolicy
 
         return ControllerPolicy(scenario, **parse_options(member, arg))
-    if kind in LEARNED:
+    if kind in LEARNED or kind == SB3:
         if member not in _LOADED:
             import torch
 
-            from train import load_policy
-
             torch.set_num_threads(1)
-            _LOADED[member] = load_policy(arg)
+            _LOADED[member] = _load(member)
         return LearnedBatchPolicy(_LOADED[member])
     raise ValueError(f"policy {member!r} cannot be run directly; policies are {_usage()}")
 

@@ -132,3 +132,50 @@ def test_a_step_limit_above_the_budget_warns_naming_time_limit_s() -> None:
         steps += 1
         assert not terminated
     assert steps == 900
+
+
+# ----------------------------------------------------------------------------- sb3:MODEL.zip
+@pytest.mark.slow
+def test_eval_benchmarks_a_plain_sb3_model(tmp_path, capsys) -> None:
+    """PPO trained with SB3 alone (no cliffbot run folder), saved with its VecNormalize."""
+    import json
+
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import cliffbot_env  # noqa: F401  (registers the ids)
+
+    venv = VecNormalize(make_vec_env("CliffDescent-v0", n_envs=1, seed=0))
+    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=1, seed=0)
+    model.learn(128)
+    model.save(tmp_path / "m.zip")
+    venv.save(tmp_path / "v.pkl")
+    spec = f"sb3:{tmp_path / 'm.zip'},{tmp_path / 'v.pkl'}"
+    out = tmp_path / "bench"
+    argv = ["eval", "--policies", "behavior", spec, "--scenarios", "lab_triangle_60",
+            "--episodes", "2", "--video", "0", "--no-plots", "--backend", "inline",
+            "--no-progress", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0, capsys.readouterr().err
+    rows = [json.loads(x) for x in (out / "episodes.jsonl").read_text().splitlines()]
+    mine = {r["seed"]: r for r in rows if r["policy"] == spec}
+    assert len(mine) == 2
+    # the same episode by hand: SB3's own predict on SB3's own normalisation
+    stats = VecNormalize.load(tmp_path / "v.pkl", make_vec_env("CliffDescent-v0", n_envs=1))
+    seed = min(mine)
+    env = gym.make("CliffDescent-v0", scenario="lab_triangle_60")
+    obs, _ = env.reset(seed=seed)
+    ret, done = 0.0, False
+    while not done:
+        action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=True)
+        obs, reward, terminated, truncated, _ = env.step(action[0])
+        ret, done = ret + reward, terminated or truncated
+    assert mine[seed]["return"] == pytest.approx(ret, abs=1e-6)
+
+
+def test_sb3_spec_errors_are_one_line(tmp_path, capsys) -> None:
+    code = main(["eval", "--policies", f"sb3:{tmp_path / 'missing.zip'}", "--out", str(tmp_path)])
+    assert code == 2 and "does not exist" in capsys.readouterr().err
+    code = main(["eval", "--policies", "sb3:model.pkl", "--out", str(tmp_path)])
+    assert code == 2 and "sb3:MODEL.zip" in capsys.readouterr().err

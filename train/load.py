@@ -241,3 +241,14 @@ def load_policy(path: str | Path, device: str = "cpu") -> LearnedPolicy:
     model = load_model(model_path, config["algo"], device=device)
     stats = load_stats(policy_dir / STATS) if (policy_dir / STATS).exists() else None
     return LearnedPolicy(model, stats, config, policy_dir)
+
+
+def load_sb3(
+    model: str | Path, stats: str | Path | None = None, device: str = "cpu"
+) -> LearnedPolicy:
+    """A :class:`LearnedPolicy` from a plain SB3 ``PPO`` zip trained on ``CliffDescent-v0``
+    (no run folder), with its ``VecNormalize`` pickle when given (else raw observations)."""
+    config = {"algo": "ppo", "env": "CliffDescent-v0"}
+    loaded = load_model(model, "ppo", device=device)
+    vecnorm = load_stats(stats) if stats is not None else None
+    return LearnedPolicy(loaded, vecnorm, config, Path(model).parent)
