@@ -281,9 +281,8 @@ class Trainer:
         }
         self.evals.append(entry)
         self._write_evals()
-        logged = {f"eval/{k}": summary[k] for k in ("success_rate", "return_mean")}
-        logged["eval/final_error_m_mean"] = summary["final_error_m_mean"]
-        self._log_now({**logged, "team/steps": self.team_steps})
+        keys = ("success_rate", "return_mean", "final_error_m_mean")
+        self._log_now({**{f"eval/{k}": summary[k] for k in keys}, "team/steps": self.team_steps})
         improved = self.best is None or (summary["success_rate"], summary["return_mean"]) > (
             self.best["success_rate"],
             self.best["return_mean"],
