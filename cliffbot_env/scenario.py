@@ -411,24 +411,26 @@ def make_scenario(spec: str | Mapping[str, Any] | Scenario | os.PathLike | None 
         return spec
     if isinstance(spec, Mapping):
         return scenario_from_dict(spec)
+    if not isinstance(spec, (str, os.PathLike)):
+        raise ScenarioError(
+            f"a scenario is a preset name, a YAML path, a dict or a Scenario, not "
+            f"{type(spec).__name__}"
+        )
     path = os.fspath(spec)
+    if not isinstance(path, str):
+        raise ScenarioError(f"a scenario path must be text, not {type(path).__name__}")
     if path.endswith((".yaml", ".yml")) or os.sep in path:
         return _load_yaml(path)
     return get_preset(path)
 
 
 def _load_yaml(path: str) -> Scenario:
-    import yaml
+    from cliffbot_env.safe_yaml import YamlError, read_file
 
     try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file {path!r} does not exist") from None
-    except yaml.YAMLError as e:
-        raise ScenarioError(
-            f"scenario file {path!r} is not valid YAML: {e}".split("\n")[0]
-        ) from None
+        data = read_file(path, "scenario file")
+    except YamlError as e:
+        raise ScenarioError(str(e)) from None
     if not isinstance(data, Mapping):
         raise ScenarioError(f"scenario file {path!r} must hold a mapping of scenario fields")
     try:

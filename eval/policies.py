@@ -85,8 +85,8 @@ def split_spec(spec: str) -> tuple[str, str]:
 
 
 def parse_options(spec: str, arg: str) -> dict[str, Any]:
-    """``key=value,...`` of a behavior spec (values parsed with ``yaml.safe_load``)."""
-    import yaml
+    """``key=value,...`` of a behavior spec (values parsed by :mod:`cliffbot_env.safe_yaml`)."""
+    from cliffbot_env.safe_yaml import YamlError, load_text
 
     options: dict[str, Any] = {}
     for item in filter(None, (s.strip() for s in arg.split(","))):
@@ -94,8 +94,8 @@ def parse_options(spec: str, arg: str) -> dict[str, Any]:
         if not eq or not key.strip():
             raise ValueError(f"policy {spec!r}: option {item!r} must be key=value")
         try:
-            options[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError:
+            options[key.strip()] = load_text(value)
+        except YamlError:
             raise ValueError(
                 f"policy {spec!r}: cannot parse the value of {key.strip()!r}"
             ) from None

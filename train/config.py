@@ -1,7 +1,7 @@
 """Hyperparameter files, ``k=v`` overrides and their validation.
 
-Each training route has one YAML file, ``train/configs/<route>.yaml``, read with
-``yaml.safe_load``::
+Each training route has one YAML file, ``train/configs/<route>.yaml``, read with the bounded
+reader of :mod:`cliffbot_env.safe_yaml` (no aliases, size-capped)::
 
     default:              # every scenario
       n_timesteps: 1000000
@@ -15,7 +15,7 @@ Sections merge ``default`` < env-id section (e.g. ``CliffDescentHard-v0``) < sce
 (same format), ``--hparams k=v`` overrides the result. Every key is checked against
 :data:`HYPERPARAMS` (an unknown key is an error naming the file, the section and the key, with
 "did you mean"), every value against its type. Values given as ``k=v`` are parsed with
-``yaml.safe_load`` (never ``eval``): ``net_arch=[128,128]``, ``target_kl=null``,
+the same reader (never ``eval``): ``net_arch=[128,128]``, ``target_kl=null``,
 ``learning_rate=lin_3e-4`` (a linear schedule from 3e-4 to 0, RL Zoo's spelling).
 """
 
@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
+from cliffbot_env import safe_yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 ROUTES = ("ppo", "ppo-shared", "mappo", "ppo-roles")
@@ -217,21 +217,12 @@ def route_file(route: str) -> Path:
 
 
 def read_yaml(path: str | Path, what: str = "config file") -> Any:
-    """``yaml.safe_load`` of ``path``; missing, unreadable or invalid: one-line ConfigError."""
-    p = Path(path)
+    """The bounded YAML of ``path`` (:mod:`cliffbot_env.safe_yaml`); any fault: one-line
+    ConfigError naming the file."""
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{what} {str(p)!r} does not exist") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{what} {str(p)!r} is a folder, not a file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{what} {str(p)!r} cannot be read: {e}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        first = " ".join(str(e).split())
-        raise ConfigError(f"{what} {str(p)!r} is not valid YAML: {first}") from None
+        return safe_yaml.read_file(path, what)
+    except safe_yaml.YamlError as e:
+        raise ConfigError(str(e)) from None
 
 
 def load_route_config(
@@ -282,9 +273,9 @@ def load_route_config(
 def parse_value(text: str) -> Any:
     """A value from the command line: YAML scalar/list/mapping, numbers like ``3e-4`` too."""
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ValueError(f"cannot parse {text!r}: {' '.join(str(e).split())}") from None
+        value = safe_yaml.load_text(text, f"value {safe_yaml.clip(text, 60)!r}")
+    except safe_yaml.YamlError as e:
+        raise ValueError(str(e)) from None
     if isinstance(value, str):
         for conv in (int, float):
             try:
