@@ -177,22 +177,22 @@ def test_ctrl_c_keeps_episodes_and_resumes(tmp_path: Path, sig: int) -> None:
 # ----------------------------------------------------------------------------- learned policies
 @pytest.fixture(scope="module")
 def ppo_runs(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Two untrained PPO run folders in train's layout (config.yaml, final/model.zip + stats)."""
+    """Two untrained PPO run folders in train's layout (config.yaml, final/ policy files)."""
     import yaml
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from cliffbot_env.envs import CliffDescentEnv
+    from train.checkpoints import save_folder
+    from train.modelfiles import bundle_of
 
     root = tmp_path_factory.mktemp("runs")
     for seed in (0, 1):
         run = root / f"ppo_s{seed}"
-        (run / "final").mkdir(parents=True)
+        run.mkdir(parents=True)
         venv = VecNormalize(DummyVecEnv([lambda: CliffDescentEnv("default")]))
-        PPO("MlpPolicy", venv, n_steps=64, seed=seed, device="cpu").save(
-            run / "final" / "model.zip"
-        )
-        venv.save(str(run / "final" / "vecnormalize.pkl"))
+        model = PPO("MlpPolicy", venv, n_steps=64, seed=seed, device="cpu")
+        save_folder(run / "final", bundle_of(model, venv))
         (run / "config.yaml").write_text(yaml.safe_dump({"algo": "ppo", "env": "CliffDescent-v0"}))
     return root
 
@@ -217,12 +217,12 @@ def test_broken_model_files(ppo_runs: Path, tmp_path: Path) -> None:
     bad = tmp_path / "bad"
     shutil.copytree(ppo_runs / "ppo_s0", bad)
     base = ["--scenarios", "default", "--episodes", "1", "--out", str(tmp_path / "o")]
-    (bad / "final" / "model.zip").write_bytes(b"this is not a zip file")
-    with pytest.raises(ValueError, match="not a model zip"):
+    (bad / "final" / "model.pt").write_bytes(b"this is not a model file")
+    with pytest.raises(ValueError, match="model.pt.* does not match its checksum"):
         main(["--policies", f"ppo:{bad}", *base])
-    good = (ppo_runs / "ppo_s0" / "final" / "model.zip").read_bytes()
-    (bad / "final" / "model.zip").write_bytes(good[: len(good) // 3])
-    with pytest.raises(ValueError, match="model.zip"):
+    good = (ppo_runs / "ppo_s0" / "final" / "model.pt").read_bytes()
+    (bad / "final" / "model.pt").write_bytes(good[: len(good) // 3])
+    with pytest.raises(ValueError, match="model.pt"):
         main(["--policies", f"ppo:{bad}", *base])
     with pytest.raises(ValueError, match="does not exist"):
         main(["--policies", f"ppo:{tmp_path}/missing", *base])

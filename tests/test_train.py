@@ -14,7 +14,6 @@ import signal
 import subprocess
 import sys
 import time
-import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -54,10 +53,15 @@ def run_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     )
 
 
-def policy_bytes(model_zip: Path) -> bytes:
-    """The weights and optimizer state stored in an SB3 model zip."""
-    with zipfile.ZipFile(model_zip) as z:
-        return z.read("policy.pth") + z.read("policy.optimizer.pth")
+def policy_bytes(folder: Path) -> bytes:
+    """The weights and optimizer state stored in a policy folder's ``model.pt``."""
+    import torch as th
+
+    t = th.load(folder / "model.pt", weights_only=True)
+    out = [v.numpy().tobytes() for v in t["policy"].values()]
+    for s in t["optimizer"]["state"].values():
+        out += [v.numpy().tobytes() for v in s.values() if isinstance(v, th.Tensor)]
+    return b"".join(out)
 
 
 def evals(run: Path) -> list[dict]:
@@ -76,14 +80,14 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
         assert "3 agent rows per team step" in r.stdout
     for name in (
         "config.yaml", "command.txt", "versions.json", "evaluations.jsonl", "summary.json",
-        "learning_curve.png", "progress.csv", "final/model.zip", "final/vecnormalize.pkl",
-        "best/model.zip", "best/vecnormalize.pkl", "best/eval.json",
+        "learning_curve.png", "progress.csv", "final/model.pt", "final/vecnormalize.npz",
+        "best/model.pt", "best/vecnormalize.npz", "best/eval.json", "final/checksums.json",
     ):  # fmt: skip
         assert (run / name).is_file(), name
     assert list((run / "tensorboard").glob("events.out.tfevents.*"))
     for steps in (128, 256):
         ckpt = run / "checkpoints" / f"step_{steps:09d}"
-        for name in ("model.zip", "vecnormalize.pkl", "state.json"):
+        for name in ("model.pt", "model.json", "vecnormalize.npz", "state.json", "checksums.json"):
             assert (ckpt / name).is_file(), (steps, name)
         assert json.loads((ckpt / "state.json").read_text())["team_steps"] == steps
     log = evals(run)
@@ -120,14 +124,14 @@ def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
     assert run_cli(*args, "--out", str(a)).returncode == 0
     assert run_cli(*args, "--out", str(b)).returncode == 0
-    assert policy_bytes(a / "final" / "model.zip") == policy_bytes(b / "final" / "model.zip")
-    assert (a / "final/vecnormalize.pkl").read_bytes() == (
-        b / "final/vecnormalize.pkl"
+    assert policy_bytes(a / "final") == policy_bytes(b / "final")
+    assert (a / "final/vecnormalize.npz").read_bytes() == (
+        b / "final/vecnormalize.npz"
     ).read_bytes()
     c = tmp_path / "c"
     other = [x if x != "3" else "4" for x in args]  # --seed 4
     assert run_cli(*other, "--out", str(c)).returncode == 0
-    assert policy_bytes(a / "final" / "model.zip") != policy_bytes(c / "final" / "model.zip")
+    assert policy_bytes(a / "final") != policy_bytes(c / "final")
 
 
 @pytest.mark.slow
@@ -142,7 +146,7 @@ def test_resume_is_reproducible(tmp_path: Path) -> None:
     shutil.copytree(run, copy)
     for r in (run, copy):
         assert run_cli("--resume", str(r), "-n", "256", "-v", "0").returncode == 0
-    assert policy_bytes(run / "final" / "model.zip") == policy_bytes(copy / "final" / "model.zip")
+    assert policy_bytes(run / "final") == policy_bytes(copy / "final")
 
 
 @pytest.mark.slow
@@ -183,7 +187,7 @@ def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     args = ["--algo", "ppo-roles", "-n", "64", *TINY, "--eval-episodes", "0"]
     r = run_cli(*args, "--out", str(run), "--export", str(export))
     assert r.returncode == 0, r.stderr
-    assert {p.name for p in export.iterdir()} >= {"model.zip", "vecnormalize.pkl", "config.yaml"}
+    assert {p.name for p in export.iterdir()} >= {"model.pt", "vecnormalize.npz", "config.yaml"}
     assert not (export / "checkpoints").exists()
     (export / "stray.txt").write_text("x")
     r = run_cli(*args, "--out", str(tmp_path / "run2"), "--export", str(export))
@@ -202,35 +206,24 @@ def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
 def test_broken_model_and_stats_files_give_one_line(tmp_path: Path) -> None:
     run = tmp_path / "run"
     assert run_cli("-n", "64", *TINY, "--eval-episodes", "0", "--out", str(run)).returncode == 0
-    model = run / "final" / "model.zip"
-    good = model.read_bytes()
-    cases = {
-        b"garbage, not a zip": "not a model zip",
-        good[: len(good) // 2]: "not a model zip|truncated",
-    }
-    for data, message in cases.items():
-        model.write_bytes(data)
-        with pytest.raises(LoadError, match=message) as e:
-            load_policy(run / "final")
-        assert "\n" not in str(e.value) and str(model) in str(e.value)
-    # a zip without SB3's data: "No data found"
-    with zipfile.ZipFile(model, "w") as z:
-        z.writestr("other.txt", "x")
-    with pytest.raises(LoadError, match="incomplete or truncated"):
-        load_policy(run / "final")
-    model.write_bytes(good)
-    stats = run / "final" / "vecnormalize.pkl"
-    stats.write_bytes(stats.read_bytes()[:20])
-    with pytest.raises(LoadError, match="normalisation file .* corrupted or truncated"):
-        load_policy(run / "final")
+    for name in ("model.pt", "model.json", "vecnormalize.npz"):
+        f = run / "final" / name
+        good = f.read_bytes()
+        for data in (b"garbage", good[: len(good) // 2]):
+            f.write_bytes(data)
+            with pytest.raises(LoadError, match="does not match its checksum") as e:
+                load_policy(run / "final")
+            assert "\n" not in str(e.value) and str(f) in str(e.value)
+        f.write_bytes(good)
     with pytest.raises(LoadError, match="does not exist"):
         load_policy(tmp_path / "nowhere")
-    # through the CLI: resume with a broken checkpoint model
-    ckpt = sorted((run / "checkpoints").glob("step_*"))[-1]
-    (ckpt / "model.zip").write_bytes(b"junk")
+    # through the CLI: resume with every checkpoint broken
+    for ckpt in (run / "checkpoints").glob("step_*"):
+        (ckpt / "model.pt").write_bytes(b"junk")
     r = run_cli("--resume", str(run), "-n", "128")
     assert r.returncode == 2
-    assert r.stderr.count("\n") == 1 and "model.zip" in r.stderr and "not a model zip" in r.stderr
+    assert r.stderr.splitlines()[-1].count("model.pt") >= 1
+    assert "has no loadable checkpoint" in r.stderr and "Traceback" not in r.stderr
 
 
 # ----------------------------------------------------------------------------- bad flags
@@ -315,7 +308,7 @@ def test_resume_refuses_other_flags_and_out_refuses_a_used_folder(
     full = {k: 1 for k in cli.REQUIRED} | {"algo": "ppo", "env": "CliffDescent-v0"}
     (tmp_path / "used" / "config.yaml").write_text(json.dumps(full))
     assert cli.main(["--resume", str(tmp_path / "used")]) == 2
-    assert "has no complete checkpoint" in capsys.readouterr().err
+    assert "has no loadable checkpoint" in capsys.readouterr().err
 
 
 def test_values_are_parsed_without_eval() -> None:

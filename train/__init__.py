@@ -32,8 +32,11 @@ __all__ = ["PRETRAINED", "load_policy"]
 PRETRAINED = Path(__file__).resolve().parent / "pretrained"
 
 
-def load_policy(path: str | Path, device: str = "cpu") -> LearnedPolicy:
-    """A :class:`train.load.LearnedPolicy` from a policy folder, a run folder or a model zip."""
+def load_policy(
+    path: str | Path, device: str = "cpu", trust_pickle: bool | None = None
+) -> LearnedPolicy:
+    """A :class:`train.load.LearnedPolicy` from a policy folder, a run folder or a model zip
+    (SB3's pickle formats only with ``trust_pickle``)."""
     from train.load import load_policy as _load
 
-    return _load(path, device=device)
+    return _load(path, device=device, trust_pickle=trust_pickle)

@@ -1,9 +1,12 @@
 """Checkpoints of a training run: the global RNG states, atomic folders, the latest checkpoint.
 
-A checkpoint is ``RUN/checkpoints/step_<team steps>/`` with ``model.zip``, ``vecnormalize.pkl``
-and ``state.json`` (step counter, timers, bookkeeping, the RNG states of python, numpy and
-torch, and each env's generator). Folders are written under a temporary name and renamed
-when complete, so an interrupted save never leaves a half checkpoint behind.
+A checkpoint is ``RUN/checkpoints/step_<team steps>/`` with ``model.pt``, ``model.json`` and
+``vecnormalize.npz`` (:mod:`train.modelfiles`), ``state.json`` (step counter, timers,
+bookkeeping, the RNG states of python, numpy and torch, and each env's generator) and
+``checksums.json`` (the SHA-256 of each, written last). Folders are written under a temporary
+name and renamed when complete, so an interrupted save never leaves a half checkpoint behind;
+:func:`load_latest` skips a checkpoint that does not load (or fails its checksums) for the
+newest one that does.
 """
 
 from __future__ import annotations
@@ -19,7 +22,16 @@ from typing import Any
 import numpy as np
 import torch as th
 
-from train.load import MODEL, STATS, LoadError
+from train.modelfiles import (
+    CHECKSUMS,
+    PICKLED_MODEL,
+    Bundle,
+    LoadError,
+    read_folder,
+    verify_checksums,
+    write_bundle,
+    write_checksums,
+)
 
 STATE = "state.json"
 
@@ -45,19 +57,42 @@ def set_rng_state(state: dict[str, Any]) -> None:
     th.set_rng_state(th.from_numpy(raw))
 
 
-def latest_checkpoint(run_dir: Path) -> Path | None:
-    """The checkpoint with the most team steps that holds a model, stats and state."""
-    best: tuple[int, Path] | None = None
+def checkpoints(run_dir: Path) -> list[Path]:
+    """The run's checkpoint folders, the most team steps first."""
+    found = []
     for d in (run_dir / "checkpoints").glob("step_*"):
-        if not (d / MODEL).exists() or not (d / STATE).exists():
-            continue
         try:
-            steps = int(d.name[5:])
+            found.append((int(d.name[5:]), d))
         except ValueError:
             continue
-        if best is None or steps > best[0]:
-            best = (steps, d)
-    return None if best is None else best[1]
+    return [d for _, d in sorted(found, reverse=True)]
+
+
+def load_checkpoint(ckpt: Path, trust_pickle: bool | None = None) -> tuple[Bundle, dict]:
+    """A checkpoint's policy files and ``state.json``, checksums verified (one-line LoadError)."""
+    if (ckpt / CHECKSUMS).exists():
+        verify_checksums(ckpt, [STATE])
+    elif not (ckpt / PICKLED_MODEL).exists():
+        raise LoadError(f"checkpoint {str(ckpt)!r} has no {CHECKSUMS}")
+    return read_folder(ckpt, trust_pickle), read_state(ckpt)
+
+
+def load_latest(
+    run_dir: Path, trust_pickle: bool | None = None, warn: Any = print
+) -> tuple[Path, Bundle, dict]:
+    """The newest checkpoint of ``run_dir`` that loads; each one skipped is ``warn``-ed in one
+    line naming it and why. None loads: a LoadError naming the run and the newest problem."""
+    problems = []
+    for ckpt in checkpoints(run_dir):
+        try:
+            bundle, state = load_checkpoint(ckpt, trust_pickle)
+        except LoadError as e:
+            problems.append(str(e))
+            warn(f"warning: skipping checkpoint {ckpt.name}: {e}")
+            continue
+        return ckpt, bundle, state
+    why = f" ({problems[0]})" if problems else ""
+    raise LoadError(f"run folder {str(run_dir)!r} has no loadable checkpoint{why}")
 
 
 def atomic_dir(final: Path) -> Path:
@@ -76,13 +111,14 @@ def commit_dir(tmp: Path, final: Path) -> None:
     tmp.rename(final)
 
 
-def save_folder(folder: Path, model: Any, venv: Any, files: dict[str, str] | None = None) -> None:
-    """``model.zip``, ``vecnormalize.pkl`` and the text ``files`` (name -> content), atomically."""
+def save_folder(folder: Path, bundle: Bundle, files: dict[str, str] | None = None) -> None:
+    """The policy files of ``bundle``, the text ``files`` (name -> content) and the checksums
+    of all of them, atomically."""
     tmp = atomic_dir(folder)
-    model.save(tmp / MODEL)
-    venv.save(str(tmp / STATS))
+    write_bundle(tmp, bundle)
     for name, text in (files or {}).items():
         (tmp / name).write_text(text)
+    write_checksums(tmp)
     commit_dir(tmp, folder)
 
 

@@ -18,7 +18,7 @@ The run folder's layout is described in :mod:`train.run`.
 from __future__ import annotations
 
 import argparse
-import json
+import os
 import re
 import sys
 from pathlib import Path
@@ -59,6 +59,7 @@ REQUIRED = (
 )  # fmt: skip
 RESUME_FLAGS = (
     "timesteps", "device", "threads", "verbose", "progress", "tensorboard", "export",
+    "trust_pickle",
 )  # fmt: skip
 
 
@@ -158,6 +159,12 @@ def build_parser() -> Parser:
         metavar="DIR",
         help="after training, copy the final policy with its stats, config and curve to DIR "
         "(how train/pretrained/* are made)",
+    )
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="--resume: allow a run saved in SB3's pickle formats (model.zip, vecnormalize.pkl), "
+        "which can run code when loaded",
     )
     where = p.add_mutually_exclusive_group()
     where.add_argument(
@@ -275,11 +282,14 @@ def _default_out(cfg: dict[str, Any]) -> Path:
     return base / f"{name}_s{cfg['seed']}_{k}"
 
 
-def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
-    from train.checkpoints import latest_checkpoint
+def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path, Any]:
+    """The run's config, folder and newest loadable checkpoint; reads, never writes."""
+    from train.checkpoints import load_latest
     from train.load import CONFIG, load_config
 
     run_dir = Path(args.resume)
+    if run_dir.is_file():
+        raise ConfigError(f"--resume: {str(run_dir)!r} is a file; give the run folder")
     if not run_dir.is_dir():
         raise ConfigError(f"--resume: run folder {str(run_dir)!r} does not exist")
     changed = [
@@ -290,9 +300,8 @@ def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
         flags = ", ".join("--" + k.replace("_", "-") for k in changed)
         raise ConfigError(
             f"--resume continues the run with its own config.yaml; {flags} cannot change "
-            "(only -n/--timesteps, --device, --threads, -P, -v, --tensorboard, --export); start a "
-            "new run "
-            "with --out to change them"
+            "(only -n/--timesteps, --device, --threads, -P, -v, --tensorboard, --export, "
+            "--trust-pickle); start a new run with --out to change them"
         )
     cfg = load_config(run_dir / CONFIG)
     missing = [k for k in REQUIRED if k not in cfg]
@@ -301,13 +310,12 @@ def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
             f"run config {str(run_dir / CONFIG)!r} lacks {', '.join(missing)}: not written by "
             "cliffbot train, or edited"
         )
-    ckpt = latest_checkpoint(run_dir)
-    if ckpt is None:
-        raise ConfigError(f"--resume: run folder {str(run_dir)!r} has no complete checkpoint")
+    loaded = load_latest(run_dir, args.trust_pickle, warn=lambda m: print(m, file=sys.stderr))
+    state = loaded[2]
     try:
-        done = json.loads((ckpt / "state.json").read_text())["team_steps"]
-    except (OSError, ValueError, KeyError, TypeError) as e:
-        raise ConfigError(f"checkpoint state {str(ckpt / 'state.json')!r} is broken: {e}") from None
+        done = int(state["team_steps"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise ConfigError(f"checkpoint {str(loaded[0])!r}: state.json is broken: {e}") from None
     if args.timesteps:
         cfg["timesteps"] = args.timesteps
     if done >= cfg["timesteps"]:
@@ -319,7 +327,12 @@ def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
         cfg["device"] = _check_device(args.device)
     if args.threads:
         cfg["threads"] = args.threads
-    return cfg, run_dir
+    return cfg, run_dir, loaded
+
+
+def _check_tensorboard(path: str | None) -> None:
+    if path and Path(path).exists() and not Path(path).is_dir():
+        raise ConfigError(f"--tensorboard: {path!r} is a file, not a folder")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -329,31 +342,39 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     try:
+        from train.folder_lock import folder_lock, holds_files
+        from train.modelfiles import TRUST_ENV
         from train.provenance import check_export_dir, command_line, write_run_files
         from train.run import Trainer
 
+        if args.trust_pickle:
+            os.environ[TRUST_ENV] = "1"
+        _check_tensorboard(args.tensorboard)
+        loaded = None
         if args.resume:
-            cfg, run_dir = _resume_config(args)
+            cfg, run_dir, loaded = _resume_config(args)
         else:
             cfg = resolve(args)
             run_dir = Path(args.out) if args.out else _default_out(cfg)
-            if run_dir.exists() and any(run_dir.iterdir()):
+            if holds_files(run_dir):
                 raise ConfigError(
                     f"--out: {str(run_dir)!r} already holds files; continue it with --resume "
                     "or choose another folder"
                 )
         if args.export:
             check_export_dir(Path(args.export))
-        write_run_files(run_dir, cfg, command_line(argv), resume=bool(args.resume))
-        trainer = Trainer(
-            cfg,
-            run_dir,
-            resume=bool(args.resume),
-            progress=args.progress,
-            verbose=DEFAULTS["verbose"] if args.verbose is None else args.verbose,
-            tensorboard=args.tensorboard,
-        )
-        trainer.run()
+        with folder_lock(run_dir, "--resume" if args.resume else "--out"):
+            write_run_files(run_dir, cfg, command_line(argv), resume=bool(args.resume))
+            trainer = Trainer(
+                cfg,
+                run_dir,
+                resume=bool(args.resume),
+                progress=args.progress,
+                verbose=DEFAULTS["verbose"] if args.verbose is None else args.verbose,
+                tensorboard=args.tensorboard,
+                checkpoint=loaded,
+            )
+            trainer.run()
         if args.export:
             from train.provenance import export_policy
 

@@ -1,13 +1,14 @@
 """Loading trained policies: one-line errors for broken files, and a team-level policy object.
 
-A *policy folder* holds ``model.zip`` (SB3), ``vecnormalize.pkl`` (the observation statistics
-it was trained with) and, up to a run folder, ``config.yaml`` (the resolved config). The run
-folder's ``final/`` and ``best/`` folders, every checkpoint and ``train/pretrained/*`` are
-policy folders. :func:`load_policy` accepts a policy folder, a run folder (takes ``best/``, then
-``final/``) or a ``model.zip`` path.
+A *policy folder* holds ``model.pt``, ``model.json``, ``vecnormalize.npz`` and
+``checksums.json`` (:mod:`train.modelfiles`: formats that cannot carry code) and, up to a run
+folder, ``config.yaml`` (the resolved config). The run folder's ``final/`` and ``best/``
+folders, every checkpoint and ``train/pretrained/*`` are policy folders. :func:`load_policy`
+accepts a policy folder, a run folder (takes ``best/``, then ``final/``) or a ``model.zip``
+path.
 
-Model zips and VecNormalize pickles can run code when loaded: load only files you trust. This
-module loads only the paths it is given, never a path found elsewhere.
+SB3's ``model.zip`` and ``vecnormalize.pkl`` are pickles that can run code when loaded: they
+are refused unless ``trust_pickle`` (``--trust-pickle``) is given, which prints a warning.
 """
 
 from __future__ import annotations
@@ -19,30 +20,39 @@ from typing import Any
 
 import numpy as np
 
-from train.config import ConfigError, read_yaml
+from train.config import read_yaml
+from train.modelfiles import (
+    INFO,
+    MODEL,
+    PICKLED_MODEL,
+    STATS,
+    LoadError,
+    build_policy,
+    build_stats,
+    read_folder,
+    read_pickled,
+    refuse_pickle,
+    trust_pickle_default,
+)
 
-MODEL = "model.zip"
-STATS = "vecnormalize.pkl"
 CONFIG = "config.yaml"
+__all__ = ["CONFIG", "INFO", "MODEL", "STATS", "LearnedPolicy", "LoadError", "load_policy"]
 
 
-class LoadError(ConfigError):
-    """A model, statistics or config file that cannot be loaded (one line: file and problem)."""
+def load_pickled_model(path: str | Path) -> Any:
+    """``PPO.load`` (or ``TeamPPO.load``) of an SB3 zip, with one-line errors naming the file.
 
-
-def load_model(path: str | Path, algo: str, device: str = "cpu", env: Any = None) -> Any:
-    """``PPO.load`` (or ``TeamPPO.load``) with one-line errors naming the file.
-
-    SB3 raises ``ValueError ... wasn't a zip-file`` for garbage, ``AssertionError: No data
-    found`` for a truncated archive and ``FileNotFoundError`` for a missing one
-    (docs/design.md, Known pitfalls); each becomes a :class:`LoadError`.
+    Unpickles the zip's ``data``: only for files the user trusts (``--trust-pickle``). SB3
+    raises ``ValueError ... wasn't a zip-file`` for garbage, ``AssertionError: No data found``
+    for a truncated archive (docs/design.md, Known pitfalls); each becomes a :class:`LoadError`.
     """
+    import json
+
     from stable_baselines3 import PPO
 
     from train.policies import TeamPPO
 
     p = Path(path)
-    cls = PPO if algo == "ppo" else TeamPPO
     if not p.exists():
         raise LoadError(f"model file {str(p)!r} does not exist")
     if p.is_dir():
@@ -50,7 +60,14 @@ def load_model(path: str | Path, algo: str, device: str = "cpu", env: Any = None
     if not zipfile.is_zipfile(p):
         raise LoadError(f"model file {str(p)!r} is not a model zip (corrupted or not a model)")
     try:
-        return cls.load(p, env=env, device=device)
+        with zipfile.ZipFile(p) as z:
+            policy_class = json.loads(z.read("data")).get("policy_class", {})
+        team = "TeamPolicy" in str(policy_class)
+    except (KeyError, ValueError, zipfile.BadZipFile, OSError):
+        team = False
+    cls = TeamPPO if team else PPO
+    try:
+        return cls.load(p, device="cpu")
     except AssertionError as e:
         raise LoadError(f"model file {str(p)!r} is incomplete or truncated ({e})") from None
     except (ValueError, KeyError, EOFError, zipfile.BadZipFile, RuntimeError, OSError) as e:
@@ -63,8 +80,11 @@ def load_model(path: str | Path, algo: str, device: str = "cpu", env: Any = None
         raise LoadError(f"model file {str(p)!r} is corrupted ({type(e).__name__}: {msg})") from None
 
 
-def load_stats(path: str | Path) -> Any:
-    """The pickled ``VecNormalize`` of ``path`` (no venv attached), one-line errors."""
+def load_pickled_stats(path: str | Path) -> Any:
+    """The pickled ``VecNormalize`` of ``path`` (no venv attached), one-line errors.
+
+    Unpickles: only for files the user trusts (``--trust-pickle``).
+    """
     from stable_baselines3.common.vec_env import VecNormalize
 
     p = Path(path)
@@ -73,13 +93,13 @@ def load_stats(path: str | Path) -> Any:
     try:
         with p.open("rb") as fh:
             stats = pickle.load(fh)
-    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, ValueError) as e:
+    except (OSError, MemoryError) as e:
+        raise LoadError(f"normalisation file {str(p)!r} cannot be read: {e}") from None
+    except Exception as e:  # noqa: BLE001 (a corrupt pickle raises anything: KeyError, ...)
         msg = " ".join(str(e).split())[:200] or "empty or truncated"
         raise LoadError(
-            f"normalisation file {str(p)!r} is corrupted or truncated ({msg})"
+            f"normalisation file {str(p)!r} is corrupted or truncated ({type(e).__name__}: {msg})"
         ) from None
-    except OSError as e:
-        raise LoadError(f"normalisation file {str(p)!r} cannot be read: {e}") from None
     if not isinstance(stats, VecNormalize):
         raise LoadError(
             f"normalisation file {str(p)!r} holds a {type(stats).__name__}, not VecNormalize"
@@ -102,11 +122,9 @@ def find_policy_dir(path: str | Path) -> Path:
         return p.parent
     if not p.exists():
         raise LoadError(f"policy {str(p)!r} does not exist")
-    if (p / MODEL).exists():
-        return p
-    for sub in ("best", "final"):
-        if (p / sub / MODEL).exists():
-            return p / sub
+    for d in (p, p / "best", p / "final"):
+        if (d / MODEL).exists() or (d / PICKLED_MODEL).exists():
+            return d
     raise LoadError(f"policy {str(p)!r} holds no {MODEL} (nor best/ or final/ with one)")
 
 
@@ -232,12 +250,31 @@ def _layout_args(d: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def load_policy(path: str | Path, device: str = "cpu") -> LearnedPolicy:
-    """A :class:`LearnedPolicy` from a policy folder, a run folder or a ``model.zip``."""
+def load_policy(
+    path: str | Path, device: str = "cpu", trust_pickle: bool | None = None
+) -> LearnedPolicy:
+    """A :class:`LearnedPolicy` from a policy folder, a run folder or a ``model.zip``.
+
+    ``trust_pickle`` (default: whether ``--trust-pickle`` was given) allows SB3's pickle
+    formats; without it they are refused in one line.
+    """
+    if trust_pickle is None:
+        trust_pickle = trust_pickle_default()
     p = Path(path)
     policy_dir = find_policy_dir(p)
     config = load_config(find_config(policy_dir))
-    model_path = p if p.suffix == ".zip" else policy_dir / MODEL
-    model = load_model(model_path, config["algo"], device=device)
-    stats = load_stats(policy_dir / STATS) if (policy_dir / STATS).exists() else None
-    return LearnedPolicy(model, stats, config, policy_dir)
+    if p.suffix == ".zip":
+        if not trust_pickle:
+            raise refuse_pickle(p)
+        bundle = read_pickled(policy_dir, p)
+    else:
+        bundle = read_folder(policy_dir, trust_pickle)
+    stats = None
+    if bundle.stats is not None:
+        layout = None
+        if config["algo"] != "ppo":
+            from train.adapter import RowLayout
+
+            layout = RowLayout(**_layout_args(config["layout"]))
+        stats = build_stats(bundle.stats, layout)
+    return LearnedPolicy(build_policy(bundle, device), stats, config, policy_dir)

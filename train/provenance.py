@@ -22,7 +22,8 @@ import torch as th
 import yaml
 
 from train.config import ConfigError
-from train.load import CONFIG, MODEL, STATS
+from train.load import CONFIG
+from train.modelfiles import CHECKSUMS, INFO, MODEL, STATS
 
 PACKAGES = (
     "cliffbot", "stable-baselines3", "torch", "gymnasium", "pettingzoo", "numpy", "pymunk",
@@ -76,8 +77,9 @@ def command_line(argv: list[str]) -> str:
 
 #: what ``--export`` copies from a run folder (``final/`` files first)
 EXPORT_FILES = (
-    "final/" + MODEL, "final/" + STATS, CONFIG, "learning_curve.png", "summary.json",
-    "evaluations.jsonl", "controller.json", "versions.json", "command.txt",
+    "final/" + MODEL, "final/" + INFO, "final/" + STATS, "final/" + CHECKSUMS, CONFIG,
+    "learning_curve.png", "summary.json", "evaluations.jsonl", "controller.json",
+    "versions.json", "command.txt",
 )  # fmt: skip
 
 

@@ -13,10 +13,11 @@ Run folder::
       learning_curve.png     success and return against team steps and wall time
       progress*.csv          SB3's training log (one file per session)
       tensorboard/           TensorBoard events (or under --tensorboard DIR/<run name>)
-      final/  best/          model.zip + vecnormalize.pkl (+ eval.json for best)
+      final/  best/          model.pt, model.json, vecnormalize.npz, checksums.json
+                             (+ eval.json for best): train.modelfiles, no pickles
       checkpoints/step_<team steps>/
-                             model.zip, vecnormalize.pkl, state.json (step counter, RNG
-                             states of python/numpy/torch and of every env, timers, bookkeeping)
+                             the same files and state.json (step counter, RNG states of
+                             python/numpy/torch and of every env, timers, bookkeeping)
 
 Budgets, frequencies and the step counter are in **team steps** (one 0.1 s control cycle of
 the whole team). For the multi-agent routes SB3 counts agent rows (3 per team step): its
@@ -25,7 +26,8 @@ the whole team). For the multi-agent routes SB3 counts agent rows (3 per team st
 
 Evaluations and checkpoints happen at rollout boundaries (after an update): the first boundary
 at or after each multiple of ``eval_freq`` / ``save_freq``, plus one at the start (evaluation)
-and one at the end (both). ``--resume`` loads the latest checkpoint: weights, optimizer,
+and one at the end (both). ``--resume`` loads the newest checkpoint that loads and passes its
+checksums (each newer one skipped is named in a warning): weights, optimizer,
 VecNormalize statistics, step counter, timers and RNG states (python, numpy, torch and each
 env's generator, so the scenario stream continues instead of replaying the first seeds). The
 episodes that were in progress at the checkpoint restart (the simulator state is not saved):
@@ -51,18 +53,11 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from train import evaluate as ev
 from train.adapter import RowNormalize
-from train.checkpoints import (
-    STATE,
-    latest_checkpoint,
-    read_state,
-    rng_state,
-    save_folder,
-    set_rng_state,
-)
+from train.checkpoints import rng_state, save_folder, set_rng_state
 from train.config import ConfigError
 from train.envs import TimedVecEnv, make_single, make_team, make_vec_env
 from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
-from train.load import MODEL, STATS, LoadError, load_model, load_stats
+from train.modelfiles import Bundle, apply_to_model, build_stats, bundle_of
 from train.policies import TeamPolicy, TeamPPO
 
 
@@ -83,7 +78,12 @@ class Trainer:
         progress: bool = False,
         verbose: int = 1,
         tensorboard: str | None = None,
+        checkpoint: tuple[Path, Bundle, dict[str, Any]] | None = None,
     ) -> None:
+        """``checkpoint`` (``resume``): :func:`train.checkpoints.load_latest`'s result."""
+        if resume and checkpoint is None:
+            raise ValueError("resume needs the loaded checkpoint (train.checkpoints.load_latest)")
+        self.checkpoint_loaded = checkpoint
         self.cfg, self.run_dir, self.resume = cfg, Path(run_dir), resume
         self.progress, self.verbose, self.tensorboard = progress, verbose, tensorboard
         self.spec = spec_of(cfg)
@@ -151,39 +151,38 @@ class Trainer:
         base = make_vec_env(self.spec, self.n_teams, cfg["vec_env"])
         self.team_venv = base.venv if self.spec.multi_agent else base
         self.timed = TimedVecEnv(base)
+        norm = normalize_arguments(cfg)
         if self.resume:
-            ckpt = latest_checkpoint(self.run_dir)
-            if ckpt is None:
-                raise LoadError(f"run folder {str(self.run_dir)!r} has no complete checkpoint")
-            self.ckpt = ckpt
-            stats = load_stats(ckpt / STATS)
+            assert self.checkpoint_loaded is not None
+            self.ckpt, bundle, _ = self.checkpoint_loaded
+            layout = base.layout if self.spec.multi_agent else None
+            if bundle.stats is None:
+                raise ValueError(f"checkpoint {str(self.ckpt)!r} has no normalisation file")
+            stats = build_stats(bundle.stats, layout)
             stats.set_venv(self.timed)
             stats.training = True
             self.venv = stats
-            self.model = load_model(ckpt / MODEL, cfg["algo"], cfg["device"], env=self.venv)
-            self._restore(ckpt)
+        elif self.spec.multi_agent:
+            self.venv = RowNormalize(self.timed, base.layout, **norm)
         else:
-            norm = normalize_arguments(cfg)
-            if self.spec.multi_agent:
-                layout = base.layout
-                self.venv = RowNormalize(self.timed, layout, **norm)
-            else:
-                self.venv = VecNormalize(self.timed, **norm)
-            kwargs, policy_kwargs = ppo_arguments(cfg)
-            cls, policy = (TeamPPO, TeamPolicy) if self.spec.multi_agent else (PPO, "MlpPolicy")
-            self.model = cls(
-                policy,
-                self.venv,
-                seed=cfg["seed"],
-                device=cfg["device"],
-                policy_kwargs=policy_kwargs,
-                verbose=0,
-                **kwargs,
-            )
+            self.venv = VecNormalize(self.timed, **norm)
+        kwargs, policy_kwargs = ppo_arguments(cfg)
+        cls, policy = (TeamPPO, TeamPolicy) if self.spec.multi_agent else (PPO, "MlpPolicy")
+        self.model = cls(
+            policy,
+            self.venv,
+            seed=cfg["seed"],
+            device=cfg["device"],
+            policy_kwargs=policy_kwargs,
+            verbose=0,
+            **kwargs,
+        )
+        if self.resume:
+            apply_to_model(self.model, bundle)
+            self._restore(self.checkpoint_loaded[2])
         self.model.set_logger(self._make_logger())
 
-    def _restore(self, ckpt: Path) -> None:
-        state = read_state(ckpt)
+    def _restore(self, state: dict[str, Any]) -> None:
         self.model.num_timesteps = state["num_timesteps"]
         t = state["timers"]
         self.train_time_prev, self.env_time_prev, self.wall_prev = t["train"], t["env"], t["wall"]
@@ -289,7 +288,7 @@ class Trainer:
     # ------------------------------------------------------------------ saving
     def _save_policy(self, folder: Path, extra: dict[str, Any] | None = None) -> None:
         files = {f"{name}.json": json.dumps(data, indent=1) for name, data in (extra or {}).items()}
-        save_folder(folder, self.model, self.venv, files)
+        save_folder(folder, bundle_of(self.model, self.venv), files)
 
     def checkpoint(self, reason: str) -> Path:
         """Save a checkpoint of everything resume needs; returns its folder."""
@@ -310,7 +309,8 @@ class Trainer:
             "rng": rng_state(),
             "env_rng": self.env_rng,
         }
-        save_folder(folder, self.model, self.venv, {STATE: json.dumps(state)})
+        bundle = bundle_of(self.model, self.venv, rollout=True)
+        save_folder(folder, bundle, {"state.json": json.dumps(state)})
         self.save_time += time.perf_counter() - t
         return folder
 
