@@ -42,6 +42,7 @@ from eval import plots, report
 from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, video_name
 from eval.output import Output, append_to, atomic_write, dumps, read_jsonl, row_key
 from eval.policies import PolicyGroup, parse_policies, step_cost
+from train.folder_lock import hold
 
 PROG = "cliffbot eval"
 REPO = Path(__file__).resolve().parents[1]
@@ -264,6 +265,12 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="tables only: no PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--trust-pickle",
+        action="store_true",
+        help="allow policies saved in SB3's pickle formats (model.zip, vecnormalize.pkl), "
+        "which can run code when loaded",
+    )
     return p
 
 
@@ -291,6 +298,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
     _check_args(args)
+    if args.trust_pickle:
+        from train.modelfiles import TRUST_ENV
+
+        os.environ[TRUST_ENV] = "1"  # inherited by the worker processes
     t0 = time.perf_counter()
     labels = list(args.scenarios or SUITES[args.suite or "standard"])
     if len(set(labels)) != len(labels):
@@ -299,6 +310,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     groups = parse_policies(args.policies or default_policies())
     command = " ".join([PROG, *(shlex.quote(a) for a in argv)])
     config = build_config(groups, scenarios, args)
+    _lock = hold(args.out, "--out")  # one writer per folder, held until main returns
     out = Output(args.out)
     out.claim(config, command)
 

@@ -205,5 +205,11 @@ def test_a_second_writer_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
         assert cli.main(["-n", "32", *TINY, "--out", str(out)]) == 2
         assert "in use by another" in capsys.readouterr().err
         assert [p.name for p in out.iterdir()] == [".cliffbot.lock"]
+        from eval.benchmark import main as bench
+
+        with pytest.raises(FolderBusy, match="--out: .* in use by another"):
+            bench(["--policies", "random", "--scenarios", "default", "--episodes", "1",
+                   "--out", str(out)])  # fmt: skip
+        assert [p.name for p in out.iterdir()] == [".cliffbot.lock"]
     with folder_lock(out, "--out"):  # released: the next writer gets it
         pass

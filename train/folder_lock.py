@@ -1,10 +1,10 @@
 """One writer per output folder: a lock file that a second writer finds taken.
 
-``with folder_lock(path, "--out"):`` holds ``path/.cliffbot.lock`` (an OS file lock through
-``filelock``, released when the process exits, however it exits) for the life of the block;
-a second ``cliffbot eval``, ``train`` or sweep on the same folder stops at once with one line.
-The lock file stays behind, empty and harmless; :data:`LOCK_NAME` is ignored when a folder is
-checked for being empty.
+``with folder_lock(path, "--out"):`` (or ``lock = hold(path, "--out")``) holds
+``path/.cliffbot.lock``, an OS file lock through ``filelock`` that the OS drops when the
+process exits, however it exits; a second ``cliffbot eval``, ``train`` or sweep on the same
+folder stops at once with one line. The lock file stays behind, empty and harmless;
+:func:`holds_files` ignores it when a folder is checked for being empty.
 """
 
 from __future__ import annotations
@@ -24,9 +24,12 @@ class FolderBusy(ConfigError):
     """Another process writes to the folder (one line)."""
 
 
-@contextlib.contextmanager
-def folder_lock(folder: str | Path, flag: str = "output folder") -> Iterator[Path]:
-    """Hold ``folder``'s lock (creating the folder) or raise :class:`FolderBusy` at once."""
+def hold(folder: str | Path, flag: str = "output folder") -> FileLock:
+    """Take ``folder``'s lock (creating the folder) or raise :class:`FolderBusy` at once.
+
+    The lock is held until ``release()`` is called or the returned object is dropped (when
+    the function holding it returns) or the process ends.
+    """
     d = Path(folder)
     try:
         d.mkdir(parents=True, exist_ok=True)
@@ -42,8 +45,15 @@ def folder_lock(folder: str | Path, flag: str = "output folder") -> Iterator[Pat
         ) from None
     except OSError as e:
         raise ConfigError(f"{flag}: cannot lock {str(d)!r}: {e.strerror or e}") from None
+    return lock
+
+
+@contextlib.contextmanager
+def folder_lock(folder: str | Path, flag: str = "output folder") -> Iterator[Path]:
+    """Hold ``folder``'s lock for the block (:func:`hold`)."""
+    lock = hold(folder, flag)
     try:
-        yield d
+        yield Path(folder)
     finally:
         lock.release()
 
