@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -117,6 +118,13 @@ class CliffDescentEnv(gym.Env, EzPickle):
     path; ``overrides`` are scenario fields (e.g. ``gravity="mars"``,
     ``rappeller={"mass": 20}``). ``render_mode``: ``"human"`` or ``"rgb_array"``.
 
+    ## Snapshots
+    ``env.unwrapped.get_state()`` returns a picklable snapshot of the running episode
+    (simulation, task, sensors with their pre-drawn noise, ``np_random``, step counter);
+    ``set_state(state)`` continues that episode bit-identically, in this env or another made
+    with the same arguments. ``copy.deepcopy(env)`` and ``pickle`` of a running env carry the
+    episode the same way (before the first reset they carry the constructor arguments only).
+
     ## Version History
     - v0: initial release (cliffbot 0.1.0). Before the release, the physics round changed
       trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
@@ -201,6 +209,50 @@ class CliffDescentEnv(gym.Env, EzPickle):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    # ------------------------------------------------------------------ snapshots
+    def get_state(self) -> dict[str, Any]:
+        """A deep copy of the running episode; :meth:`set_state` continues it bit-identically."""
+        if self.sim is None:
+            raise RuntimeError("call reset() before get_state()")
+        return copy.deepcopy(
+            {
+                "env": "CliffDescent-v0",
+                "base_scenario": self.base_scenario,
+                "scenario": self.scenario,
+                "sim": self.sim,
+                "task": self.task,
+                "sensors": self.sensors,
+                "np_random": self.np_random,
+                "steps": self._steps,
+                "budget": self._budget,
+            }
+        )
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Continue the episode of a :meth:`get_state` snapshot (taken by an env of the same
+        scenario); the snapshot itself is not changed and can be restored again."""
+        if not isinstance(state, Mapping) or state.get("env") != "CliffDescent-v0":
+            raise ValueError("set_state needs a snapshot from CliffDescentEnv.get_state()")
+        if state["base_scenario"] != self.base_scenario:
+            raise ValueError("the snapshot was taken in an env with another scenario")
+        s = copy.deepcopy(dict(state))
+        self.scenario, self.sim, self.task = s["scenario"], s["sim"], s["task"]
+        self.sensors, self._np_random = s["sensors"], s["np_random"]
+        self._steps, self._budget = s["steps"], s["budget"]
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = EzPickle.__getstate__(self)
+        if getattr(self, "sim", None) is not None:
+            d["episode"] = self.get_state()
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        d = dict(d)
+        episode = d.pop("episode", None)
+        EzPickle.__setstate__(self, d)
+        if episode is not None:
+            self.set_state(episode)
 
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 import warnings
@@ -172,7 +173,9 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
     dict, a ``Scenario`` or a YAML path; scenario fields such as ``gravity="mars"``);
     ``radio``: ``None``, a dict or a :class:`~cliffbot_env.radio.RadioConfig`;
     ``render_mode``: ``"human"`` or ``"rgb_array"`` (the single-agent env's renderer).
-    Pickling (``EzPickle``) keeps the constructor arguments, not the episode: reset the copy.
+    ``env.unwrapped.get_state()`` / ``set_state(state)`` snapshot and continue the running
+    episode bit-identically (the single env's snapshot, the radio with its generator, the cycle
+    counter); ``copy.deepcopy`` and ``pickle`` of a running env carry the episode too.
 
     ## Version History
     - v0: initial release (cliffbot 0.1.0). Before the release, the physics round changed
@@ -330,6 +333,50 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
+
+    # ------------------------------------------------------------------ snapshots
+    def get_state(self) -> dict[str, Any]:
+        """A deep copy of the running episode; :meth:`set_state` continues it bit-identically."""
+        return {
+            "env": "cliff_descent_v0",
+            "core": self._core.get_state(),
+            **copy.deepcopy(
+                {
+                    "radio": self._radio,
+                    "radio_config": self.radio_config,
+                    "radio_seeded": self._radio_seeded,
+                    "cycles": self._cycles,
+                    "limit": self._limit,
+                    "agents": self.agents,
+                    "task": self._task,
+                }
+            ),
+        }
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Continue the episode of a :meth:`get_state` snapshot (the snapshot is not changed)."""
+        if not isinstance(state, Mapping) or state.get("env") != "cliff_descent_v0":
+            raise ValueError("set_state needs a snapshot from CliffDescentTeamEnv.get_state()")
+        if state["radio_config"] != self.radio_config:
+            raise ValueError("the snapshot was taken in an env with another radio")
+        self._core.set_state(state["core"])
+        s = copy.deepcopy({k: v for k, v in state.items() if k != "core"})
+        self._radio, self._radio_seeded = s["radio"], s["radio_seeded"]
+        self._cycles, self._limit = s["cycles"], s["limit"]
+        self.agents, self._task = s["agents"], s["task"]
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = EzPickle.__getstate__(self)
+        if self.sim is not None:
+            d["episode"] = self.get_state()
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        d = dict(d)
+        episode = d.pop("episode", None)
+        EzPickle.__setstate__(self, d)
+        if episode is not None:
+            self.set_state(episode)
 
     def state(self) -> np.ndarray:
         """The full team state with ground truth (see the class docstring, *State*)."""
