@@ -46,7 +46,7 @@ def test_broken_pretrained_folder_fails_in_one_line(
         if broken == "bad_yaml":
             (shipped / "mappo_default" / "config.yaml").write_text("algo: [unclosed\n")
         else:
-            (shipped / "mappo_default" / "model.zip").write_bytes(b"")
+            (shipped / "mappo_default" / "model.pt").write_bytes(b"")
     monkeypatch.setattr(train, "PRETRAINED", shipped)
     with pytest.raises(ValueError, match=message):
         parse_policies(default_policies())

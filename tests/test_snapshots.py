@@ -50,17 +50,39 @@ COPIES = {
 }
 
 
+def _driven(n: int, seed: int) -> np.ndarray:
+    acts = _actions(n, seed)
+    acts[:, 0], acts[:, 1] = 1.0, 0.0  # full speed down the slope, into the rock
+    return acts
+
+
+#: (scenario, reset seed, actions, steps after K in reach of a rock, counted when written)
+CASES = {
+    "default": ("default", 7, _actions(K + STEPS), 0),
+    "hard": ("hard", 7, _actions(K + STEPS), 0),
+    "rock-contact": ("rock_field", 1, _driven(600, 1), 17),
+}
+
+
 @pytest.mark.parametrize("how", COPIES)
-@pytest.mark.parametrize("scenario", ["default", "hard"])
-def test_single_env_snapshot_continues_bit_identically(scenario: str, how: str) -> None:
-    acts = _actions(K + STEPS)
+@pytest.mark.parametrize("case", CASES)
+def test_single_env_snapshot_continues_bit_identically(case: str, how: str) -> None:
+    scenario, seed, acts, near_rock = CASES[case]
     env = CliffDescentEnv(scenario)
-    env.reset(seed=7)
+    env.reset(seed=seed)
     for a in acts[:K]:
         env.step(a)
     copied = COPIES[how](env, scenario)
-    reference = _continue(env, acts[K:])
-    assert len(reference) > 20
+    reference = []
+    contacts = 0
+    for a in acts[K:]:
+        obs, r, term, trunc, info = env.step(a)
+        contacts += not env.sim._body_stale  # the rock's contact solver ran this step
+        reference.append((obs.tobytes(), r, term, trunc, info["is_success"]))
+        if term or trunc:
+            break
+    reference.append((env.reset()[0].tobytes(),))
+    assert len(reference) > 20 and contacts >= near_rock
     assert _continue(copied, acts[K:]) == reference
 
 
