@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
 from baselines.communicate import snapshot
 from baselines.maintain_safe_heading import static_regions
-from baselines.params import TeamConfig, split_params
+from baselines.params import TeamConfig, check_type, split_params
 from baselines.waypoint_navigation import Memory, TeamCommand, navigate
 from cliffbot_env.layout import N_ACTIONS, N_OBS, OBS
 from cliffbot_env.runner import FunctionPolicy, run_episodes
@@ -55,6 +55,7 @@ class BehaviorController:
     def __init__(self, scenario: Any = None, *, anchor_placement: bool = False, **params: Any):
         from cliffbot_env.scenario import make_scenario
 
+        check_type("anchor_placement", anchor_placement, False)
         self.scenario = make_scenario(scenario)
         self.config = TeamConfig.from_scenario(self.scenario)
         self.params = split_params(params)

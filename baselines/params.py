@@ -271,7 +271,29 @@ def split_params(kwargs: dict[str, Any]) -> Params:
     unknown = set(kwargs) - Params.names()
     if unknown:
         raise TypeError(f"unknown controller parameter(s): {', '.join(sorted(unknown))}")
-    return Params(**kwargs)
+    defaults = Params()
+    for name, value in kwargs.items():
+        check_type(name, value, getattr(defaults, name))
+    return Params(**{k: tuple(v) if isinstance(v, list) else v for k, v in kwargs.items()})
+
+
+def check_type(name: str, value: Any, default: Any) -> None:
+    """``value`` must have the kind of ``default`` (bool, whole number, finite number, text)."""
+    if isinstance(default, bool):
+        ok, kind = isinstance(value, bool), "true or false"
+    elif isinstance(default, int):
+        ok, kind = isinstance(value, int) and not isinstance(value, bool), "a whole number"
+    elif isinstance(default, float):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        ok, kind = ok and math.isfinite(value), "a finite number"
+    elif isinstance(default, str):
+        ok, kind = isinstance(value, str), "text"
+    elif isinstance(default, tuple):
+        ok, kind = isinstance(value, (tuple, list)), "a list"
+    else:
+        ok, kind = isinstance(value, type(default)), type(default).__name__
+    if not ok:
+        raise TypeError(f"controller parameter {name} must be {kind}, got {value!r}")
 
 
 DEG = math.pi / 180.0

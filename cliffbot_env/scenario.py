@@ -79,6 +79,13 @@ class Noise(_Checked):
     uniform: Range = _f((0.0, 0.0), None, None, "uniform offset range (lo, hi), per reading")
     dropout: float = _f(0.0, 0.0, 1.0, "probability that a reading is lost")
 
+    def _check(self, where: str) -> None:
+        lo, hi = self.uniform
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+            raise ScenarioError(
+                f"{where}.uniform must be finite (lo, hi) with lo <= hi, got {lo, hi}"
+            )
+
 
 @dataclass(frozen=True)
 class Rock:
@@ -282,11 +289,23 @@ def _validate_scenario(s: Scenario, where: str) -> None:
     for i, poly in enumerate(s.rocks + s.unsafe):
         if len(poly.vertices) < 3:
             raise ScenarioError(f"{where}: rock/unsafe polygon {i} needs at least 3 vertices")
+        if not all(math.isfinite(c) for v in poly.vertices for c in v):
+            raise ScenarioError(f"{where}: rock/unsafe polygon {i} has a vertex that is not finite")
+    for i, region in enumerate(s.unsafe):
+        if _inside_hull(s.start, region.vertices):
+            raise ScenarioError(f"{where}.unsafe[{i}] covers the start {s.start}")
     for name, _ in s.noise:
         if name not in SENSOR_NAMES:
             raise ScenarioError(
                 f"{where}.noise: unknown sensor {name!r}{_suggest(name, SENSOR_NAMES)}"
             )
+
+
+def _inside_hull(p: Point, vertices: tuple[Point, ...]) -> bool:
+    """Whether ``p`` is inside the region as the simulation tests it (its convex hull)."""
+    from cliffbot_env.sim.terrain import convex_hull, point_in_polygon  # the sim imports us
+
+    return point_in_polygon(p[0], p[1], convex_hull(vertices))
 
 
 # Sensor channel names, in observation order (see cliffbot_env.sensors for units).

@@ -9,6 +9,7 @@ Box2D is installed. Actions are sampled before the timed loop (``Box.sample`` co
 from __future__ import annotations
 
 import json
+import math
 import time
 from typing import Any
 
@@ -100,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     parser.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
     args = parser.parse_args(argv)
+    if not (math.isfinite(args.seconds) and 0.0 < args.seconds <= 3600.0):
+        parser.error(f"--seconds must be a finite time in (0, 3600], got {args.seconds}")
     rows = run(args.seconds)
     print(format_rows(rows))
     print(f"(python {platform.python_version()}, numpy {np.__version__}, {args.seconds:g} s each)")

@@ -180,23 +180,42 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _check_options(args: Any) -> None:
+    """Every option, before anything is written (OutputError/ValueError, one line)."""
+    _writer_check(args.out)
+    if args.seed < 0:
+        raise ValueError(f"--seed must be 0 or more, got {args.seed}")
+    if args.max_steps is not None and args.max_steps < 1:
+        raise ValueError(f"--max-steps must be at least 1, got {args.max_steps}")
+    if args.fps < 1 or args.every < 1:
+        raise ValueError("--fps and --every must be at least 1")
+    folder = os.path.abspath(os.path.dirname(args.out) or ".")
+    existing = folder
+    while not os.path.exists(existing):
+        existing = os.path.dirname(existing)
+    if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {args.out!r}: {existing!r} is not a writable folder")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``cliffbot play``; returns the exit status."""
+    from cliffbot_env.scenario import ScenarioError
+
     args = build_parser().parse_args(argv)
     try:
-        _writer_check(args.out)
-    except OutputError as e:
+        _check_options(args)
+        play(
+            args.scenario,
+            args.out,
+            policy=args.policy,
+            seed=args.seed,
+            max_steps=args.max_steps,
+            fps=args.fps,
+            every=args.every,
+        )
+    except (OutputError, ScenarioError, ValueError, OSError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    play(
-        args.scenario,
-        args.out,
-        policy=args.policy,
-        seed=args.seed,
-        max_steps=args.max_steps,
-        fps=args.fps,
-        every=args.every,
-    )
     return 0
 
 

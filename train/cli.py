@@ -18,6 +18,7 @@ The run folder's layout is described in :mod:`train.run`.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import re
 import sys
@@ -86,23 +87,20 @@ class Parser(argparse.ArgumentParser):
         super().error(message)
 
 
-def _count(text: str) -> int:
-    """An integer >= 0; accepts 1e6, 1_000_000 and 1,000,000."""
+def _count(text: str, minimum: int = 0) -> int:
+    """A whole number >= ``minimum``; accepts 1e6, 1_000_000 and 1,000,000."""
     t = text.replace("_", "").replace(",", "")
     try:
         value = float(t)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0 or value != int(value):
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    if not math.isfinite(value) or value < minimum or value != int(value):
+        raise argparse.ArgumentTypeError(f"expected a whole number >= {minimum}, got {text!r}")
     return int(value)
 
 
 def _positive(text: str) -> int:
-    value = _count(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
-    return value
+    return _count(text, minimum=1)
 
 
 def build_parser() -> Parser:

@@ -34,9 +34,15 @@ def check_action(action: Any, shape: tuple[int, ...], who: str = "action") -> li
     """The action as a list of floats clipped to [-1, 1].
 
     NaN or infinity raise ``ValueError`` naming the index; a wrong shape raises with the
-    expected shape. Finite values outside [-1, 1] are clipped.
+    expected shape, anything not numeric (strings, objects) says so. Finite values outside
+    [-1, 1] are clipped.
     """
-    a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
+    try:
+        a = action if isinstance(action, np.ndarray) else np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{who} must be numeric, got {type(action).__name__}") from None
+    if a.dtype.kind not in "fiub":
+        raise ValueError(f"{who} must be numeric, got an array of {a.dtype}")
     if a.shape != shape:
         raise ValueError(f"{who} has shape {a.shape}, expected {shape}")
     values = a.tolist()
