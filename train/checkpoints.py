@@ -27,7 +27,9 @@ from train.modelfiles import (
     PICKLED_MODEL,
     Bundle,
     LoadError,
+    is_pickled,
     read_folder,
+    trust_pickle_default,
     verify_checksums,
     write_bundle,
     write_checksums,
@@ -82,14 +84,21 @@ def load_latest(
 ) -> tuple[Path, Bundle, dict]:
     """The newest checkpoint of ``run_dir`` that loads; each one skipped is ``warn``-ed in one
     line naming it and why. None loads: a LoadError naming the run and the newest problem."""
-    problems = []
+    if trust_pickle is None:
+        trust_pickle = trust_pickle_default()
+    problems, pickled = [], []
     for ckpt in checkpoints(run_dir):
         try:
             bundle, state = load_checkpoint(ckpt, trust_pickle)
         except LoadError as e:
             problems.append(str(e))
-            warn(f"warning: skipping checkpoint {ckpt.name}: {e}")
+            if is_pickled(ckpt) and not trust_pickle:
+                pickled.append(ckpt.name)  # said once, below
+            else:
+                warn(f"warning: skipping checkpoint {ckpt.name}: {e}")
             continue
+        if pickled:
+            warn(f"warning: skipping pickle-based checkpoint(s) {', '.join(pickled)}")
         return ckpt, bundle, state
     why = f" ({problems[0]})" if problems else ""
     raise LoadError(f"run folder {str(run_dir)!r} has no loadable checkpoint{why}")

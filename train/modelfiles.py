@@ -3,7 +3,6 @@
 =====================  =================================================================
 ``model.pt``           tensors only (``torch.load(weights_only=True)``): the policy's
                        ``state_dict``, the optimizer's, the observation and action bounds
-                       and, in checkpoints, the last rollout observation
 ``model.json``         the policy class, its keyword arguments (activation by name), SB3's
                        counters
 ``vecnormalize.npz``   the observation and return statistics (``allow_pickle=False``)
@@ -128,8 +127,8 @@ def _json_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def bundle_of(model: Any, venv: Any, rollout: bool = False) -> Bundle:
-    """A model and its normaliser as a :class:`Bundle` (``rollout``: keep the last observation)."""
+def bundle_of(model: Any, venv: Any) -> Bundle:
+    """A model and its normaliser as a :class:`Bundle`."""
     policy = model.policy
     tensors: dict[str, Any] = {
         "policy": policy.state_dict(),
@@ -137,9 +136,6 @@ def bundle_of(model: Any, venv: Any, rollout: bool = False) -> Bundle:
         "observation_space": _box(policy.observation_space),
         "action_space": _box(policy.action_space),
     }
-    if rollout and model._last_obs is not None:
-        tensors["last_obs"] = th.as_tensor(np.asarray(model._last_obs))
-        tensors["last_episode_starts"] = th.as_tensor(np.asarray(model._last_episode_starts))
     info = {
         "format": FORMAT,
         "policy_class": type(policy).__name__,
@@ -276,7 +272,7 @@ def read_pickled(folder: Path, model_path: Path | None = None) -> Bundle:
     venv = None
     if (folder / PICKLED_STATS).exists():
         venv = load_pickled_stats(folder / PICKLED_STATS)
-    bundle = bundle_of(model, venv, rollout=True)
+    bundle = bundle_of(model, venv)
     bundle.source = str(folder)
     return bundle
 
@@ -323,7 +319,10 @@ def build_policy(bundle: Bundle, device: str = "cpu") -> Any:
 
 
 def apply_to_model(model: Any, bundle: Bundle) -> None:
-    """Put ``bundle``'s weights, optimizer state, counters and last observation into ``model``."""
+    """Put ``bundle``'s weights, optimizer state and counters into ``model``.
+
+    The envs are reset when training continues, as after SB3's ``PPO.load(env=...)``.
+    """
     t = bundle.tensors
     try:
         model.policy.load_state_dict(t["policy"])
@@ -334,9 +333,6 @@ def apply_to_model(model: Any, bundle: Bundle) -> None:
         raise LoadError(f"{bundle.source!r}: the weights do not fit the run ({msg})") from None
     model.num_timesteps = int(bundle.info["num_timesteps"])
     model._n_updates = int(bundle.info.get("n_updates", 0))
-    if "last_obs" in t:
-        model._last_obs = t["last_obs"].numpy()
-        model._last_episode_starts = t["last_episode_starts"].numpy()
 
 
 def build_stats(arrays: dict[str, np.ndarray], layout: Any = None) -> Any:

@@ -309,8 +309,7 @@ class Trainer:
             "rng": rng_state(),
             "env_rng": self.env_rng,
         }
-        bundle = bundle_of(self.model, self.venv, rollout=True)
-        save_folder(folder, bundle, {"state.json": json.dumps(state)})
+        save_folder(folder, bundle_of(self.model, self.venv), {"state.json": json.dumps(state)})
         self.save_time += time.perf_counter() - t
         return folder
 
