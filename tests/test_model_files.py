@@ -213,3 +213,34 @@ def test_a_second_writer_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
         assert [p.name for p in out.iterdir()] == [".cliffbot.lock"]
     with folder_lock(out, "--out"):  # released: the next writer gets it
         pass
+
+
+def test_eval_refuses_an_old_policy_unless_trust_pickle(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    import os
+
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from cliffbot_env.envs import CliffDescentEnv
+    from eval.benchmark import cli as cliffbot_eval
+    from train.modelfiles import TRUST_ENV
+
+    d = tmp_path / "old"
+    d.mkdir()
+    venv = VecNormalize(DummyVecEnv([lambda: CliffDescentEnv("default")]))
+    PPO("MlpPolicy", venv, seed=1, device="cpu").save(d / "model.zip")
+    venv.save(str(d / "vecnormalize.pkl"))
+    (d / "config.yaml").write_text("algo: ppo\nenv: CliffDescent-v0\n")
+    argv = ["--policies", f"ppo:{d}", "--scenarios", "default", "--episodes", "1", "--video",
+            "0", "--no-plots", "--no-progress"]  # fmt: skip
+    assert cliffbot_eval([*argv, "--out", str(tmp_path / "a")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "pickle-based" in err and "--trust-pickle" in err
+    try:
+        assert cliffbot_eval([*argv, "--out", str(tmp_path / "b"), "--trust-pickle"]) == 0
+    finally:
+        os.environ.pop(TRUST_ENV, None)
+    assert "warning: unpickling" in capsys.readouterr().err
+    assert (tmp_path / "b" / "episodes.jsonl").exists()
