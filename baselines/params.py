@@ -274,7 +274,8 @@ def split_params(kwargs: dict[str, Any]) -> Params:
     defaults = Params()
     for name, value in kwargs.items():
         check_type(name, value, getattr(defaults, name))
-    return Params(**{k: tuple(v) if isinstance(v, list) else v for k, v in kwargs.items()})
+    values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in kwargs.items()}
+    return Params(**values)
 
 
 def check_type(name: str, value: Any, default: Any) -> None:
