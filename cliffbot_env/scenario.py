@@ -80,6 +80,13 @@ class Noise(_Checked):
     uniform: Range = _f((0.0, 0.0), None, None, "uniform offset range (lo, hi), per reading")
     dropout: float = _f(0.0, 0.0, 1.0, "probability that a reading is lost")
 
+    def _check(self, where: str) -> None:
+        lo, hi = self.uniform
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
+            raise ScenarioError(
+                f"{where}.uniform must be finite (lo, hi) with lo <= hi, got {lo, hi}"
+            )
+
 
 @dataclass(frozen=True)
 class Rock:
@@ -286,11 +293,23 @@ def _validate_scenario(s: Scenario, where: str) -> None:
     for i, poly in enumerate(s.rocks + s.unsafe):
         if len(poly.vertices) < 3:
             raise ScenarioError(f"{where}: rock/unsafe polygon {i} needs at least 3 vertices")
+        if not all(math.isfinite(c) for v in poly.vertices for c in v):
+            raise ScenarioError(f"{where}: rock/unsafe polygon {i} has a vertex that is not finite")
+    for i, region in enumerate(s.unsafe):
+        if _inside_hull(s.start, region.vertices):
+            raise ScenarioError(f"{where}.unsafe[{i}] covers the start {s.start}")
     for name, _ in s.noise:
         if name not in SENSOR_NAMES:
             raise ScenarioError(
                 f"{where}.noise: unknown sensor {name!r}{_suggest(name, SENSOR_NAMES)}"
             )
+
+
+def _inside_hull(p: Point, vertices: tuple[Point, ...]) -> bool:
+    """Whether ``p`` is inside the region as the simulation tests it (its convex hull)."""
+    from cliffbot_env.sim.terrain import convex_hull, point_in_polygon  # the sim imports us
+
+    return point_in_polygon(p[0], p[1], convex_hull(vertices))
 
 
 # Sensor channel names, in observation order (see cliffbot_env.sensors for units).
@@ -415,24 +434,26 @@ def make_scenario(spec: str | Mapping[str, Any] | Scenario | os.PathLike | None 
         return spec
     if isinstance(spec, Mapping):
         return scenario_from_dict(spec)
+    if not isinstance(spec, (str, os.PathLike)):
+        raise ScenarioError(
+            f"a scenario is a preset name, a YAML path, a dict or a Scenario, not "
+            f"{type(spec).__name__}"
+        )
     path = os.fspath(spec)
+    if not isinstance(path, str):
+        raise ScenarioError(f"a scenario path must be text, not {type(path).__name__}")
     if path.endswith((".yaml", ".yml")) or os.sep in path:
         return _load_yaml(path)
     return get_preset(path)
 
 
 def _load_yaml(path: str) -> Scenario:
-    import yaml
+    from cliffbot_env.safe_yaml import YamlError, read_file
 
     try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-    except FileNotFoundError:
-        raise ScenarioError(f"scenario file {path!r} does not exist") from None
-    except yaml.YAMLError as e:
-        raise ScenarioError(
-            f"scenario file {path!r} is not valid YAML: {e}".split("\n")[0]
-        ) from None
+        data = read_file(path, "scenario file")
+    except YamlError as e:
+        raise ScenarioError(str(e)) from None
     if not isinstance(data, Mapping):
         raise ScenarioError(f"scenario file {path!r} must hold a mapping of scenario fields")
     try:
