@@ -136,8 +136,9 @@ def test_a_step_limit_above_the_budget_warns_naming_time_limit_s() -> None:
 
 # ----------------------------------------------------------------------------- sb3:MODEL.zip
 @pytest.mark.slow
-def test_eval_benchmarks_a_plain_sb3_model(tmp_path, capsys) -> None:
-    """PPO trained with SB3 alone (no cliffbot run folder), saved with its VecNormalize."""
+def test_eval_benchmarks_a_plain_sb3_model(tmp_path, capsys, monkeypatch) -> None:
+    """PPO trained with SB3 alone (no cliffbot run folder), saved with its VecNormalize: its
+    pickles are refused in one line, and benchmarked with ``--trust-pickle``."""
     import json
 
     import gymnasium as gym
@@ -157,7 +158,9 @@ def test_eval_benchmarks_a_plain_sb3_model(tmp_path, capsys) -> None:
     argv = ["eval", "--policies", "behavior", spec, "--scenarios", "lab_triangle_60",
             "--episodes", "2", "--video", "0", "--no-plots", "--backend", "inline",
             "--no-progress", "--out", str(out)]  # fmt: skip
-    assert main(argv) == 0, capsys.readouterr().err
+    monkeypatch.setenv("CLIFFBOT_TRUST_PICKLE", "0")  # restored after the test
+    assert main(argv) == 2 and "pickle" in capsys.readouterr().err
+    assert main([*argv, "--trust-pickle"]) == 0, capsys.readouterr().err
     rows = [json.loads(x) for x in (out / "episodes.jsonl").read_text().splitlines()]
     mine = {r["seed"]: r for r in rows if r["policy"] == spec}
     assert len(mine) == 2

@@ -296,6 +296,9 @@ def load_sb3(
     if trust_pickle is None:
         trust_pickle = trust_pickle_default()
     model = Path(model)
+    for f in (model, stats):
+        if f is not None and not Path(f).is_file():
+            raise LoadError(f"{str(f)!r} does not exist")
     if not trust_pickle:
         raise refuse_pickle(model)
     print(
