@@ -157,7 +157,27 @@ class Anchor(_Checked):
 
 @dataclass(frozen=True)
 class Randomization:
-    """Ranges sampled on every reset (``None``: keep the scenario's value)."""
+    """Ranges sampled on every reset (``None``: keep the scenario's value).
+
+    Ranges are ``(low, high)``, drawn uniformly; counts are ``n`` or ``(low, high)``, drawn
+    uniformly among the integers. What each field draws (see :func:`sample` and
+    :mod:`cliffbot_env.randomize` for how):
+
+    * ``slope_deg`` shifts every segment of the profile; ``slope_breaks`` adds that many breaks
+      at ``slope_break_x`` (m), each changing the angle by ``slope_break_deg`` (+ steeper: a
+      convex break, - flatter: a concave one), every angle kept in ``slope_limits_deg``.
+    * ``rocks`` irregular convex rocks (``rock_corners`` corners on a random ellipse whose
+      larger half axis is ``rock_size`` m) centred in ``rock_x`` x ``rock_y_frac`` (of the
+      width); ``bumps`` ridges of ``bump_height`` and ``bump_length`` in the same region at
+      any angle. Both keep clear of the start and the waypoints, rocks also of each other and
+      of the straight lines from the winches to the start (every episode starts unwrapped).
+    * ``rappeller_mass`` (kg), ``motor_force`` (N), ``traction_mu``; ``anchor_mass`` (kg),
+      ``anchor_mu`` and ``anchor_setback`` (m behind the edge: ``anchor_x = -setback``);
+      ``gravity`` one of a list (names ``earth``, ``mars``, ``moon`` or m/s^2).
+    * the four tether-angle sensors (``phi_*``): ``phi_bias_deg`` a constant bias,
+      ``angle_noise_std_deg`` a gaussian std, ``angle_dropout`` a dropout probability, each drawn
+      per channel; ``tension_noise_std`` (N) per load cell.
+    """
 
     slope_deg: Range | None = None
     width: Range | None = None
@@ -168,23 +188,73 @@ class Randomization:
     waypoint_y_frac: Range = (0.2, 0.8)
     traction_mu: Range | None = None
     phi_bias_deg: Range | None = None
+    slope_breaks: int | tuple[int, int] | None = None
+    slope_break_x: Range = (1.0, 4.0)
+    slope_break_deg: Range = (-15.0, 15.0)
+    slope_limits_deg: Range = (10.0, 85.0)
+    rocks: int | tuple[int, int] | None = None
+    rock_size: Range = (0.1, 0.3)
+    rock_corners: tuple[int, int] = (4, 7)
+    rock_x: Range = (1.0, 4.0)
+    rock_y_frac: Range = (0.1, 0.9)
+    bumps: int | tuple[int, int] | None = None
+    bump_height: Range = (0.03, 0.08)
+    bump_length: Range = (0.5, 1.5)
+    rappeller_mass: Range | None = None
+    motor_force: Range | None = None
+    anchor_mass: Range | None = None
+    anchor_mu: Range | None = None
+    anchor_setback: Range | None = None
+    gravity: tuple[str | float, ...] | None = None
+    angle_noise_std_deg: Range | None = None
+    angle_dropout: Range | None = None
+    tension_noise_std: Range | None = None
 
     def __post_init__(self) -> None:
         limits = {
             "slope_deg": (1.0, 90.0), "width": (0.1, 100.0), "start_x": (0.0, 1000.0),
             "start_y_frac": (0.0, 1.0), "waypoint_x": (0.0, 1000.0),
             "waypoint_y_frac": (0.0, 1.0), "traction_mu": (0.0, 2.0), "phi_bias_deg": (-90.0, 90.0),
+            "slope_break_x": (0.01, 1000.0), "slope_break_deg": (-89.0, 89.0),
+            "slope_limits_deg": (1.0, 90.0), "rock_size": (0.01, 10.0), "rock_x": (0.0, 1000.0),
+            "rock_y_frac": (0.0, 1.0), "bump_height": (0.0, 1.0), "bump_length": (0.0, 100.0),
+            "rappeller_mass": (0.1, 1000.0), "motor_force": (0.0, 1e5),
+            "anchor_mass": (0.1, 1e5), "anchor_mu": (0.0, 5.0), "anchor_setback": (0.0, 50.0),
+            "angle_noise_std_deg": (0.0, 90.0), "angle_dropout": (0.0, 1.0),
+            "tension_noise_std": (0.0, 1e4), "rock_corners": (3, 16),
         }  # fmt: skip
         for name, (lo, hi) in limits.items():
             r = getattr(self, name)
-            if r is not None and not (lo <= r[0] <= r[1] <= hi):
+            ok = (
+                isinstance(r, tuple)
+                and len(r) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
+                and lo <= r[0] <= r[1] <= hi
+            )
+            if r is not None and not ok:
                 raise ScenarioError(
                     f"randomize.{name}={r} must be (low, high) with {lo} <= low <= high <= {hi}"
                 )
-        w = self.waypoints
-        lo, hi = (w, w) if isinstance(w, int) or w is None else w
-        if w is not None and not 1 <= lo <= hi <= 20:
-            raise ScenarioError(f"randomize.waypoints={w} must be n or (low, high), 1 <= n <= 20")
+        if not all(isinstance(v, int) for v in self.rock_corners):
+            raise ScenarioError(f"randomize.rock_corners={self.rock_corners} must be integers")
+        for name, top in (("waypoints", 20), ("slope_breaks", 10), ("rocks", 30), ("bumps", 10)):
+            w = getattr(self, name)
+            lo, hi = (w, w) if isinstance(w, int) or w is None else w
+            least = 1 if name == "waypoints" else 0
+            if w is not None and not least <= lo <= hi <= top:
+                raise ScenarioError(
+                    f"randomize.{name}={w} must be n or (low, high), {least} <= n <= {top}"
+                )
+        if self.gravity is not None:
+            if not self.gravity:
+                raise ScenarioError("randomize.gravity must list at least one gravity")
+            for g in self.gravity:
+                if isinstance(g, str) and g.lower() not in GRAVITY:
+                    raise ScenarioError(
+                        f"randomize.gravity: unknown preset {g!r}{_suggest(g.lower(), GRAVITY)}"
+                    )
+                if not isinstance(g, str) and not 0.01 <= g <= 100.0:
+                    raise ScenarioError(f"randomize.gravity={g} is out of range [0.01, 100] m/s^2")
 
 
 @dataclass(frozen=True)
@@ -279,6 +349,12 @@ def _validate_scenario(s: Scenario, where: str) -> None:
             )
     if s.tether.breaking_force <= s.tether.f_max:
         raise ScenarioError(f"{where}.tether.breaking_force must exceed tether.f_max")
+    r = s.randomize
+    if r is not None and r.anchor_setback is not None and r.anchor_setback[1] > -s.anchor_x:
+        raise ScenarioError(
+            f"{where}.randomize.anchor_setback={r.anchor_setback} reaches beyond anchor_x="
+            f"{s.anchor_x}: set anchor_x to -{r.anchor_setback[1]} (the observation bounds)"
+        )
     for i, poly in enumerate(s.rocks + s.unsafe):
         if len(poly.vertices) < 3:
             raise ScenarioError(f"{where}: rock/unsafe polygon {i} needs at least 3 vertices")
@@ -451,7 +527,9 @@ def sample(s: Scenario, rng: Any) -> Scenario:
 
     Without randomisation ``s`` itself is returned. Waypoints are drawn down the face, sorted by
     ``x``, each leg at least 0.5 m long and each waypoint clear of the rocks by the rappeller's
-    radius, the waypoint tolerance and 5 cm (redrawn up to 50 times).
+    radius, the waypoint tolerance and 5 cm (redrawn up to 50 times). The fields added later
+    (slope breaks, the team, rocks, bumps, sensor ranges) draw after these, in that order, and
+    only when set, so a scenario that does not use them draws what it drew before.
     """
     r = s.randomize
     if r is None:
@@ -489,7 +567,9 @@ def sample(s: Scenario, rng: Any) -> Scenario:
             bias = math.radians(u(*r.phi_bias_deg))
             noise[name] = dataclasses.replace(noise.get(name, _NO_NOISE), bias=bias)
         changes["noise"] = tuple(noise.items())
-    return dataclasses.replace(s, **changes)
+    from cliffbot_env import randomize  # it builds on this module
+
+    return randomize.draw_more(dataclasses.replace(s, **changes), r, rng)
 
 
 def _distance_to_polygon(p: Point, vertices: tuple[Point, ...]) -> float:

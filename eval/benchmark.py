@@ -37,6 +37,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from cliffbot_env import families
 from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
 from eval import plots, report
 from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, video_name
@@ -83,7 +84,10 @@ def _stop_on_signals():
 
 
 def resolve_scenario(spec: str) -> Scenario:
-    """A preset name or a YAML path (relative to the working folder, else to the repository)."""
+    """A family name (:mod:`cliffbot_env.families`), a preset name or a YAML path (relative to
+    the working folder, else to the repository)."""
+    if spec in families.names():
+        return families.family(spec)
     is_path = spec.endswith((".yaml", ".yml")) or os.sep in spec or "/" in spec
     if is_path and not os.path.isabs(spec) and not os.path.exists(spec):
         candidate = REPO / spec
