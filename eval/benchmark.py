@@ -48,16 +48,27 @@ PROG = "cliffbot eval"
 REPO = Path(__file__).resolve().parents[1]
 FORMAT = 1  # version of the output folder's layout
 
-#: named scenario lists (``--suite``); YAML paths are relative to the repository
+#: named scenario lists (``--suite``): randomised families only (:mod:`cliffbot_env.families`);
+#: policies may train on ``train``, which no suite holds
 SUITES: dict[str, tuple[str, ...]] = {
     "standard": (
-        "default",  # nominal: the training distribution
-        "scenarios/heldout_sensor_bias.yaml",  # constant tether-angle bias (follower friction)
-        "rock_field",  # Fig. 5: rocks that catch a tether on the straight path
-        "slope_change_30",  # Fig. 15: 30 deg becoming 60 deg
-        "scenarios/heldout_mars_ledge.yaml",  # held out: a wide Mars cliff with a ledge
+        "nominal",  # where the controller is good: no loss expected
+        "rock_corners",  # many rocks: lines catch on several corners
+        "heavy_low_traction",  # heavy rappeller, light low-traction anchors near the edge
+        "degraded_angles",  # tether-angle bias, noise and dropout
+        "unseen_combo",  # Moon, wide, several breaks: combinations training never shows
     ),
+    "full": (
+        "nominal",
+        "steep_heavy_noisy",
+        "rock_corners",
+        "heavy_low_traction",
+        "degraded_angles",
+        "unseen_combo",
+    ),  # fmt: skip
 }
+#: seeds per scenario of each suite when ``--episodes`` is not given
+SUITE_EPISODES = {"standard": 20, "full": 50}
 DEFAULT_POLICIES = ("behavior", "random", "velocity-sync")
 DEFAULT_EPISODES = 20
 DEFAULT_SEED = 100_000  # far from training's evaluation seeds (10_000 + i), which pick best/
@@ -221,16 +232,27 @@ def _progress(total: int, initial: int, enabled: bool) -> Any:
     )  # fmt: skip
 
 
-def notes_for(scenarios: Sequence[tuple[str, Scenario]]) -> list[str]:
-    """Remarks the report should make about the scenarios."""
-    notes = []
-    for label, s in scenarios:
-        if s.randomize is None and not s.noise:
-            notes.append(
-                f"`{label}` has no randomisation and no sensor noise: every seed is the same "
-                "episode for a deterministic policy (its interval is then a point)."
-            )
-    return notes
+def _noisy(s: Scenario) -> bool:
+    """Whether the sensors draw anything per reading (then every seed reads differently)."""
+    return any(n.std > 0 or n.dropout > 0 or n.uniform[0] != n.uniform[1] for _, n in s.noise)
+
+
+def distinct_episodes(spec: Scenario, seeds: Sequence[int]) -> int:
+    """How many different episodes the seeds give a deterministic policy on ``spec``.
+
+    Two seeds give the same episode when they draw the same concrete scenario and its sensors
+    draw nothing per reading (no noise, no dropout); with such noise every seed is its own.
+    """
+    from cliffbot_env.envs import CliffDescentEnv
+
+    env = CliffDescentEnv(scenario=spec)
+    keys = set()
+    for seed in seeds:
+        env.reset(seed=seed)
+        digest = scenario_digest(env.scenario)
+        keys.add((digest, seed) if _noisy(env.scenario) else digest)
+    env.close()
+    return len(keys)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -254,7 +276,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--suite", choices=sorted(SUITES), help="a named scenario list (default: standard)"
     )
-    p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help="seeds per scenario")
+    p.add_argument(
+        "--episodes", type=int, default=None,
+        help=f"seeds per scenario (default: {DEFAULT_EPISODES}; a suite's own: "
+        + ", ".join(f"{k} {v}" for k, v in SUITE_EPISODES.items()) + ")",
+    )  # fmt: skip
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="episode i resets with seed + i")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local processes")
     p.add_argument("--out", default="runs/eval", help="output folder")
@@ -272,6 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _check_args(args: argparse.Namespace) -> None:
+    if args.episodes is None:  # a suite's own count (the default suite: DEFAULT_EPISODES)
+        args.episodes = SUITE_EPISODES.get(args.suite, DEFAULT_EPISODES)
     if args.episodes < 1:
         raise ValueError(f"--episodes must be at least 1, got {args.episodes}")
     if args.workers < 1:
@@ -365,7 +393,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.partial.unlink(missing_ok=True)
     out.partial_tracks.unlink(missing_ok=True)
 
-    summary = report.summarize(final_rows, groups, labels, seed=args.seed)
+    seeds = [args.seed + i for i in range(args.episodes)]
+    distinct = {label: distinct_episodes(s, seeds) for label, s in scenarios}
+    summary = report.summarize(final_rows, groups, labels, seed=args.seed, distinct=distinct)
+    for line in report.repeated_warnings(summary):
+        print(f"{PROG}: warning: {line}", file=sys.stderr)
     plot_files = (
         []
         if args.no_plots
@@ -394,7 +426,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         "seed": args.seed,
         "episodes": args.episodes,
         "timing": timing,
-        "notes": notes_for(scenarios),
     }
     text = report.markdown(summary, meta, plot_files, videos)
     timing["total_s"] = time.perf_counter() - t0

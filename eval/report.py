@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -55,7 +55,11 @@ def references(groups: Sequence[Any]) -> tuple[str | None, str | None]:
 
 
 def summarize(
-    rows: Sequence[dict], groups: Sequence[Any], scenarios: Sequence[str], seed: int = 0
+    rows: Sequence[dict],
+    groups: Sequence[Any],
+    scenarios: Sequence[str],
+    seed: int = 0,
+    distinct: Mapping[str, int] | None = None,
 ) -> dict[str, Any]:
     """Statistics of the benchmark (``summary.json``).
 
@@ -64,12 +68,25 @@ def summarize(
         groups: the :class:`eval.policies.PolicyGroup` s, in report order.
         scenarios: the scenario labels, in report order.
         seed: the run's seed (bootstrap intervals are seeded from it).
+        distinct: per scenario, how many distinct episodes its seeds give
+            (:func:`eval.benchmark.distinct_episodes`). A scenario with fewer distinct episodes
+            than seeds is *repeated*: no interval is computed over it (nor over an aggregate
+            that holds it), since its repeats are not independent samples.
     """
     member_of = {m: g.label for g in groups for m in g.members}
     by: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
         by.setdefault((member_of[r["policy"]], r["scenario"]), []).append(r)
     low_ref, high_ref = references(groups)
+    n_seeds = {s: len({r["seed"] for r in rows if r["scenario"] == s}) for s in scenarios}
+    repeated = {s for s in scenarios if distinct is not None and distinct[s] < n_seeds[s]}
+
+    def solved(label: str, s: str) -> set[int]:
+        """Seeds that more than half of the policy's runs solve."""
+        wins: dict[int, list[bool]] = {}
+        for r in by.get((label, s), []):
+            wins.setdefault(r["seed"], []).append(bool(r["success"]))
+        return {k for k, v in wins.items() if sum(v) > len(v) / 2}
 
     # normalisation references: IQM of the reference policies' returns, per scenario
     refs: dict[str, tuple[float, float]] = {}
@@ -153,6 +170,21 @@ def summarize(
             _num(float(np.nanmax(_values(cell_rows, "peak_tension_ratio")))) if n else None
         )
         out["totals"] = {k: int(sum(r[k] for r in cell_rows)) for k in SUM_METRICS}
+        out["seeds"] = sum(n_seeds[s] for s in scen)
+        out["distinct_episodes"] = sum(distinct[s] for s in scen) if distinct is not None else None
+        out["repeated"] = any(s in repeated for s in scen)
+        if out["repeated"]:
+            _drop_intervals(out)
+        out["vs_behavior"] = None
+        if high_ref is not None and label != high_ref:
+            mine = {(s, k) for s in scen for k in solved(label, s)}
+            ref = {(s, k) for s in scen for k in solved(high_ref, s)}
+            only, ref_only = mine - ref, ref - mine
+            one = len(scen) == 1  # seeds per scenario; their counts over several
+            out["vs_behavior"] = {
+                "only_this": sorted(k for _, k in only) if one else len(only),
+                "only_behavior": sorted(k for _, k in ref_only) if one else len(ref_only),
+            }
         return out
 
     labels = [g.label for g in groups]
@@ -169,6 +201,33 @@ def summarize(
         "aggregate": agg,
         "per_scenario": per,
     }
+
+
+def _drop_intervals(cell: dict[str, Any]) -> None:
+    """Blank every interval of a cell (repeated episodes are not independent samples)."""
+    none = [None, None]
+    cell["success_ci95"] = none
+    for key in ("final_error_m", "final_error_pct", "return"):
+        cell[key]["ci95"] = none
+    if cell["normalized_score"]:
+        cell["normalized_score"]["ci95"] = none
+    for value in (cell["improvement_over_behavior"] or {}).values():
+        value["ci95"] = value["unpaired_ci95"] = none
+
+
+def repeated_warnings(summary: dict[str, Any]) -> list[str]:
+    """One line per scenario whose seeds repeat episodes (no interval is printed for it)."""
+    first = summary["policies"][0]
+    out = []
+    for s in summary["scenarios"]:
+        c = summary["per_scenario"][first][s]
+        if c["repeated"]:
+            d = c["distinct_episodes"]
+            out.append(
+                f"`{s}` gives {d} distinct episode{'' if d == 1 else 's'} over {c['seeds']} "
+                "seeds: no interval is printed over its repeated episodes"
+            )
+    return out
 
 
 # ----------------------------------------------------------------------------- markdown
@@ -264,6 +323,42 @@ def metrics_table(summary: dict[str, Any]) -> str:
     return table(head, body)
 
 
+def _seed_list(seeds: Sequence[int], base: int) -> str:
+    return ", ".join(f"+{k - base}" for k in seeds) if seeds else "–"
+
+
+def family_table(summary: dict[str, Any], base_seed: int) -> str:
+    """Per family (scenario) and policy: distinct episodes, success, final error, failures, and
+    the seeds (as offsets from the run's seed) the policy solves and the controller does not,
+    and the reverse."""
+    head = [
+        "family", "policy", "distinct episodes / seeds", "success [95% CI]",
+        "final error m, IQM [95% CI]", "failures", "solved only by it", "solved only by behavior",
+    ]  # fmt: skip
+    body = []
+    for s in summary["scenarios"]:
+        for p in summary["policies"]:
+            c = summary["per_scenario"][p][s]
+            fails = ", ".join(f"{k} {v}" for k, v in c["failures"].items() if k != "none") or "–"
+            vs = c["vs_behavior"]
+            d = c["distinct_episodes"]
+            body.append([
+                f"`{s}`", f"`{p}`", f"{'?' if d is None else d} / {c['seeds']}",
+                _pct(c["success_rate"], c["success_ci95"]),
+                _ci(c["final_error_m"]["iqm"], c["final_error_m"]["ci95"]), fails,
+                _seed_list(vs["only_this"], base_seed) if vs else "–",
+                _seed_list(vs["only_behavior"], base_seed) if vs else "–",
+            ])  # fmt: skip
+    return table(head, body)
+
+
+RETURN_NOTE = (
+    "Success and final error lead; the return is secondary. The return adds shaped terms "
+    "(progress, tension, slack, time, failure): a policy that fails early stops paying the "
+    "per-step costs and can out-score one that works to the end of the budget and times out "
+    "near the goal, so a higher return does not mean the task was done more often."
+)
+
 METHOD = """\
 - **Paired episodes.** Episode *i* of a scenario resets with seed `{seed} + i` for every policy:
   the same cliff, start, waypoints and sensor noise. Rows: `episodes.jsonl`.
@@ -347,11 +442,23 @@ def markdown(
         "",
         scenario_table(summary),
         "",
+        RETURN_NOTE,
+        "",
+        "## Per family: failures and the seeds each policy alone solves",
+        "",
+        f"Seeds as offsets from {meta['seed']}. A seed counts as solved by a policy with "
+        "several training runs when more than half of them solve it.",
+        "",
+        family_table(summary, meta["seed"]),
+        "",
         "## The paper's metrics",
         "",
         metrics_table(summary),
         "",
     ]
+    warnings = repeated_warnings(summary)
+    if warnings:
+        out[6:6] = [f"**Warning:** {w}." for w in warnings] + [""]
     if meta.get("notes"):
         out += ["Notes:", ""] + [f"- {n}" for n in meta["notes"]] + [""]
     if plots:

@@ -1,4 +1,4 @@
-# Held-out cliff for `cliffbot eval --suite standard`: no training config uses it.
+# Held-out cliff (for `cliffbot eval --scenarios`): no training config uses it.
 # A wide Mars cliff whose face steepens into a ledge: anchors 5-7 m apart (training: 3-5 m),
 # a 45-55 deg upper face that becomes 22 deg steeper at x = 2 m (the randomised slope shifts
 # both segments), Mars gravity (3.71 m/s^2), 2-3 waypoints down to 5 m.

@@ -1,4 +1,4 @@
-# Sensor bias for `cliffbot eval --suite standard`: no training config uses it.
+# Sensor bias (for `cliffbot eval --scenarios`): no training config uses it.
 # The default cliff with a constant, one-sided bias on every tether-angle sensor (both ends,
 # both tethers), drawn per episode in 3-8 deg: the paper's follower friction (section 6,
 # 0 <= dphi_L <= 10 deg). The `hard` variant's bias is symmetric (-5..5 deg) and comes with
