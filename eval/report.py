@@ -180,7 +180,7 @@ def summarize(
             mine = {(s, k) for s in scen for k in solved(label, s)}
             ref = {(s, k) for s in scen for k in solved(high_ref, s)}
             only, ref_only = mine - ref, ref - mine
-            one = len(scen) == 1  # seeds per scenario; their counts over several
+            one = where != "all"  # the seeds per scenario; their counts in the aggregate
             out["vs_behavior"] = {
                 "only_this": sorted(k for _, k in only) if one else len(only),
                 "only_behavior": sorted(k for _, k in ref_only) if one else len(ref_only),
