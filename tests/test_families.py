@@ -115,8 +115,15 @@ def _convex(poly: tuple) -> bool:
     return bool(np.all(cross > 0) or np.all(cross < 0))
 
 
-def test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines() -> None:
-    base = families.family("rock_corners")
+CROWDED_START = {  # rocks drawn all around the lines from the winches to a fixed start
+    "preset": "default", "start": [1.6, 2.0], "width": 4.0,
+    "randomize": {"waypoint_x": [2.5, 4.0], "rocks": [4, 6], "rock_x": [0.2, 1.4],
+                  "rock_y_frac": [0.05, 0.95], "rock_size": [0.15, 0.3]},
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("base", [families.family("rock_corners"), make_scenario(CROWDED_START)])
+def test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines(base) -> None:
     r = base.randomize
     drawn = 0
     for seed in SEEDS:
@@ -133,7 +140,7 @@ def test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines()
                 assert not any(_inside(poly, tuple(q)) for q in line), (seed, w)
         drawn += len(s.rocks)
     lo, hi = r.rocks
-    assert lo * 0.8 * len(SEEDS) <= drawn <= hi * len(SEEDS)  # few left out for want of room
+    assert lo * 0.5 * len(SEEDS) <= drawn <= hi * len(SEEDS)  # some left out for want of room
 
 
 def test_rocks_fit_their_size_and_region() -> None:
@@ -254,6 +261,29 @@ def test_static_check_matches_the_closed_form_at_the_midpoint() -> None:
     assert why is not None and f"{tension:.0f} N" in why and "\n" not in why
     f_max = {"tether": {"f_max": tension * 0.99, "breaking_force": 500.0}}
     assert static_check(make_scenario({**spec, **f_max, "anchor": {"traction_mu": 5.0}}))
+
+
+def test_static_check_takes_the_larger_tension_off_the_midpoint() -> None:
+    # rappeller nearer the right winch: solve F_L u_L + F_R u_R = (m g sin a, 0) with numpy,
+    # u the unit vectors from the rappeller toward each winch (x down the slope)
+    m, g, w, ax, p = 12.0, 9.81, 4.0, -0.5, (1.5, 3.2)
+    load = m * g * math.sin(math.radians(60.0))
+    u = [np.subtract(winch, p) / math.dist(winch, p) for winch in ((ax, 0.0), (ax, w))]
+    f_l, f_r = np.linalg.solve(np.column_stack(u), [-load, 0.0])
+    assert f_r > f_l > 0.0
+    spec = {
+        "preset": "default", "randomize": None, "width": w, "anchor_x": ax,
+        "slope": [[0.0, 60.0]], "start": list(p), "waypoints": [list(p)],
+        "rappeller": {"mass": m},
+    }  # fmt: skip
+    between = (f_l + f_r) / 2.0 / (60.0 * g)  # traction between the two tensions: refused
+    why = static_check(make_scenario({**spec, "anchor": {"mass": 60.0, "traction_mu": between}}))
+    assert why is not None and f"{f_r:.0f} N" in why
+    above = f_r * 1.01 / (60.0 * g)
+    assert (
+        static_check(make_scenario({**spec, "anchor": {"mass": 60.0, "traction_mu": above}}))
+        is None
+    )
 
 
 @pytest.mark.parametrize("name", families.names())
