@@ -100,7 +100,11 @@ class CliffDescentEnv(gym.Env, EzPickle):
     ## Starting State
     The scenario's start, at rest, with both tethers paid out to hold it in static
     equilibrium. The ``default`` scenario draws slope (45-70 deg), anchor spacing (3-5 m),
-    start, 1-3 waypoints and traction on every reset from ``self.np_random``.
+    start, 1-3 waypoints and traction on every reset from ``self.np_random``; a randomised
+    scenario can also draw rocks, bumps, slope breaks, the team's masses, traction and motor
+    force, gravity and the sensors' bias, noise and dropout (``Randomization``; the shipped
+    families of ``cliffbot_env.families``, docs/families.md). Every drawn value is in
+    ``env.unwrapped.scenario_dict()`` after reset.
 
     ## Episode End
     Terminated on success (every waypoint reached, ``info["is_success"]``) or failure
