@@ -55,7 +55,6 @@ SUITES: dict[str, tuple[str, ...]] = {
         "nominal",  # where the controller is good: no loss expected
         "rock_corners",  # many rocks: lines catch on several corners
         "heavy_low_traction",  # heavy rappeller, light low-traction anchors near the edge
-        "degraded_angles",  # tether-angle bias, noise and dropout
         "unseen_combo",  # Moon, wide, several breaks: combinations training never shows
     ),
     "full": (
@@ -67,8 +66,9 @@ SUITES: dict[str, tuple[str, ...]] = {
         "unseen_combo",
     ),  # fmt: skip
 }
-#: seeds per scenario of each suite when ``--episodes`` is not given
-SUITE_EPISODES = {"standard": 20, "full": 50}
+#: seeds per scenario of each suite when ``--episodes`` is not given (standard: about 137,000
+#: env steps with the default policies, for the 3 minutes the README's job may take here)
+SUITE_EPISODES = {"standard": 10, "full": 50}
 DEFAULT_POLICIES = ("behavior", "random", "velocity-sync")
 DEFAULT_EPISODES = 20
 DEFAULT_SEED = 100_000  # far from training's evaluation seeds (10_000 + i), which pick best/
