@@ -247,9 +247,11 @@ class Randomization:
             raise ScenarioError(f"randomize.rock_corners={self.rock_corners} must be integers")
         for name, top in (("waypoints", 20), ("slope_breaks", 10), ("rocks", 30), ("bumps", 10)):
             w = getattr(self, name)
-            n_lo, n_hi = (w, w) if isinstance(w, int) or w is None else w
+            if w is None:
+                continue
+            n_lo, n_hi = (w, w) if isinstance(w, int) else w
             least = 1 if name == "waypoints" else 0
-            if w is not None and not least <= n_lo <= n_hi <= top:
+            if not least <= n_lo <= n_hi <= top:
                 raise ScenarioError(
                     f"randomize.{name}={w} must be n or (low, high), {least} <= n <= {top}"
                 )
