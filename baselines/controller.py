@@ -43,21 +43,31 @@ class BehaviorController:
     Args:
         scenario: the scenario (a ``Scenario``, a preset name or ``None`` for ``default``) whose
             a priori configuration the team knows.
+        preset: the parameter preset (:data:`baselines.params.PRESETS`): ``"behavior"``, ours,
+            or ``"behavior-paper"``, the paper's controller as published.
         anchor_placement: move the anchors by the section 6 sensitivity rules (off by default,
             the paper's future work).
-        **params: any field of :class:`baselines.params.Params` (gains, thresholds, widths).
+        **params: any field of :class:`baselines.params.Params` (gains, thresholds, widths), on
+            top of the preset's.
 
     Per-episode memory (filters, catches, sub-goals) is kept per batch row and reset where
     ``episode_start`` is true, and also when the observed time left jumps up (a reset the caller
     did not announce).
     """
 
-    def __init__(self, scenario: Any = None, *, anchor_placement: bool = False, **params: Any):
+    def __init__(
+        self,
+        scenario: Any = None,
+        *,
+        preset: str = "behavior",
+        anchor_placement: bool = False,
+        **params: Any,
+    ):
         from cliffbot_env.scenario import make_scenario
 
         self.scenario = make_scenario(scenario)
         self.config = TeamConfig.from_scenario(self.scenario)
-        self.params = split_params(params)
+        self.params = split_params(params, preset)
         self.anchor_placement = anchor_placement
         self.regions = static_regions(self.config, self.params)
         self._memory: list[Memory] = []
@@ -141,7 +151,7 @@ class ControllerPolicy:
     """The controller as a :class:`cliffbot_env.runner.BatchPolicy`: one per batch slot.
 
     Each episode gets a fresh :class:`BehaviorController` (its per-episode memory) built for
-    ``scenario`` with ``options`` (any :class:`baselines.params.Params` field).
+    ``scenario`` with ``options`` (``preset`` and any :class:`baselines.params.Params` field).
     """
 
     def __init__(self, scenario: Any = None, **options: Any) -> None:

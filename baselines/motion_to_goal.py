@@ -13,11 +13,12 @@ equations themselves are in :mod:`cliffbot_env.geometry`:
 over every reading of the tethers that are not caught: both ends' angles and the length. Angles
 alone fix the position poorly far down a narrow workspace (the rays become parallel); lengths
 alone poorly near the top (the circles become tangent); together they are well conditioned
-everywhere. A caught tether (its angles at the two ends differ, Avoid Tether Catch) bends round a
-rock: its anchor-end angle is left out, and its rappeller-end angle and its length past the
-corner are used from the corner Avoid Tether Catch estimated. With no usable reading the
-estimate is dead-reckoned from the wheel encoders. With noise-free readings every variant returns
-the true position.
+everywhere. The paper's controller (``position_from="angles"``, ``robust_k=None``) fits the
+angles alone, every reading at full weight. A caught tether (its angles at the two ends differ,
+Avoid Tether Catch) bends round a rock: its anchor-end angle is left out, and its rappeller-end
+angle and its length past the corner are used from the corner Avoid Tether Catch estimated.
+With no usable reading the estimate is dead-reckoned from the wheel encoders. With noise-free
+readings every variant returns the true position.
 
 The estimate is filtered between steps and the angles calibrated in
 :mod:`baselines.estimation`.
@@ -172,7 +173,7 @@ def estimate_position(
                 res = z - r
                 jx, jy = dx / r, dy / r
             e = abs(res) / sigma
-            w = (1.0 if e <= k else k / e) / (sigma * sigma)
+            w = (1.0 if k is None or e <= k else k / e) / (sigma * sigma)
             h11 += w * jx * jx
             h12 += w * jx * jy
             h22 += w * jy * jy
@@ -211,12 +212,15 @@ def goal_membership(heading: float, half_width_deg: float) -> np.ndarray:
 
 
 def goal_speed(distance: float, config: TeamConfig, params: Params) -> float:
-    """Drive speed (m/s): cruise far from the goal, a linear ramp down within ``slow_radius``.
+    """Drive speed (m/s): cruise far from the goal, a linear ramp down within ``slow_radius``
+    (none when it is 0).
 
     Args:
         distance: distance to the goal (m).
         config: the rappeller's top speed.
         params: ``speed_frac``, ``slow_radius``, ``min_speed_frac``.
     """
+    if params.slow_radius <= 0.0:
+        return config.max_speed * params.speed_frac
     ramp = min(1.0, max(params.min_speed_frac, distance / params.slow_radius))
     return config.max_speed * params.speed_frac * ramp

@@ -11,7 +11,8 @@ Everything that is randomised per episode (slope, anchor spacing, positions) is 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 Polygon = tuple[tuple[float, float], ...]
@@ -27,11 +28,12 @@ class Params:
             (docs/design.md, Reconstructions).
         goal_widening_deg: half-widths tried in turn when the fused membership with the narrow
             one is empty (the goal direction points into an unsafe region); only when all are
-            empty does the team abort. Ours: the paper aborts at once, which stops a rappeller
-            that could still slide along a boundary or round a mapped rock toward its goal
-            (100 deg lets it follow a rock's face; ``rock_field`` needs it).
+            empty does the team abort. Ours: the paper aborts at once (``()``), which stops a
+            rappeller that could still slide along a boundary or round a mapped rock toward its
+            goal (100 deg lets it follow a rock's face; ``rock_field`` needs it).
         slow_radius: within this distance of the goal (m) the speed falls linearly, so the
-            rappeller does not overshoot a small tolerance (the lab's is 2 cm).
+            rappeller does not overshoot a small tolerance (the lab's is 2 cm). Ours; 0 drives
+            at cruise speed up to the goal (the paper's).
         min_speed_frac: floor of that ramp, a fraction of the top speed, so it never stalls.
         speed_frac: cruise speed as a fraction of the rappeller's top speed.
         position_from: ``"fused"`` (weighted least squares over both ends' angles and both
@@ -46,6 +48,7 @@ class Params:
             than this (a sticking angle follower) are down-weighted. 1 rather than the usual
             1.345-2: on ``sensor_0deg_low`` (a 0-10 deg left-angle error) k = 2 reached the
             2 cm tolerance in 7 of 10 seeds, k = 1 in 10 of 10, with no loss on ``default``.
+            ``None``: every reading keeps its full weight (plain least squares, the paper's).
         position_tau: time constant (s) of the filter that predicts the position with the
             winch-encoder velocity and corrects it toward each new fix; 0.3 s cuts the fix's
             noise by 2.5 and lags a 1 cm/step motion by nothing (the prediction carries it).
@@ -100,7 +103,8 @@ class Params:
             potential field's descent direction.
     Avoid Singularities:
         singular_enter: the behavior takes over when the static tether force exceeds this
-            fraction of ``F_max`` (10% margin for the force rising while the team reacts).
+            fraction of ``F_max`` (ours: a 10% margin for the force rising while the team
+            reacts; the paper's test is the force against ``F_max`` itself, 1).
         singular_exit: it hands back once the force is below this fraction (hysteresis).
         retreat_speed_frac: anchors retreat at this fraction of their top speed (Fig. 4).
         max_retreat: anchors retreat at most this far (m) behind their start line.
@@ -137,7 +141,7 @@ class Params:
     position_from: str = "fused"
     sigma_phi_deg: float = 2.0
     sigma_length: float = 0.01
-    robust_k: float = 1.0
+    robust_k: float | None = 1.0
     position_tau: float = 0.3
     anchor_tau: float = 1.0
 
@@ -190,6 +194,10 @@ class Params:
             raise ValueError(f"position_from={self.position_from!r}: fused, angles or lengths")
         if not 0.0 < self.singular_exit < self.singular_enter:
             raise ValueError("need 0 < singular_exit < singular_enter")
+        if self.robust_k is not None and not self.robust_k > 0.0:
+            raise ValueError(f"robust_k={self.robust_k!r}: a positive number or None")
+        if self.slow_radius < 0.0:
+            raise ValueError(f"slow_radius={self.slow_radius!r} must be >= 0")
 
     @classmethod
     def names(cls) -> set[str]:
@@ -262,16 +270,75 @@ class TeamConfig:
         )
 
 
-def split_params(kwargs: dict[str, Any]) -> Params:
-    """Build :class:`Params` from keyword arguments, naming any unknown one.
+#: The paper's controller as published (Mumm et al. 2004): each field the paper decides, set as
+#: it says; every other field is :class:`Params`' (the paper gives no number for it).
+PAPER = Params(
+    position_from="angles",  # "position of the rover using tether angles" (4.1, eq. 16)
+    robust_k=None,  # a plain fit of the angles: no down-weighting of a sticking follower
+    calibrate_angles=False,  # no calibration step is described
+    position_tau=0.0,  # no filter of the position ...
+    anchor_tau=0.0,  # ... or of the anchors' reports is described
+    goal_widening_deg=(),  # "no acceptable rappeller heading [...] abort" (4.2)
+    slow_radius=0.0,  # no slow-down near the goal is described
+    singular_enter=1.0,  # "static tether force [...] <= F_max" (4.1)
+)
+
+#: The controller's parameter presets, by policy name: ``behavior`` (ours, the benchmark's
+#: reference) and ``behavior-paper`` (:data:`PAPER`). Nothing else differs between them.
+PRESETS: dict[str, Params] = {"behavior": Params(), "behavior-paper": PAPER}
+
+
+#: Each departure of ``behavior`` from :data:`PAPER`: ``(what it is, the fields that make it)``.
+#: Together they cover every field where the two presets differ (a test holds this); turning
+#: one off sets its fields to :data:`PAPER`'s values (``scripts/ablation.py`` measures each).
+DEPARTURES: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("position from angles and lengths (the paper: angles only)", ("position_from",)),
+    ("robust (Huber) weights in the position fit", ("robust_k",)),
+    ("angle calibration at deployment", ("calibrate_angles",)),
+    ("position filter", ("position_tau",)),
+    ("anchor-report filter", ("anchor_tau",)),
+    ("goal-membership widening before an abort", ("goal_widening_deg",)),
+    ("slow-down radius near the goal", ("slow_radius",)),
+    ("Avoid Singularities at 0.9 F_max (the paper: F_max)", ("singular_enter",)),
+)
+
+
+def departure_off(fields_: Sequence[str]) -> dict[str, Any]:
+    """The overrides of ``behavior`` that turn one departure off: ``PAPER``'s values.
 
     Args:
-        kwargs: parameter names and values.
+        fields_: the departure's fields (an entry of :data:`DEPARTURES`).
     """
+    return {name: getattr(PAPER, name) for name in fields_}
+
+
+def preset_overrides(name: str) -> dict[str, Any]:
+    """The fields where preset ``name`` differs from :class:`Params`' defaults.
+
+    Args:
+        name: a key of :data:`PRESETS`.
+    """
+    base, preset = Params(), PRESETS[name]
+    return {
+        f.name: getattr(preset, f.name)
+        for f in fields(Params)
+        if getattr(preset, f.name) != getattr(base, f.name)
+    }
+
+
+def split_params(kwargs: dict[str, Any], preset: str = "behavior") -> Params:
+    """Build :class:`Params` from a preset and keyword arguments, naming any unknown one.
+
+    Args:
+        kwargs: parameter names and values, on top of the preset's.
+        preset: a key of :data:`PRESETS`.
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"unknown controller preset {preset!r}; presets are {', '.join(PRESETS)}")
     unknown = set(kwargs) - Params.names()
     if unknown:
         raise TypeError(f"unknown controller parameter(s): {', '.join(sorted(unknown))}")
-    return Params(**kwargs)
+    return replace(PRESETS[preset], **kwargs)
 
 
 DEG = math.pi / 180.0

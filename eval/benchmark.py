@@ -57,7 +57,7 @@ SUITES: dict[str, tuple[str, ...]] = {
         "scenarios/heldout_mars_ledge.yaml",  # held out: a wide Mars cliff with a ledge
     ),
 }
-DEFAULT_POLICIES = ("behavior", "random", "velocity-sync")
+DEFAULT_POLICIES = ("behavior", "behavior-paper", "random", "velocity-sync")
 DEFAULT_EPISODES = 20
 DEFAULT_SEED = 100_000  # far from training's evaluation seeds (10_000 + i), which pick best/
 
@@ -130,7 +130,8 @@ def code_digest() -> str:
 
 
 def default_policies() -> list[str]:
-    """The behavior controller, the two references, and every shipped pretrained policy.
+    """The behavior controller (ours and the paper's), the two references, and every shipped
+    pretrained policy.
 
     ``pretrained`` is always among them: a missing, empty or broken ``train/pretrained/`` (or no
     ``train`` package) fails in :func:`eval.policies.parse_policies` with one line, rather than
@@ -235,7 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Benchmark policies against the behavior controller on paired episodes.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="policies: behavior[:key=value,...], random, velocity-sync, ppo:PATH, "
+        epilog="policies: behavior[:key=value,...], behavior-paper[:key=value,...], random, "
+        "velocity-sync, ppo:PATH, "
         "ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy folder or "
         "model.zip; RUN1,RUN2 or a glob: training seeds pooled), pretrained\n"
         "suites: " + ", ".join(f"{k} ({' '.join(v)})" for k, v in SUITES.items()),

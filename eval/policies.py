@@ -5,8 +5,11 @@ A spec names one policy of ``cliffbot eval --policies``:
 =====================================  ===========================================================
 spec                                   policy
 =====================================  ===========================================================
-``behavior``                           the paper's controller (``baselines.BehaviorController``)
-``behavior:anchor_placement=true,...`` the same with options (any :class:`baselines.Params` field)
+``behavior``                           our reconstruction of the paper's controller
+                                       (``baselines.BehaviorController``, preset ``behavior``)
+``behavior-paper``                     the paper's controller as published (preset
+                                       ``behavior-paper``, :data:`baselines.params.PAPER`)
+``behavior:anchor_placement=true,...`` either with options (any :class:`baselines.Params` field)
 ``random``                             uniform actions in [-1, 1], seeded by the episode seed
 ``velocity-sync``                      Velocity Sync alone toward the goal (a weak scripted
                                        reference: :class:`baselines.reference.VelocitySyncPolicy`)
@@ -44,7 +47,8 @@ import numpy as np
 from cliffbot_env.runner import BatchPolicy
 from cliffbot_env.scenario import Scenario
 
-SCRIPTED = ("behavior", "random", "velocity-sync")
+CONTROLLERS = ("behavior", "behavior-paper")  # the controller's presets (baselines.params)
+SCRIPTED = (*CONTROLLERS, "random", "velocity-sync")
 LEARNED = ("ppo", "ppo-shared", "mappo", "ppo-roles")
 KINDS = (*SCRIPTED, *LEARNED, "pretrained")
 GLOB_CHARS = frozenset("*?[")
@@ -67,9 +71,9 @@ class PolicyGroup:
 
 def _usage() -> str:
     return (
-        "behavior[:key=value,...], random, velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, "
-        "ppo-roles:PATH (PATH: run folder, policy folder, model.zip; RUN1,RUN2 or a glob for "
-        "training seeds), pretrained"
+        "behavior[:key=value,...], behavior-paper[:key=value,...], random, velocity-sync, "
+        "ppo:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy "
+        "folder, model.zip; RUN1,RUN2 or a glob for training seeds), pretrained"
     )
 
 
@@ -186,8 +190,8 @@ def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
             prints = tuple(check_learned(m) for m in members)
             groups.append(PolicyGroup(label, kind, members, prints))
             continue
-        if kind == "behavior":
-            check_behavior(spec, parse_options(spec, arg))
+        if kind in CONTROLLERS:
+            check_behavior(spec, parse_options(spec, arg), kind)
         elif arg:
             raise ValueError(f"policy {spec!r}: {kind!r} takes no options")
         groups.append(PolicyGroup(spec, kind, (spec,)))
@@ -199,8 +203,16 @@ def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
     return groups
 
 
-def check_behavior(spec: str, options: dict[str, Any]) -> None:
-    """Build the controller once with ``options`` so that a bad option fails here, in one line."""
+def check_behavior(spec: str, options: dict[str, Any], preset: str = "behavior") -> None:
+    """Build the controller once with ``options`` so that a bad option fails here, in one line.
+
+    Args:
+        spec: the policy spec (for the message).
+        options: its ``key=value`` options.
+        preset: the controller preset the spec names (its kind).
+    """
+    if "preset" in options:
+        raise ValueError(f"policy {spec!r}: name the preset as the policy, not as an option")
     try:
         from baselines import BehaviorController
     except ImportError as e:
@@ -208,7 +220,7 @@ def check_behavior(spec: str, options: dict[str, Any]) -> None:
             f"policy {spec!r}: the behavior controller cannot be imported ({e})"
         ) from e
     try:
-        BehaviorController(None, **options)
+        BehaviorController(None, preset=preset, **options)
     except (TypeError, ValueError) as e:
         raise ValueError(f"policy {spec!r}: {e}") from None
 
@@ -285,10 +297,10 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
         from baselines.reference import VelocitySyncPolicy
 
         return VelocitySyncPolicy(scenario)
-    if kind == "behavior":
+    if kind in CONTROLLERS:
         from baselines import ControllerPolicy
 
-        return ControllerPolicy(scenario, **parse_options(member, arg))
+        return ControllerPolicy(scenario, preset=kind, **parse_options(member, arg))
     if kind in LEARNED:
         if member not in _LOADED:
             import torch
@@ -304,4 +316,5 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
 def step_cost(member: str) -> float:
     """A rough relative cost of a member's step, to start the slow work first."""
     kind, _ = split_spec(member)
-    return {"behavior": 2.0, "random": 0.7, "velocity-sync": 1.0}.get(kind, 1.2)
+    costs = {"behavior": 2.0, "behavior-paper": 2.0, "random": 0.7, "velocity-sync": 1.0}
+    return costs.get(kind, 1.2)

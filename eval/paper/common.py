@@ -11,15 +11,18 @@ position) at those moments. The env's own waypoint logic, which advances on grou
 would hide every estimation error, is switched off (its tolerance set to 1 mm, and the
 waypoint in the observation replaced by the controller's current one).
 
-Two controller configurations run every experiment:
+Two controller configurations run every experiment, each one of the controller's presets
+(:data:`baselines.params.PRESETS`, the same that ``cliffbot eval`` runs):
 
-* ``paper``: the paper's controller. Motion to Goal takes the position from the tether angles
-  alone (section 4.1, Appendix eq. 16), with no angle calibration and no filtering of the
-  position or of the anchors' reports. Everything else (behaviors, fusion, arbitration, gains,
-  the widening of Motion to Goal's membership before an abort) is the controller's default.
-* ``default``: :class:`baselines.BehaviorController` as shipped, whose position estimate
-  fuses both tether ends' angles with the winch lengths (robust least squares), calibrates the
-  gimbals at deployment and filters between steps (see :class:`baselines.params.Params`).
+* ``paper``: the ``behavior-paper`` preset, the paper's controller as published
+  (:data:`baselines.params.PAPER`): position from the tether angles alone by a plain fit
+  (section 4.1, Appendix eq. 16), no angle calibration, no filtering of the position or of the
+  anchors' reports, an abort as soon as no heading is acceptable, no slow-down near the goal,
+  and Avoid Singularities at ``F_max`` itself.
+* ``default``: the ``behavior`` preset, :class:`baselines.BehaviorController` as shipped,
+  whose position estimate fuses both tether ends' angles with the winch lengths (robust least
+  squares), calibrates the gimbals at deployment and filters between steps (see
+  :class:`baselines.params.Params`).
 """
 
 from __future__ import annotations
@@ -33,21 +36,17 @@ from typing import Any
 import numpy as np
 
 from baselines import BehaviorController
+from baselines.params import preset_overrides
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.scenario import Scenario, make_scenario, scenario_from_dict
 
-CONFIGS: dict[str, dict[str, Any]] = {
-    "paper": {
-        "position_from": "angles",
-        "calibrate_angles": False,
-        "position_tau": 0.0,
-        "anchor_tau": 0.0,
-    },
-    "default": {},
-}
+#: each configuration's controller preset (``baselines.params.PRESETS``)
+PRESET = {"paper": "behavior-paper", "default": "behavior"}
+#: each configuration's parameters, as overrides of ``baselines.params.Params``' defaults
+CONFIGS: dict[str, dict[str, Any]] = {k: preset_overrides(v) for k, v in PRESET.items()}
 CONFIG_LABEL = {
-    "paper": "paper's controller (position from tether angles)",
-    "default": "default controller (fused angles + lengths)",
+    "paper": "paper's controller (behavior-paper: as published, angles only)",
+    "default": "default controller (behavior: fused angles + lengths)",
 }
 ABORT_STEPS = 50  # 5 s of consecutive aborts end an episode (the team waits for instructions)
 WHEELS_OFF = {"traction_mu": 0.0, "lateral_mu": 0.0, "rolling_mu": 0.0}
