@@ -190,6 +190,7 @@ class Params:
     place_room: float = 2.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "goal_widening_deg", tuple(self.goal_widening_deg))  # from YAML
         if self.position_from not in ("fused", "angles", "lengths"):
             raise ValueError(f"position_from={self.position_from!r}: fused, angles or lengths")
         if not 0.0 < self.singular_exit < self.singular_enter:

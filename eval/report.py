@@ -3,7 +3,8 @@
 :func:`summarize` computes, per policy and scenario and aggregated over scenarios: the success
 rate with its Wilson interval; the IQM of the final error (m and %) and of the return with
 stratified-bootstrap intervals; the probability of improvement over the behavior controller on
-paired episodes (return, final error); the normalised score (random = 0, behavior = 1); failure
+paired episodes (return, final error), over ours (``behavior``) and over the paper's as
+published (``behavior-paper``); the normalised score (random = 0, ``behavior`` = 1); failure
 counts and the paper's other metrics. :func:`markdown` writes the report around the tables.
 """
 
@@ -17,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.params import DEPARTURES
 from train import stats
 
 MEAN_METRICS = (
@@ -54,6 +56,16 @@ def references(groups: Sequence[Any]) -> tuple[str | None, str | None]:
     return (randoms[0] if randoms else None), high
 
 
+def paper_reference(groups: Sequence[Any]) -> str | None:
+    """Label of the paper's controller as published (``behavior-paper``), ``None`` if absent.
+
+    The plain spec is preferred over one with options. It is a second reference for the
+    probability of improvement only: normalised scores keep ``behavior`` = 1.
+    """
+    papers = [g.label for g in groups if g.kind == "behavior-paper"]
+    return "behavior-paper" if "behavior-paper" in papers else (papers[0] if papers else None)
+
+
 def summarize(
     rows: Sequence[dict], groups: Sequence[Any], scenarios: Sequence[str], seed: int = 0
 ) -> dict[str, Any]:
@@ -70,6 +82,7 @@ def summarize(
     for r in rows:
         by.setdefault((member_of[r["policy"]], r["scenario"]), []).append(r)
     low_ref, high_ref = references(groups)
+    paper_ref = paper_reference(groups)
 
     # normalisation references: IQM of the reference policies' returns, per scenario
     refs: dict[str, tuple[float, float]] = {}
@@ -84,16 +97,43 @@ def summarize(
             return np.array([])
         return stats.normalize(_values(by.get((label, s), []), "return"), *refs[s])
 
-    def pairs(label: str, s: str, key: str, higher: bool) -> np.ndarray:
-        if high_ref is None or label == high_ref:
+    def pairs(label: str, s: str, key: str, higher: bool, against: str) -> np.ndarray:
+        if label == against:
             return np.array([])
-        ref = {r["seed"]: r[key] for r in by.get((high_ref, s), [])}
+        ref = {r["seed"]: r[key] for r in by.get((against, s), [])}
         mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]
         mine = [(a, b) for a, b in mine if a is not None and b is not None]
         if not mine:
             return np.array([])
         a, b = zip(*mine)
         return stats.improvement(a, b, higher_is_better=higher)
+
+    def improvement(
+        label: str, scen: Sequence[str], where: str, against: str | None, tag: tuple[str, ...]
+    ) -> dict[str, Any] | None:
+        """Probability that ``label`` beats ``against`` (paired and unpaired), or ``None``."""
+        if against is None or label == against:
+            return None
+        poi = {}
+        for key, higher in (("return", True), ("final_error_m", False)):
+            strata = [pairs(label, s, key, higher, against) for s in scen]
+            point, ci = stats.probability_of_improvement(
+                strata, _seed(seed, label, where, key, *tag)
+            )
+            samples = [
+                (_values(by.get((label, s), []), key), _values(by.get((against, s), []), key))
+                for s in scen
+            ]
+            u_point, u_ci = stats.probability_of_improvement_unpaired(
+                samples, _seed(seed, label, where, key, "unpaired", *tag), higher
+            )
+            poi[key] = {
+                "p": _num(point),
+                "ci95": _interval(ci),
+                "unpaired_p": _num(u_point),
+                "unpaired_ci95": _interval(u_ci),
+            }
+        return poi
 
     def cell(label: str, scen: Sequence[str], where: str) -> dict[str, Any]:
         cell_rows = [r for s in scen for r in by.get((label, s), [])]
@@ -123,26 +163,10 @@ def summarize(
             out["normalized_score"] = {"iqm": _num(point), "ci95": _interval(ci)}
         else:
             out["normalized_score"] = None
-        poi: dict[str, Any] | None = None
-        if high_ref is not None and label != high_ref:
-            poi = {}
-            for key, higher in (("return", True), ("final_error_m", False)):
-                strata = [pairs(label, s, key, higher) for s in scen]
-                point, ci = stats.probability_of_improvement(strata, _seed(seed, label, where, key))
-                samples = [
-                    (_values(by.get((label, s), []), key), _values(by.get((high_ref, s), []), key))
-                    for s in scen
-                ]
-                u_point, u_ci = stats.probability_of_improvement_unpaired(
-                    samples, _seed(seed, label, where, key, "unpaired"), higher
-                )
-                poi[key] = {
-                    "p": _num(point),
-                    "ci95": _interval(ci),
-                    "unpaired_p": _num(u_point),
-                    "unpaired_ci95": _interval(u_ci),
-                }
-        out["improvement_over_behavior"] = poi
+        out["improvement_over_behavior"] = improvement(label, scen, where, high_ref, ())
+        out["improvement_over_behavior_paper"] = improvement(
+            label, scen, where, paper_ref, ("behavior-paper",)
+        )
         out["failures"] = dict(
             sorted(Counter(r["failure_reason"] or "none" for r in cell_rows).items())
         )
@@ -162,7 +186,7 @@ def summarize(
         "policies": labels,
         "members": {g.label: list(g.members) for g in groups},
         "scenarios": list(scenarios),
-        "references": {"random": low_ref, "behavior": high_ref},
+        "references": {"random": low_ref, "behavior": high_ref, "behavior-paper": paper_ref},
         "normalization": {
             s: {"random": _num(lo), "behavior": _num(hi)} for s, (lo, hi) in refs.items()
         },
@@ -200,6 +224,7 @@ def _pct(value: float | None, ci: Sequence[float | None]) -> str:
 def _stat_row(c: dict[str, Any]) -> list[str]:
     norm = c["normalized_score"]
     poi = c["improvement_over_behavior"]
+    paper = c.get("improvement_over_behavior_paper")
     return [
         str(c["episodes"]) + (f" ({c['runs']} runs)" if c["runs"] > 1 else ""),
         _pct(c["success_rate"], c["success_ci95"]),
@@ -210,13 +235,16 @@ def _stat_row(c: dict[str, Any]) -> list[str]:
         _ci(poi["return"]["p"], poi["return"]["ci95"], 2) if poi else "–",
         _ci(poi["final_error_m"]["p"], poi["final_error_m"]["ci95"], 2) if poi else "–",
         _f(poi["return"]["unpaired_p"], 2) if poi else "–",
+        _ci(paper["return"]["p"], paper["return"]["ci95"], 2) if paper else "–",
+        _ci(paper["final_error_m"]["p"], paper["final_error_m"]["ci95"], 2) if paper else "–",
     ]
 
 
 STAT_HEAD = [
     "episodes", "success [95% CI]", "final error m, IQM [95% CI]", "final error %, IQM",
     "return, IQM [95% CI]", "normalised score, IQM [95% CI]", "P(return > behavior)",
-    "P(error < behavior)", "P(return > behavior), unpaired",
+    "P(error < behavior)", "P(return > behavior), unpaired", "P(return > behavior-paper)",
+    "P(error < behavior-paper)",
 ]  # fmt: skip
 
 
@@ -264,6 +292,45 @@ def metrics_table(summary: dict[str, Any]) -> str:
     return table(head, body)
 
 
+def controller_notes(summary: dict[str, Any]) -> list[str]:
+    """What the report says about the two controllers: ``behavior``'s departures from
+    ``behavior-paper`` and, when both ran, how they compare in this run.
+
+    Args:
+        summary: :func:`summarize`'s output.
+    """
+    agg = summary["aggregate"]
+    ours, paper = summary["references"]["behavior"], summary["references"].get("behavior-paper")
+    if ours is None:
+        return []
+    notes = [
+        f"`{ours}` is our reconstruction of the paper's controller; it departs from the paper's "
+        "as published (`behavior-paper`, `baselines.params.PAPER`) in: "
+        + "; ".join(name for name, _ in DEPARTURES)
+        + ". Each departure's own effect (turned off alone, same suite and seeds): "
+        "`python scripts/ablation.py` (docs/ablation.md). Normalised scores keep "
+        f"`{ours}` = 1."
+    ]
+    if paper is None:
+        return notes
+    a, b = agg[ours], agg[paper]
+    poi = a["improvement_over_behavior_paper"]
+    if a["success_rate"] is None or b["success_rate"] is None:
+        return notes
+    verdict = (
+        "more" if a["success_rate"] > b["success_rate"]
+        else "fewer" if a["success_rate"] < b["success_rate"] else "as many"
+    )  # fmt: skip
+    notes.append(
+        f"In this run `{ours}` succeeded in {100 * a['success_rate']:.0f}% of its episodes "
+        f"(final error IQM {_f(a['final_error_m']['iqm'])} m), `{paper}` in "
+        f"{100 * b['success_rate']:.0f}% ({_f(b['final_error_m']['iqm'])} m): the departures "
+        f"give {verdict} successes; on paired episodes `{ours}` has the lower final error with "
+        f"probability {_f(poi['final_error_m']['p'], 2)}."
+    )
+    return notes
+
+
 METHOD = """\
 - **Paired episodes.** Episode *i* of a scenario resets with seed `{seed} + i` for every policy:
   the same cliff, start, waypoints and sensor noise. Rows: `episodes.jsonl`.
@@ -285,7 +352,10 @@ METHOD = """\
   can differ much: on returns X = 1, 2, 3, 4 against Y = 2, 3, 4, 5 on the same four seeds,
   paired 0 (Y better on every episode), unpaired 0.28.
 - **Normalised score**: `(return - R_random) / (R_behavior - R_random)`, with `R` the IQM
-  return of `{low}` and `{high}` in the same scenario (so they score 0 and 1 there).
+  return of `{low}` and `{high}` in the same scenario (so they score 0 and 1 there). The
+  paper's controller as published (`behavior-paper`) is not a reference of this scale: it is
+  scored on it like any other policy, and compared with by its own probability of improvement
+  (`P(... behavior-paper)`).
 - Final error is the distance from the rappeller to the last waypoint at the end, in m and in
   % of the planned path length (the paper's "% of distance travelled"). A time-out counts as a
   failure (`timeout`). Every metric is ground truth, never a sensor reading.
@@ -352,8 +422,9 @@ def markdown(
         metrics_table(summary),
         "",
     ]
-    if meta.get("notes"):
-        out += ["Notes:", ""] + [f"- {n}" for n in meta["notes"]] + [""]
+    notes = [*meta.get("notes", []), *controller_notes(summary)]
+    if notes:
+        out += ["Notes:", ""] + [f"- {n}" for n in notes] + [""]
     if plots:
         out += ["## Plots", ""]
         for title, path in plots:
