@@ -15,6 +15,17 @@ SB3 model does, ``evaluate_policy`` included::
 It reads only the observation. From the scenario it takes what a team knows before the mission
 (:class:`baselines.params.TeamConfig`: masses, gravity, limits, tether properties, the a priori
 map), never per-episode randomised values: slope, anchor spacing and positions are measured.
+
+Two parameter presets (:data:`baselines.params.PRESETS`), the benchmark's ``behavior`` and
+``behavior-paper`` policies; no other code path differs between them:
+
+* ``behavior-paper`` (:data:`baselines.params.PAPER`): the paper's controller as published.
+* ``behavior`` (the default): ours, which departs from it in (:data:`baselines.params.DEPARTURES`)
+  the position from a robust (Huber) weighted fit of both tethers' angles *and* lengths (the
+  paper: angles only, eq. 16), a 3 s angle calibration at deployment, filters on the position
+  and on the anchors' reports, widening of Motion to Goal's membership before an abort (the
+  paper aborts at once), a slow-down radius near the goal, and Avoid Singularities at 0.9
+  ``F_max`` (the paper: ``F_max``). ``scripts/ablation.py`` measures each on the benchmark.
 """
 
 from __future__ import annotations

@@ -48,6 +48,7 @@ FUS = "tests/test_fusion.py"
 ROLL = "tests/test_rolling.py"
 SHIP = "tests/test_shipped_policies.py"
 FALL = "tests/test_fallbacks.py"
+PRE = "tests/test_presets.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------------ statistics (eval/)
@@ -259,8 +260,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "fallback: training loses the controller reference quietly",
         "train/evaluate.py",
-        "    episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, seeds, "
-        "batch=1)]",
+        "    episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, "
+        "seeds, batch=1)]",
         "    try:\n"
         "        episodes = [_episode(ep) for ep in runner.run_episodes(make_single_env, policy, "
         "seeds, batch=1)]\n"
@@ -275,6 +276,35 @@ MUTATIONS: tuple[Mutation, ...] = (
         '{CONFIG}")',
         "            continue",
         (f"{FALL}::test_broken_pretrained_folder_fails_in_one_line",),
+    ),
+    # ------------------------------------------------------------------ controller presets
+    Mutation(
+        "preset: the paper's estimate uses the lengths",
+        "baselines/motion_to_goal.py",
+        'if params.position_from != "angles" and path > 0.0:',
+        "if path > 0.0:",
+        (f"{PRE}::test_paper_position_is_the_plain_fit_of_the_angles_alone",),
+    ),
+    Mutation(
+        "preset: widening before an abort whatever the preset",
+        "baselines/waypoint_navigation.py",
+        "for width in params.goal_widening_deg:",
+        "for width in (*params.goal_widening_deg, 100.0):",
+        (f"{PRE}::test_paper_preset_aborts_where_ours_widens_the_goal_membership",),
+    ),
+    Mutation(
+        "preset: the benchmark runs behavior-paper with our parameters",
+        "eval/policies.py",
+        "return ControllerPolicy(scenario, preset=kind, **parse_options(member, arg))",
+        "return ControllerPolicy(scenario, **parse_options(member, arg))",
+        (f"{PRE}::test_both_presets_are_benchmark_policies_and_the_paper_command_uses_the_same",),
+    ),
+    Mutation(
+        "report: improvement over behavior-paper measured against behavior",
+        "eval/report.py",
+        'label, scen, where, paper_ref, ("behavior-paper",)',
+        'label, scen, where, high_ref, ("behavior-paper",)',
+        (f"{PRE}::test_report_compares_with_both_controllers_and_normalises_by_ours",),
     ),
 )
 
