@@ -66,7 +66,9 @@ class Params:
             (a relative bias of its two gimbals would otherwise read as a permanent catch).
     Maintain Safe Heading:
         look_ahead: a heading is forbidden if moving this far (m) along it enters an unsafe
-            region; 10 cm is 1-2 s of motion, beyond one step of the steering loop.
+            region; 10 cm is 1-2 s of motion, beyond one step of the steering loop. Within
+            this distance of the target only the way to it is tested (a heading that stops at
+            a target on the map's boundary enters nothing, as the paper's rule has it).
         side_margin: the safe workspace stops this far (m) inside the anchors' span; near
             ``y = 0`` or ``y = w`` one tether carries all the load (a singularity, section 3.3).
         edge_margin: the safe workspace starts this far (m) below the cliff edge ``x = 0``

@@ -11,7 +11,8 @@ snapshot and the memory of the last step:
 1. Avoid Tether Catch detects catches (the caught tethers' readings leave the estimate);
 2. Motion to Goal estimates the position (Appendix) and its heading membership;
 3. Avoid Tether Catch replaces it by a potential-field membership while freeing a tether;
-4. Maintain Safe Heading forbids headings into the workspace map's unsafe regions;
+4. Maintain Safe Heading forbids headings into the workspace map's unsafe regions (looking
+   ahead ``look_ahead``, or only as far as the target when it is nearer: the team stops there);
 5. fusion multiplies the memberships and takes the centre of gravity (widening Motion to Goal's
    triangle, then aborting, when nothing is acceptable);
 6. arbitration: Avoid Singularities, then Haul, then the fused output;
@@ -62,6 +63,7 @@ from baselines.params import DEG, Params, TeamConfig
 from baselines.velocity_sync import winch_speeds
 
 Vec = tuple[float, float]
+LOOK_FLOOR = 1e-3  # m: Maintain Safe Heading's shortest look-ahead (at the target itself)
 
 
 @dataclass(frozen=True)
@@ -202,7 +204,9 @@ def navigate(
             fix,
         )  # fmt: skip
         target = catch_out.target
-        msh = safe_heading_membership(est.x, est.y, wmap, params.look_ahead)
+        # no further than the target: a heading that stops there enters nothing beyond it
+        reach = min(params.look_ahead, max(math.dist((est.x, est.y), target), LOOK_FLOOR))
+        msh = safe_heading_membership(est.x, est.y, wmap, reach)
         heading = _fused_heading(msh, catch_out, params)
         if heading is not None:
             speed = 0.0 if catch_out.wait else goal_speed(math.dist((est.x, est.y), target),
