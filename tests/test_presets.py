@@ -158,6 +158,21 @@ def test_paper_preset_aborts_where_ours_widens_the_goal_membership() -> None:
     assert command.heading is not None and abs(command.heading) >= 66.4 * DEG - 0.01
 
 
+def test_a_goal_on_the_maps_boundary_is_reached_without_widening() -> None:
+    """Goal 5 cm away, straight across (+90 deg), on the side boundary ``y = 1 - 0.1``.
+
+    Moving toward it stops at it and enters nothing: no heading of the goal's triangle is
+    forbidden, so both presets head straight for it (the triangle is symmetric: 90 deg). With
+    the full 10 cm look-ahead every heading within 60 deg of +90 would be forbidden, and the
+    paper's controller would abort.
+    """
+    obs = snapshot(observe((1.0, 0.85), goal=(1.0, 0.9)))
+    for params in (PAPER, Params()):
+        command, _ = navigate(obs, Memory(), CONFIG, params)
+        assert command.mode == "fusion"
+        assert math.degrees(command.heading) == pytest.approx(90.0, abs=0.05)
+
+
 def test_paper_preset_drives_at_cruise_speed_to_the_goal() -> None:
     top = CONFIG.max_speed * PAPER.speed_frac
     for distance in (0.001, 0.05, 1.0):
