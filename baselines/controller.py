@@ -15,6 +15,17 @@ SB3 model does, ``evaluate_policy`` included::
 It reads only the observation. From the scenario it takes what a team knows before the mission
 (:class:`baselines.params.TeamConfig`: masses, gravity, limits, tether properties, the a priori
 map), never per-episode randomised values: slope, anchor spacing and positions are measured.
+
+Two parameter presets (:data:`baselines.params.PRESETS`), the benchmark's ``behavior`` and
+``behavior-paper`` policies; no other code path differs between them:
+
+* ``behavior-paper`` (:data:`baselines.params.PAPER`): the paper's controller as published.
+* ``behavior`` (the default): ours, which departs from it in (:data:`baselines.params.DEPARTURES`)
+  the position from a robust (Huber) weighted fit of both tethers' angles *and* lengths (the
+  paper: angles only, eq. 16), a 3 s angle calibration at deployment, filters on the position
+  and on the anchors' reports, widening of Motion to Goal's membership before an abort (the
+  paper aborts at once), a slow-down radius near the goal, and Avoid Singularities at 0.9
+  ``F_max`` (the paper: ``F_max``). ``scripts/ablation.py`` measures each on the benchmark.
 """
 
 from __future__ import annotations
@@ -43,22 +54,32 @@ class BehaviorController:
     Args:
         scenario: the scenario (a ``Scenario``, a preset name or ``None`` for ``default``) whose
             a priori configuration the team knows.
+        preset: the parameter preset (:data:`baselines.params.PRESETS`): ``"behavior"``, ours,
+            or ``"behavior-paper"``, the paper's controller as published.
         anchor_placement: move the anchors by the section 6 sensitivity rules (off by default,
             the paper's future work).
-        **params: any field of :class:`baselines.params.Params` (gains, thresholds, widths).
+        **params: any field of :class:`baselines.params.Params` (gains, thresholds, widths), on
+            top of the preset's.
 
     Per-episode memory (filters, catches, sub-goals) is kept per batch row and reset where
     ``episode_start`` is true, and also when the observed time left jumps up (a reset the caller
     did not announce).
     """
 
-    def __init__(self, scenario: Any = None, *, anchor_placement: bool = False, **params: Any):
+    def __init__(
+        self,
+        scenario: Any = None,
+        *,
+        preset: str = "behavior",
+        anchor_placement: bool = False,
+        **params: Any,
+    ):
         from cliffbot_env.scenario import make_scenario
 
         check_type("anchor_placement", anchor_placement, False)
         self.scenario = make_scenario(scenario)
         self.config = TeamConfig.from_scenario(self.scenario)
-        self.params = split_params(params)
+        self.params = split_params(params, preset)
         self.anchor_placement = anchor_placement
         self.regions = static_regions(self.config, self.params)
         self._memory: list[Memory] = []
@@ -142,7 +163,7 @@ class ControllerPolicy:
     """The controller as a :class:`cliffbot_env.runner.BatchPolicy`: one per batch slot.
 
     Each episode gets a fresh :class:`BehaviorController` (its per-episode memory) built for
-    ``scenario`` with ``options`` (any :class:`baselines.params.Params` field).
+    ``scenario`` with ``options`` (``preset`` and any :class:`baselines.params.Params` field).
     """
 
     def __init__(self, scenario: Any = None, **options: Any) -> None:

@@ -72,7 +72,7 @@ SUITES: dict[str, tuple[str, ...]] = {
 #: seeds per scenario of each suite when ``--episodes`` is not given (standard with the default
 #: policies: 135,323 env steps, 104 s on the 2-core machine, under the README job's 3 minutes)
 SUITE_EPISODES = {"standard": 10, "full": 50}
-DEFAULT_POLICIES = ("behavior", "random", "velocity-sync")
+DEFAULT_POLICIES = ("behavior", "behavior-paper", "random", "velocity-sync")
 DEFAULT_EPISODES = 20
 DEFAULT_SEED = 100_000  # far from training's evaluation seeds (10_000 + i), which pick best/
 
@@ -148,7 +148,8 @@ def code_digest() -> str:
 
 
 def default_policies() -> list[str]:
-    """The behavior controller, the two references, and every shipped pretrained policy.
+    """The behavior controller (ours and the paper's), the two references, and every shipped
+    pretrained policy.
 
     ``pretrained`` is always among them: a missing, empty or broken ``train/pretrained/`` (or no
     ``train`` package) fails in :func:`eval.policies.parse_policies` with one line, rather than
@@ -266,7 +267,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Benchmark policies against the behavior controller on paired episodes.",
         formatter_class=HelpFormatter,
-        epilog="policies: behavior[:key=value,...], random, velocity-sync, ppo:PATH, "
+        epilog="policies: behavior[:key=value,...], behavior-paper[:key=value,...], random, "
+        "velocity-sync, ppo:PATH, "
         "ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy folder or "
         "model.zip; RUN1,RUN2 or a glob: training seeds pooled), "
         "sb3:MODEL.zip[,VECNORMALIZE.pkl] (plain SB3 PPO on CliffDescent-v0), pretrained\n"

@@ -5,8 +5,11 @@ A spec names one policy of ``cliffbot eval --policies``:
 =====================================  ===========================================================
 spec                                   policy
 =====================================  ===========================================================
-``behavior``                           the paper's controller (``baselines.BehaviorController``)
-``behavior:anchor_placement=true,...`` the same with options (any :class:`baselines.Params` field)
+``behavior``                           our reconstruction of the paper's controller
+                                       (``baselines.BehaviorController``, preset ``behavior``)
+``behavior-paper``                     the paper's controller as published (preset
+                                       ``behavior-paper``, :data:`baselines.params.PAPER`)
+``behavior:anchor_placement=true,...`` either with options (any :class:`baselines.Params` field)
 ``random``                             uniform actions in [-1, 1], seeded by the episode seed
 ``velocity-sync``                      Velocity Sync alone toward the goal (a weak scripted
                                        reference: :class:`baselines.reference.VelocitySyncPolicy`)
@@ -46,7 +49,8 @@ import numpy as np
 from cliffbot_env.runner import BatchPolicy
 from cliffbot_env.scenario import Scenario
 
-SCRIPTED = ("behavior", "random", "velocity-sync")
+CONTROLLERS = ("behavior", "behavior-paper")  # the controller's presets (baselines.params)
+SCRIPTED = (*CONTROLLERS, "random", "velocity-sync")
 LEARNED = ("ppo", "ppo-shared", "mappo", "ppo-roles")
 SB3 = "sb3"  # a plain SB3 model zip and its VecNormalize, no run folder
 KINDS = (*SCRIPTED, *LEARNED, SB3, "pretrained")
@@ -70,9 +74,10 @@ class PolicyGroup:
 
 def _usage() -> str:
     return (
-        "behavior[:key=value,...], random, velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, "
-        "ppo-roles:PATH (PATH: run folder, policy folder, model.zip; RUN1,RUN2 or a glob for "
-        "training seeds), sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
+        "behavior[:key=value,...], behavior-paper[:key=value,...], random, velocity-sync, "
+        "ppo:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy "
+        "folder, model.zip; RUN1,RUN2 or a glob for training seeds), "
+        "sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
     )
 
 
@@ -192,8 +197,8 @@ def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
             prints = tuple(check_learned(m) for m in members)
             groups.append(PolicyGroup(label, kind, members, prints))
             continue
-        if kind == "behavior":
-            check_behavior(spec, parse_options(spec, arg))
+        if kind in CONTROLLERS:
+            check_behavior(spec, parse_options(spec, arg), kind)
         elif arg:
             raise ValueError(f"policy {spec!r}: {kind!r} takes no options")
         groups.append(PolicyGroup(spec, kind, (spec,)))
@@ -205,8 +210,16 @@ def parse_policies(specs: Sequence[str]) -> list[PolicyGroup]:
     return groups
 
 
-def check_behavior(spec: str, options: dict[str, Any]) -> None:
-    """Build the controller once with ``options`` so that a bad option fails here, in one line."""
+def check_behavior(spec: str, options: dict[str, Any], preset: str = "behavior") -> None:
+    """Build the controller once with ``options`` so that a bad option fails here, in one line.
+
+    Args:
+        spec: the policy spec (for the message).
+        options: its ``key=value`` options.
+        preset: the controller preset the spec names (its kind).
+    """
+    if "preset" in options:
+        raise ValueError(f"policy {spec!r}: name the preset as the policy, not as an option")
     try:
         from baselines import BehaviorController
     except ImportError as e:
@@ -214,7 +227,7 @@ def check_behavior(spec: str, options: dict[str, Any]) -> None:
             f"policy {spec!r}: the behavior controller cannot be imported ({e})"
         ) from e
     try:
-        BehaviorController(None, **options)
+        BehaviorController(None, preset=preset, **options)
     except (TypeError, ValueError) as e:
         raise ValueError(f"policy {spec!r}: {e}") from None
 
@@ -324,10 +337,10 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
         from baselines.reference import VelocitySyncPolicy
 
         return VelocitySyncPolicy(scenario)
-    if kind == "behavior":
+    if kind in CONTROLLERS:
         from baselines import ControllerPolicy
 
-        return ControllerPolicy(scenario, **parse_options(member, arg))
+        return ControllerPolicy(scenario, preset=kind, **parse_options(member, arg))
     if kind in LEARNED or kind == SB3:
         if member not in _LOADED:
             import torch
@@ -341,4 +354,5 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
 def step_cost(member: str) -> float:
     """A rough relative cost of a member's step, to start the slow work first."""
     kind, _ = split_spec(member)
-    return {"behavior": 2.0, "random": 0.7, "velocity-sync": 1.0}.get(kind, 1.2)
+    costs = {"behavior": 2.0, "behavior-paper": 2.0, "random": 0.7, "velocity-sync": 1.0}
+    return costs.get(kind, 1.2)

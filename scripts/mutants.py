@@ -53,6 +53,7 @@ SNATCH = "tests/test_snatch.py"
 WRAP = "tests/test_wrapping.py"
 END = "tests/test_episode_end.py"
 WORLD = "cliffbot_env/sim/world.py"
+PRE = "tests/test_presets.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------------ statistics (eval/)
@@ -351,6 +352,35 @@ MUTATIONS: tuple[Mutation, ...] = (
         'info["is_success"] = self.task.success',
         'info["is_success"] = self.task.done',
         (f"{END}::test_goal_reached_as_a_tether_parts_is_a_failure",),
+    ),
+    # ------------------------------------------------------------------ controller presets
+    Mutation(
+        "preset: the paper's estimate uses the lengths",
+        "baselines/motion_to_goal.py",
+        'if params.position_from != "angles" and path > 0.0:',
+        "if path > 0.0:",
+        (f"{PRE}::test_paper_position_is_the_plain_fit_of_the_angles_alone",),
+    ),
+    Mutation(
+        "preset: widening before an abort whatever the preset",
+        "baselines/waypoint_navigation.py",
+        "for width in params.goal_widening_deg:",
+        "for width in (*params.goal_widening_deg, 100.0):",
+        (f"{PRE}::test_paper_preset_aborts_where_ours_widens_the_goal_membership",),
+    ),
+    Mutation(
+        "preset: the benchmark runs behavior-paper with our parameters",
+        "eval/policies.py",
+        "return ControllerPolicy(scenario, preset=kind, **parse_options(member, arg))",
+        "return ControllerPolicy(scenario, **parse_options(member, arg))",
+        (f"{PRE}::test_both_presets_are_benchmark_policies_and_the_paper_command_uses_the_same",),
+    ),
+    Mutation(
+        "report: improvement over behavior-paper measured against behavior",
+        "eval/report.py",
+        'label, scen, where, paper_ref, ("behavior-paper",)',
+        'label, scen, where, high_ref, ("behavior-paper",)',
+        (f"{PRE}::test_report_compares_with_both_controllers_and_normalises_by_ours",),
     ),
 )
 
