@@ -11,6 +11,7 @@ Everything that is randomised per episode (slope, anchor spacing, positions) is 
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
@@ -341,10 +342,12 @@ def split_params(kwargs: dict[str, Any], preset: str = "behavior") -> Params:
     unknown = set(kwargs) - Params.names()
     if unknown:
         raise TypeError(f"unknown controller parameter(s): {', '.join(sorted(unknown))}")
-    defaults = PRESETS[preset]
+    kinds, hints = Params(), typing.get_type_hints(Params)
     for name, value in kwargs.items():
-        check_type(name, value, getattr(defaults, name))
-    return replace(defaults, **kwargs)
+        if value is None and type(None) in typing.get_args(hints[name]):
+            continue  # an optional parameter switched off (e.g. robust_k=None)
+        check_type(name, value, getattr(kinds, name))
+    return replace(PRESETS[preset], **kwargs)
 
 
 def check_type(name: str, value: Any, default: Any) -> None:

@@ -381,7 +381,11 @@ def test_seeds_each_policy_alone_solves() -> None:
     vs = summary["per_scenario"]["other"]["a"]["vs_behavior"]
     # other wins the even seeds; behavior all but seed 0
     assert vs == {"only_this": [0], "only_behavior": [1, 3, 5]}
-    assert summary["aggregate"]["other"]["vs_behavior"] == {"only_this": 1, "only_behavior": 3}
+    # with one scenario the aggregate is that scenario's own computation (the same result)
+    assert summary["aggregate"]["other"]["vs_behavior"] == vs
+    two = report.summarize(rows + _rows("b", 6), GROUPS, ["a", "b"], distinct={"a": 6, "b": 6})
+    # summed over scenarios: a gives 1 and 3, b (behavior wins every seed) 0 and 3
+    assert two["aggregate"]["other"]["vs_behavior"] == {"only_this": 1, "only_behavior": 6}
 
 
 # ---------------------------------------------------------------- installed wheel
