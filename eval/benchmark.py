@@ -260,7 +260,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--backend", choices=BACKENDS, default="auto",
-        help="where episodes run: local processes, inline (this process), auto (inline if small)",
+        help="where episodes run: local processes, inline (this process), auto (inline if "
+        "small), ray (Ray tasks: a local instance with --workers CPUs, or --address)",
+    )  # fmt: skip
+    p.add_argument(
+        "--address", metavar="ADDR",
+        help="with --backend ray: join the running Ray cluster at ADDR (host:port, or auto)",
     )  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="tables only: no PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -279,6 +284,12 @@ def _check_args(args: argparse.Namespace) -> None:
         raise ValueError(f"--seed must be 0 or more, got {args.seed}")
     if args.scenarios and args.suite:
         raise ValueError("give --scenarios or --suite, not both")
+    if args.address and args.backend != "ray":
+        raise ValueError("--address needs --backend ray")
+    if args.backend == "ray":
+        from train.cluster import require_ray
+
+        require_ray()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -310,7 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     before = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
     if todo:
         out.videos.mkdir(parents=True, exist_ok=True)
-    executor = make_executor(args.workers, todo, args.backend)
+    executor = make_executor(args.workers, todo, args.backend, args.address)
     bar = _progress(total, before, not args.no_progress)
     ran = {"episodes": 0, "steps": 0}
     t_run = time.perf_counter()

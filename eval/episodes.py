@@ -11,12 +11,13 @@ of every episode fixed.
 Each finished episode is handed to a callback as an :class:`Episode` (its ``episodes.jsonl``
 row, its trajectory when its seed is recorded, its step count). An :class:`Executor` runs units
 and streams their episodes back: :class:`InProcess` runs them here, :class:`LocalPool` in a
-process pool (forkserver, spawn where there is none). Another backend (a cluster engine) is one
-more class with the same :meth:`Executor.run`; the metrics never see which one ran.
+process pool (forkserver, spawn where there is none), :class:`RayPool` as Ray tasks on a
+local Ray instance or a cluster. The metrics never see which one ran.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import multiprocessing as mp
 import os
@@ -27,6 +28,7 @@ import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -36,6 +38,7 @@ from cliffbot_env.runner import EpisodeResult, run_episodes
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import CONTROL_DT
 from eval.policies import make_policy
+from train.lifetime import exit_with_parent
 
 BLOCK = 10  # seeds per unit: part of the configuration (results depend on the batch)
 VIDEO_EVERY = 4  # a video frame every n-th control step ...
@@ -286,6 +289,7 @@ _QUEUE: Any = None  # the worker's end of the episode stream
 def _worker_init(q: Any) -> None:
     global _QUEUE
     _QUEUE = q
+    exit_with_parent()  # a killed ``cliffbot eval`` leaves no worker behind
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops us
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
@@ -379,19 +383,91 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         p.join(timeout=2.0)
 
 
-BACKENDS = ("auto", "local", "inline")
+def _ray_unit(unit: Unit) -> tuple[list[Episode], dict[str, bytes], str]:
+    """A unit in a Ray worker: its episodes, its GIFs' bytes (by file name), the node's id.
+
+    The GIFs are drawn into a temporary folder of the worker's node and sent back, so that
+    they land in the output folder of the machine that runs ``cliffbot eval``.
+    """
+    import tempfile
+
+    import ray
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    episodes: list[Episode] = []
+    with tempfile.TemporaryDirectory(prefix="cliffbot-video-") as tmp:
+        run_unit(dataclasses.replace(unit, video_dir=tmp), episodes.append)
+        gifs = {n: Path(tmp, n).read_bytes() for n in unit.video_names if Path(tmp, n).exists()}
+    return episodes, gifs, ray.get_runtime_context().get_node_id()
 
 
-def make_executor(workers: int, units: Sequence[Unit], backend: str = "auto") -> Executor:
+class RayPool:
+    """Units as Ray tasks (1 CPU each, spread over the nodes), on a local Ray instance with
+    ``workers`` CPUs or on the cluster at ``address``.
+
+    A unit's episodes come back together when its task ends (a block of :data:`BLOCK`). A task
+    whose worker dies is run again by Ray (``retries`` times); its episodes are handed on
+    once, from the run that finished, so none is lost or doubled. Ctrl-C cancels the tasks.
+
+    Attributes:
+        nodes: the ids of the Ray nodes that ran units (after :meth:`run`).
+    """
+
+    def __init__(self, workers: int, address: str | None = None, retries: int = 3) -> None:
+        self.workers, self.address, self.retries = workers, address, retries
+        self.nodes: set[str] = set()
+
+    def run(self, units: Sequence[Unit], on_episode: Callable[[Episode], None]) -> None:
+        from train.cluster import ray_session
+
+        with ray_session(self.workers, self.address) as ray:
+            task = ray.remote(num_cpus=1, max_retries=self.retries, scheduling_strategy="SPREAD")
+            remote = task(_ray_unit)
+            pending = {remote.remote(u): u for u in units}
+            try:
+                while pending:
+                    done, _ = ray.wait(list(pending), num_returns=1, timeout=0.5)
+                    for ref in done:
+                        unit = pending.pop(ref)
+                        episodes, gifs, node = ray.get(ref)
+                        self.nodes.add(node)
+                        for name, data in gifs.items():
+                            _write_bytes(Path(str(unit.video_dir), name), data)
+                        for ep in episodes:
+                            if ep.video is not None:
+                                ep.video = os.path.join(str(unit.video_dir), Path(ep.video).name)
+                            on_episode(ep)
+            except BaseException:
+                for ref in pending:
+                    ray.cancel(ref, force=True)
+                raise
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+BACKENDS = ("auto", "local", "inline", "ray")
+
+
+def make_executor(
+    workers: int, units: Sequence[Unit], backend: str = "auto", address: str | None = None
+) -> Executor:
     """The executor for ``backend``.
 
     ``inline``: :class:`InProcess`. ``local``: :class:`LocalPool` with ``workers`` processes
     (in-process for one worker). ``auto``: ``local``, except in-process for a small job (a
-    pool's start-up, 1-5 s with torch, would cost more than it saves). A cluster backend would
-    be one more name here.
+    pool's start-up, 1-5 s with torch, would cost more than it saves). ``ray``:
+    :class:`RayPool` on the cluster at ``address``, or on a local Ray instance with ``workers``
+    CPUs (however small the job).
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if backend == "ray":
+        return RayPool(workers, address)
     if backend == "inline" or workers <= 1 or len(units) <= 1:
         return InProcess()
     if backend == "auto":
