@@ -392,6 +392,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "episodes_per_s": ran["episodes"] / wall if wall > 0 else 0.0,
         "steps_per_s": ran["steps"] / wall if wall > 0 else 0.0,
         "workers": executor.workers if todo else 0,
+        "nodes": len(getattr(executor, "nodes", ())) or (1 if todo else 0),
         "resumed": before,
         "cpu_count": os.cpu_count(),
     }

@@ -2,8 +2,8 @@
 sweep``): a local Ray instance with a given number of CPUs, or a running cluster by address.
 
 Ray is optional (the ``cluster`` extra): :func:`require_ray` says how to install it in one line.
-Ray's own processes started here share this process's fate: killed, it takes them with it
-(``tests/test_cluster.py`` checks).
+The processes of a local instance started here end with this process, however it ends
+(:func:`train.lifetime.reap_with_this_process`; ``tests/test_cluster.py`` checks).
 """
 
 from __future__ import annotations
@@ -11,6 +11,8 @@ from __future__ import annotations
 import contextlib
 from collections.abc import Iterator
 from typing import Any
+
+from train.lifetime import reap_with_this_process
 
 INSTALL = "pip install -c constraints.txt 'cliffbot[cluster]'"
 
@@ -39,8 +41,26 @@ def ray_session(cpus: int, address: str | None = None) -> Iterator[Any]:
             ray.init(address=address, **kwargs)
         else:
             ray.init(num_cpus=cpus, **kwargs)
+    watcher = _watch_local_instance() if started and not address else None
     try:
         yield ray
     finally:
         if started:
             ray.shutdown()
+        if watcher is not None:
+            watcher.stdin.close()  # the watcher ends what shutdown left behind, then exits
+            watcher.wait(timeout=30)
+
+
+def _watch_local_instance() -> Any:
+    """The watcher over the processes of the local Ray instance this process started."""
+    from ray._private import worker
+
+    node = getattr(worker, "_global_node", None)
+    roots = [
+        info.process.pid
+        for infos in getattr(node, "all_processes", {}).values()
+        for info in infos
+        if getattr(info, "process", None) is not None
+    ]
+    return reap_with_this_process(roots) if roots else None

@@ -13,7 +13,14 @@ we start calls :func:`exit_with_parent` once, early:
 
 When the parent is gone the child first gets ``SIGTERM`` (training turns it into the same clean
 stop as Ctrl-C: a checkpoint, then exit); if it is still alive ``grace_s`` later it exits hard.
-Standard library only, so that every layer above the env may use it.
+
+Processes we do not write ourselves are watched from outside: :func:`reap_with_this_process`
+starts a small watcher (``python -m train.lifetime``) that notes every descendant of the given
+processes (a local Ray instance's GCS and raylet) as they appear, and kills exactly those when
+the process that started it ends (its stdin pipe closes). Ray's raylet already dies with its
+driver, but its agents (dashboard and runtime-env agent) outlive it by a minute or more.
+Standard library only, so that every layer above the env may use it; the watcher reads
+``/proc`` (Linux; elsewhere it is not started).
 """
 
 from __future__ import annotations
@@ -22,8 +29,11 @@ import multiprocessing as mp
 import multiprocessing.connection
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
+from collections.abc import Iterable
 
 PARENT_ENV = "CLIFFBOT_PARENT_PID"
 POLL_S = 0.2  # how often a plain subprocess looks at its parent id
@@ -73,3 +83,74 @@ def exit_with_parent(grace_s: float = 5.0) -> bool:
     threading.Thread(target=target, args=args, name="exit-with-parent", daemon=True).start()
     _armed = True
     return True
+
+
+# ----------------------------------------------------------------------------- the watcher
+def _start_time(pid: int) -> str | None:
+    """The start time of a live (not zombie) process in clock ticks, or ``None``."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return None if fields[0] in "ZX" else fields[19]
+
+
+def _children() -> dict[int, list[int]]:
+    kids: dict[int, list[int]] = {}
+    for name in os.listdir("/proc"):
+        if name.isdigit():
+            try:
+                with open(f"/proc/{name}/stat") as fh:
+                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            kids.setdefault(ppid, []).append(int(name))
+    return kids
+
+
+def descendants(roots: Iterable[int]) -> list[int]:
+    """The live processes below ``roots`` (children, grandchildren, ...), from ``/proc``."""
+    kids, out, todo = _children(), [], list(roots)
+    while todo:
+        below = kids.get(todo.pop(), [])
+        out += below
+        todo += below
+    return out
+
+
+def reap_with_this_process(roots: Iterable[int]) -> subprocess.Popen | None:
+    """Start the watcher over ``roots`` and their descendants; it kills them once this process
+    ends (any way it ends). ``None`` where there is no ``/proc``."""
+    if not os.path.isdir("/proc/self"):
+        return None
+    return subprocess.Popen(
+        [sys.executable, "-m", "train.lifetime", *map(str, roots)],
+        stdin=subprocess.PIPE,
+        start_new_session=False,
+    )
+
+
+def _watch(roots: list[int]) -> None:
+    import select
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches us too: outlive the parent
+    seen: dict[int, str] = {}
+    while True:
+        for pid in [*roots, *descendants(roots)]:
+            start = _start_time(pid)
+            if start is not None:
+                seen.setdefault(pid, start)
+        ready, _, _ = select.select([sys.stdin], [], [], POLL_S)
+        if ready and not os.read(sys.stdin.fileno(), 1024):
+            break  # the parent is gone
+    for pid, start in seen.items():
+        if _start_time(pid) == start:  # the same process, not a reused id
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except OSError:
+                pass
+
+
+if __name__ == "__main__":
+    _watch([int(a) for a in sys.argv[1:]])
