@@ -14,6 +14,7 @@ cliffbot paper  :mod:`eval.paper`       the paper's figures; exits 1 on a failed
 cliffbot train  :mod:`train.cli`        PPO training, single- and multi-agent
 cliffbot play   :mod:`eval.play`        render one episode of a simple policy to a GIF
 cliffbot bench  :mod:`eval.bench`       environment steps per second against a peer env
+cliffbot sweep  :mod:`train.sweep`      a grid of training runs, local or on Ray, then eval
 =============== ======================= ==================================================
 
 To add a command: a module with ``main(argv) -> int``, a function below, a row in
@@ -51,6 +52,13 @@ def _eval(argv: Sequence[str]) -> int | None:
     return benchmark.main(list(argv))
 
 
+def _sweep(argv: Sequence[str]) -> int | None:
+    from eval import benchmark
+    from train import sweep
+
+    return sweep.main(list(argv), evaluate=benchmark.main)
+
+
 def _paper(argv: Sequence[str]) -> int | None:
     import eval.paper
 
@@ -65,6 +73,7 @@ COMMANDS: dict[str, tuple[Command, str]] = {
     "train": (_train, "train PPO policies (single- and multi-agent)"),
     "eval": (_eval, "benchmark policies against the behavior controller"),
     "paper": (_paper, "reproduce the paper's figures side by side"),
+    "sweep": (_sweep, "train a grid of runs (YAML) locally or on a Ray cluster"),
 }
 
 

@@ -325,9 +325,11 @@ def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``cliffbot train``; returns the exit status."""
     from cliffbot_env.scenario import ScenarioError
+    from train.lifetime import exit_with_parent, sigterm_as_interrupt
 
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    exit_with_parent()  # a run started by ``cliffbot sweep`` ends when the sweep ends
     try:
         from train.provenance import check_export_dir, command_line, write_run_files
         from train.run import Trainer
@@ -353,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
             verbose=DEFAULTS["verbose"] if args.verbose is None else args.verbose,
             tensorboard=args.tensorboard,
         )
-        trainer.run()
+        with sigterm_as_interrupt():  # SIGTERM: a checkpoint, then exit, as Ctrl-C
+            trainer.run()
         if args.export:
             from train.provenance import export_policy
 

@@ -25,6 +25,7 @@ Standard library only, so that every layer above the env may use it; the watcher
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import multiprocessing.connection
 import os
@@ -33,7 +34,8 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from typing import Any
 
 PARENT_ENV = "CLIFFBOT_PARENT_PID"
 POLL_S = 0.2  # how often a plain subprocess looks at its parent id
@@ -45,6 +47,26 @@ def child_env(env: dict[str, str] | None = None) -> dict[str, str]:
     out = dict(os.environ if env is None else env)
     out[PARENT_ENV] = str(os.getpid())
     return out
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Within the block, SIGTERM raises ``KeyboardInterrupt`` (the clean stop of Ctrl-C).
+
+    Only in the main thread (signal handlers can be set nowhere else); elsewhere a no-op.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(_signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 def _parent_gone(grace_s: float) -> None:
