@@ -101,7 +101,7 @@ def _count(value: Any, what: str, where: str, low: int = 0) -> int:
 
 def _slug(value: Any) -> str:
     text = json.dumps(value) if not isinstance(value, str) else value
-    return "".join(c if c.isalnum() or c in ".-" else "-" for c in text).strip("-") or "x"
+    return "".join(c if c.isalnum() or c in "._-" else "-" for c in text).strip("-") or "x"
 
 
 def load_sweep(path: str | Path) -> tuple[list[Run], dict[str, Any] | None]:
