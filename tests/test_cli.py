@@ -7,7 +7,7 @@ import pytest
 from eval.cli import main
 
 # the subcommands the README and the Makefile use
-COMMANDS = ("eval", "paper", "play", "bench", "train")
+COMMANDS = ("eval", "paper", "play", "bench", "train", "sweep")
 
 
 @pytest.mark.parametrize("name", COMMANDS)

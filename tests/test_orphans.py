@@ -68,28 +68,48 @@ def kill_and_check(argv: list[str], ready, at_least: int) -> None:
     assert not left, f"{len(left)} of {len(children)} child processes outlived the command"
 
 
-def _rows(path: Path) -> bool:
-    return path.exists() and path.read_text().count("\n") >= 1
+def _titled(prefix: str, pids: list[int]) -> int:
+    """How many of ``pids`` have a command line starting with ``prefix``."""
+    n = 0
+    for pid in pids:
+        try:
+            n += (
+                Path(f"/proc/{pid}/cmdline")
+                .read_bytes()
+                .decode(errors="replace")
+                .startswith(prefix)
+            )
+        except OSError:
+            pass
+    return n
 
 
 EVAL = [
-    "-m", "eval.benchmark", "--policies", "behavior", "--scenarios", "rock_field", "--episodes",
+    "-m", "eval.benchmark", "--policies", "behavior", "--scenarios", "default", "--episodes",
     "40", "--workers", "2", "--video", "0", "--no-plots", "--no-progress",
 ]  # fmt: skip
 
 
 def test_eval_local_pool(tmp_path: Path) -> None:
+    """The forkserver, its two pool workers and the resource tracker."""
     out = tmp_path / "out"
     argv = [*EVAL, "--backend", "local", "--out", str(out)]
-    kill_and_check(argv, lambda: _rows(out / "episodes.partial.jsonl"), at_least=3)
+    kill_and_check(argv, lambda: (out / "episodes.partial.jsonl").exists(), at_least=4)
 
 
 @pytest.mark.ray
 def test_eval_ray_backend(tmp_path: Path) -> None:
+    """The local Ray instance (GCS, raylet, agents) and the workers running units."""
     pytest.importorskip("ray")
     out = tmp_path / "out"
     argv = [*EVAL, "--backend", "ray", "--out", str(out)]
-    kill_and_check(argv, lambda: _rows(out / "episodes.partial.jsonl"), at_least=3)
+    proc_units = []
+
+    def ready() -> bool:
+        proc_units[:] = [p for p in descendants([os.getpid()]) if p != os.getpid()]
+        return _titled("ray::_ray_unit", proc_units) >= 1
+
+    kill_and_check(argv, ready, at_least=5)
 
 
 def test_train_subproc_vec_env(tmp_path: Path) -> None:

@@ -122,7 +122,7 @@ def test_killed_sweep_leaves_no_process_and_resumes(tmp_path: Path) -> None:
     """SIGKILL of ``cliffbot sweep`` while its second run trains: every child is gone within
     a few seconds, the run keeps a checkpoint, and the rerun skips the first run and resumes
     the second from that checkpoint's team steps."""
-    budget = 1536
+    budget = 1024
     path = write(tmp_path, {**TINY, "timesteps": budget})
     out = tmp_path / "out"
     proc = subprocess.Popen(

@@ -519,4 +519,8 @@ def main(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except ValueError as e:  # ConfigError, ScenarioError: one line
+        print(f"{PROG}: error: {e}", file=sys.stderr)
+        raise SystemExit(2) from None
