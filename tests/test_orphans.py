@@ -103,11 +103,9 @@ def test_eval_ray_backend(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     out = tmp_path / "out"
     argv = [*EVAL, "--backend", "ray", "--out", str(out)]
-    proc_units = []
 
-    def ready() -> bool:
-        proc_units[:] = [p for p in descendants([os.getpid()]) if p != os.getpid()]
-        return _titled("ray::_ray_unit", proc_units) >= 1
+    def ready() -> bool:  # a Ray worker is running a unit
+        return _titled("ray::_ray_unit", descendants([os.getpid()])) >= 1
 
     kill_and_check(argv, ready, at_least=5)
 
