@@ -165,3 +165,24 @@ def test_killed_sweep_leaves_no_process_and_resumes(tmp_path: Path) -> None:
     commands = (out / "ppo_s1" / "command.txt").read_text()
     assert "--resume" in commands
     assert f"from {kept:,}" in (out / "logs" / "ppo_s1.log").read_text()
+
+
+def test_interrupt_once() -> None:
+    """The first SIGTERM (or SIGINT) in the block raises KeyboardInterrupt; a second one, while
+    the run saves its checkpoint, is ignored; after the block the old handlers are back."""
+    from train.lifetime import interrupt_once
+
+    before = signal.getsignal(signal.SIGTERM)
+    saved = False
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt_once():
+            try:
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(5)  # the handler interrupts this
+            except KeyboardInterrupt:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)
+                saved = True
+                raise
+    assert saved
+    assert signal.getsignal(signal.SIGTERM) is before

@@ -325,7 +325,7 @@ def _resume_config(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``cliffbot train``; returns the exit status."""
     from cliffbot_env.scenario import ScenarioError
-    from train.lifetime import exit_with_parent, sigterm_as_interrupt
+    from train.lifetime import exit_with_parent, interrupt_once
 
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
@@ -355,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
             verbose=DEFAULTS["verbose"] if args.verbose is None else args.verbose,
             tensorboard=args.tensorboard,
         )
-        with sigterm_as_interrupt():  # SIGTERM: a checkpoint, then exit, as Ctrl-C
+        with interrupt_once():  # SIGTERM as Ctrl-C: a checkpoint, then exit
             trainer.run()
         if args.export:
             from train.provenance import export_policy

@@ -53,7 +53,11 @@ def ray_session(cpus: int, address: str | None = None) -> Iterator[Any]:
 
 
 def _watch_local_instance() -> Any:
-    """The watcher over the processes of the local Ray instance this process started."""
+    """The watcher over the processes of the local Ray instance this process started.
+
+    Their ids come from ``ray._private.worker._global_node.all_processes`` (the pinned Ray's
+    record of the processes ``ray.init`` started); without it there is no watcher.
+    """
     from ray._private import worker
 
     node = getattr(worker, "_global_node", None)

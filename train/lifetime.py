@@ -39,6 +39,7 @@ from typing import Any
 
 PARENT_ENV = "CLIFFBOT_PARENT_PID"
 POLL_S = 0.2  # how often a plain subprocess looks at its parent id
+REAP_GRACE_S = 5.0  # how long the watcher waits after SIGTERM before SIGKILL
 _armed = False
 
 
@@ -50,23 +51,29 @@ def child_env(env: dict[str, str] | None = None) -> dict[str, str]:
 
 
 @contextlib.contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """Within the block, SIGTERM raises ``KeyboardInterrupt`` (the clean stop of Ctrl-C).
+def interrupt_once() -> Iterator[None]:
+    """Within the block, the first SIGINT or SIGTERM raises ``KeyboardInterrupt`` (the clean
+    stop: a checkpoint, then exit) and later ones are ignored, so that a Ctrl-C followed by a
+    parent's SIGTERM does not break the checkpoint being saved.
 
     Only in the main thread (signal handlers can be set nowhere else); elsewhere a no-op.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    caught: list[int] = []
 
-    def handler(_signum: int, _frame: Any) -> None:
-        raise KeyboardInterrupt
+    def handler(signum: int, _frame: Any) -> None:
+        if not caught:
+            caught.append(signum)
+            raise KeyboardInterrupt
 
-    old = signal.signal(signal.SIGTERM, handler)
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, h in old.items():
+            signal.signal(sig, h)
 
 
 def _parent_gone(grace_s: float) -> None:
@@ -166,12 +173,17 @@ def _watch(roots: list[int]) -> None:
         ready, _, _ = select.select([sys.stdin], [], [], POLL_S)
         if ready and not os.read(sys.stdin.fileno(), 1024):
             break  # the parent is gone
-    for pid, start in seen.items():
-        if _start_time(pid) == start:  # the same process, not a reused id
+    # SIGTERM first (a sweep's training run saves a checkpoint), SIGKILL what is left
+    for sig, wait_s in ((signal.SIGTERM, REAP_GRACE_S), (signal.SIGKILL, 0.0)):
+        same = [p for p, start in seen.items() if _start_time(p) == start]  # not a reused id
+        for pid in same:
             try:
-                os.kill(pid, signal.SIGKILL)
+                os.kill(pid, sig)
             except OSError:
                 pass
+        deadline = time.monotonic() + wait_s
+        while time.monotonic() < deadline and any(_start_time(p) == seen[p] for p in same):
+            time.sleep(POLL_S)
 
 
 if __name__ == "__main__":

@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from train.config import ROUTES, ConfigError, check_hyperparams, read_yaml, suggest
-from train.lifetime import child_env, sigterm_as_interrupt
+from train.lifetime import child_env, interrupt_once
 
 PROG = "cliffbot sweep"
 REPO = Path(__file__).resolve().parents[1]
@@ -486,7 +486,7 @@ def main(
     out = Path(args.out)
     t0 = time.perf_counter()
     try:
-        with sigterm_as_interrupt():
+        with interrupt_once():
             results = run_sweep(runs, out, args.backend, args.max_parallel, args.address)
     except KeyboardInterrupt:
         print(
