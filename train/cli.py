@@ -341,9 +341,11 @@ def _check_tensorboard(path: str | None) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``cliffbot train``; returns the exit status."""
     from cliffbot_env.scenario import ScenarioError
+    from train.lifetime import exit_with_parent, interrupt_once
 
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    exit_with_parent()  # a run started by ``cliffbot sweep`` ends when the sweep ends
     try:
         from train.folder_lock import folder_lock, holds_files
         from train.modelfiles import TRUST_ENV
@@ -377,7 +379,8 @@ def main(argv: list[str] | None = None) -> int:
                 tensorboard=args.tensorboard,
                 checkpoint=loaded,
             )
-            trainer.run()
+            with interrupt_once():  # SIGTERM as Ctrl-C: a checkpoint, then exit
+                trainer.run()
         if args.export:
             from train.provenance import export_policy
 
