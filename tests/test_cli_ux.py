@@ -36,7 +36,7 @@ def test_version_is_the_package_version(capsys: pytest.CaptureFixture[str]) -> N
         ("play", ["--scenario SCENARIO preset name or YAML path (default: lab_triangle_60)",
                   "(default: runs/play.gif)", "policy to play (default: scripted)",
                   "the episode's seed (default: 0)", "(default: file)"]),
-        ("eval", ["seeds per scenario (default: 20)", "(default: 100000)",
+        ("eval", ["seeds per scenario (default: 20; a suite", "(default: 100000)",
                   "local processes (default: ", "output folder (default: runs/eval)"]),
         ("bench", ["time per measurement (default: 3.0)"]),
         ("train", ["budget in team steps (default: n_timesteps of", "random seed (default 0)",
