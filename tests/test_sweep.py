@@ -21,6 +21,7 @@ from conftest import REPO, subprocess_env
 
 from train.config import ConfigError
 from train.lifetime import descendants
+from train.modelfiles import MODEL
 from train.sweep import load_sweep, main
 
 TINY = {
@@ -79,7 +80,7 @@ def test_bad_sweep_files(tmp_path: Path, change: dict, message: str) -> None:
 def trained(folder: Path, steps: int) -> bool:
     """The folder ``cliffbot train`` leaves after a complete run of ``steps`` team steps."""
     summary = json.loads((folder / "summary.json").read_text())
-    files = ("config.yaml", "command.txt", "versions.json", "final/model.zip")
+    files = ("config.yaml", "command.txt", "versions.json", f"final/{MODEL}")
     return summary["team_steps"] >= steps and all((folder / f).exists() for f in files)
 
 
@@ -151,10 +152,10 @@ def test_killed_sweep_leaves_no_process_and_resumes(tmp_path: Path) -> None:
     assert not left, "processes outlived the killed sweep"
     assert trained(out / "ppo_s0", budget)
     assert not (out / "ppo_s1" / "summary.json").exists()
-    from train.checkpoints import latest_checkpoint
+    from train.checkpoints import checkpoints
 
-    ckpt = latest_checkpoint(out / "ppo_s1")
-    assert ckpt is not None
+    assert checkpoints(out / "ppo_s1")
+    ckpt = checkpoints(out / "ppo_s1")[0]
     kept = json.loads((ckpt / "state.json").read_text())["team_steps"]
     assert 0 < kept < budget
 

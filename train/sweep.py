@@ -69,9 +69,9 @@ class Run:
 
     def argv(self, folder: Path) -> list[str]:
         """``cliffbot train`` arguments: resume the folder if it has a checkpoint, else start."""
-        from train.checkpoints import latest_checkpoint
+        from train.checkpoints import checkpoints
 
-        if folder.is_dir() and latest_checkpoint(folder) is not None:
+        if folder.is_dir() and checkpoints(folder):
             return ["--resume", str(folder), "-n", str(self.timesteps), "--threads", "1"]
         args = ["--algo", self.route, "--env", self.env, "--seed", str(self.seed)]
         args += ["-n", str(self.timesteps), "--threads", "1", "--out", str(folder)]
@@ -219,9 +219,9 @@ def train_one(run: Run, out: str) -> dict[str, Any]:
     folder = root / run.name
     if is_finished(run, folder):
         return result(run, folder, "skipped")
-    from train.checkpoints import latest_checkpoint
+    from train.checkpoints import checkpoints
 
-    if (folder / "config.yaml").is_file() and latest_checkpoint(folder) is None:
+    if (folder / "config.yaml").is_file() and not checkpoints(folder):
         shutil.rmtree(folder)  # a run that died before its first checkpoint: start again
     log = root / "logs" / f"{run.name}.log"
     log.parent.mkdir(parents=True, exist_ok=True)
