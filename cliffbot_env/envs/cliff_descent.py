@@ -54,7 +54,25 @@ def check_action(action: Any, shape: tuple[int, ...], who: str = "action") -> li
     return values
 
 
-class CliffDescentEnv(gym.Env, EzPickle):
+class EpisodePickle(EzPickle):
+    """``EzPickle`` that carries a running episode too: a pickled or deep-copied env rebuilds
+    from its constructor arguments, then continues from ``get_state()`` (both envs use it)."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = EzPickle.__getstate__(self)
+        if getattr(self, "sim", None) is not None:
+            d["episode"] = self.get_state()  # type: ignore[attr-defined]
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        d = dict(d)
+        episode = d.pop("episode", None)
+        EzPickle.__setstate__(self, d)
+        if episode is not None:
+            self.set_state(episode)  # type: ignore[attr-defined]
+
+
+class CliffDescentEnv(gym.Env, EpisodePickle):
     """
     ## Description
     Two anchor robots on the plateau above a cliff lower a rappeller robot down the face on two
@@ -261,19 +279,6 @@ class CliffDescentEnv(gym.Env, EzPickle):
         self.scenario, self.sim, self.task = s["scenario"], s["sim"], s["task"]
         self.sensors, self._np_random = s["sensors"], s["np_random"]
         self._steps, self._budget = s["steps"], s["budget"]
-
-    def __getstate__(self) -> dict[str, Any]:
-        d = EzPickle.__getstate__(self)
-        if getattr(self, "sim", None) is not None:
-            d["episode"] = self.get_state()
-        return d
-
-    def __setstate__(self, d: dict[str, Any]) -> None:
-        d = dict(d)
-        episode = d.pop("episode", None)
-        EzPickle.__setstate__(self, d)
-        if episode is not None:
-            self.set_state(episode)
 
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:

@@ -15,7 +15,7 @@ from gymnasium.utils import EzPickle
 from pettingzoo import ParallelEnv
 from pettingzoo.utils.wrappers import BaseWrapper
 
-from cliffbot_env.envs.cliff_descent import CliffDescentEnv, check_action
+from cliffbot_env.envs.cliff_descent import CliffDescentEnv, EpisodePickle, check_action
 from cliffbot_env.layout import (
     AGENT_ACTION_COLS,
     AGENT_ACTIONS,
@@ -40,7 +40,7 @@ _N_CORE = N_SENSORS + N_TASK  # length of the single env's observation
 _TASK_COLS = [OBS[name] for name in TASK_NAMES]
 
 
-class CliffDescentTeamEnv(ParallelEnv, EzPickle):
+class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
     """
     ## Description
     The cliff-descent team of ``CliffDescent-v0`` (Mumm et al., "Planetary Cliff Descent Using
@@ -372,19 +372,6 @@ class CliffDescentTeamEnv(ParallelEnv, EzPickle):
         self._radio, self._radio_seeded = s["radio"], s["radio_seeded"]
         self._cycles, self._limit = s["cycles"], s["limit"]
         self.agents, self._task = s["agents"], s["task"]
-
-    def __getstate__(self) -> dict[str, Any]:
-        d = EzPickle.__getstate__(self)
-        if self.sim is not None:
-            d["episode"] = self.get_state()
-        return d
-
-    def __setstate__(self, d: dict[str, Any]) -> None:
-        d = dict(d)
-        episode = d.pop("episode", None)
-        EzPickle.__setstate__(self, d)
-        if episode is not None:
-            self.set_state(episode)
 
     def state(self) -> np.ndarray:
         """The full team state with ground truth (see the class docstring, *State*)."""
