@@ -123,6 +123,7 @@ CROWDED_START = {  # rocks drawn all around the lines from the winches to a fixe
 }  # fmt: skip
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("base", [families.family("rock_corners"), make_scenario(CROWDED_START)])
 def test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines(base) -> None:
     r = base.randomize

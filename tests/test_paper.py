@@ -147,6 +147,7 @@ def test_unknown_figure_is_refused(tmp_path: Path) -> None:
 
 
 # ------------------------------------------------------------------ measure / explain split
+@pytest.mark.slow
 def test_no_report_cites_the_team_notes(fast_run: tuple[Path, dict]) -> None:
     out, _ = fast_run
     for name in ("paper.md", "paper.json"):
