@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import REPO, subprocess_env
+from conftest import REPO, process_alive, subprocess_env
 
 from train.lifetime import descendants
 
@@ -25,14 +25,6 @@ pytestmark = [
     pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc"),
 ]
 GRACE_S = 8.0  # a training run saves a checkpoint before it exits
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state not in "ZX"
 
 
 def kill_and_check(argv: list[str], ready, at_least: int) -> None:
@@ -60,9 +52,9 @@ def kill_and_check(argv: list[str], ready, at_least: int) -> None:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
     deadline = time.monotonic() + GRACE_S
-    while time.monotonic() < deadline and any(_alive(p) for p in children):
+    while time.monotonic() < deadline and any(process_alive(p) for p in children):
         time.sleep(0.1)
-    left = [p for p in children if _alive(p)]
+    left = [p for p in children if process_alive(p)]
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert not left, f"{len(left)} of {len(children)} child processes outlived the command"

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import REPO, subprocess_env
+from conftest import REPO, process_alive, subprocess_env
 
 from train.config import ConfigError
 from train.lifetime import descendants
@@ -110,14 +110,6 @@ def test_failed_run_reported_others_go_on_then_skip(tmp_path: Path) -> None:
     assert trained(out / "ppo_s1", 128)
 
 
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state not in "ZX"
-
-
 @pytest.mark.slow
 def test_killed_sweep_leaves_no_process_and_resumes(tmp_path: Path) -> None:
     """SIGKILL of ``cliffbot sweep`` while its second run trains: every child is gone within
@@ -144,9 +136,9 @@ def test_killed_sweep_leaves_no_process_and_resumes(tmp_path: Path) -> None:
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and any(_alive(p) for p in children):
+    while time.monotonic() < deadline and any(process_alive(p) for p in children):
         time.sleep(0.1)
-    left = [p for p in children if _alive(p)]
+    left = [p for p in children if process_alive(p)]
     for p in left:
         os.kill(p, signal.SIGKILL)
     assert not left, "processes outlived the killed sweep"

@@ -109,17 +109,25 @@ def _pooled_iqm(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
     return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)
 
 
+def _estimate(
+    strata: Sequence[Sequence[float] | np.ndarray], statistic: Callable[..., float], seed: int
+) -> tuple[float, Interval]:
+    """``statistic`` of the cleaned strata and its stratified-bootstrap interval (``nan``
+    and no interval without data)."""
+    data = _clean(strata)
+    if not data:
+        return math.nan, NAN_INTERVAL
+    point = float(statistic(*data))
+    lo, hi = stratified_bootstrap(data, statistic, seed)
+    return point, (float(lo), float(hi))
+
+
 def iqm_ci(strata: Sequence[Sequence[float] | np.ndarray], seed: int = 0) -> tuple[float, Interval]:
     """The IQM of the pooled strata and its stratified-bootstrap 95% interval.
 
     Non-finite values are dropped; no data gives ``nan``.
     """
-    data = _clean(strata)
-    if not data:
-        return math.nan, NAN_INTERVAL
-    point = float(_pooled_iqm(*data))
-    lo, hi = stratified_bootstrap(data, _pooled_iqm, seed)
-    return point, (float(lo), float(hi))
+    return _estimate(strata, _pooled_iqm, seed)
 
 
 def improvement(
@@ -152,12 +160,7 @@ def probability_of_improvement(
     >>> probability_of_improvement([[1.0, 0.5, 0.0], [1.0, 1.0]])[0]
     0.75
     """
-    data = _clean(pairs)
-    if not data:
-        return math.nan, NAN_INTERVAL
-    point = float(_mean_of_means(*data))
-    lo, hi = stratified_bootstrap(data, _mean_of_means, seed)
-    return point, (float(lo), float(hi))
+    return _estimate(pairs, _mean_of_means, seed)
 
 
 def _mann_whitney(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
