@@ -498,7 +498,8 @@ def scenario_from_dict(data: Mapping[str, Any], base: Scenario | None = None) ->
 
 
 def make_scenario(spec: str | Mapping[str, Any] | Scenario | os.PathLike | None = None) -> Scenario:
-    """Resolve a scenario from a preset name, a dict, a :class:`Scenario` or a YAML file path.
+    """Resolve a scenario from a preset name, a family name (:mod:`cliffbot_env.families`), a
+    dict, a :class:`Scenario` or a YAML file path.
 
     >>> make_scenario("lab_triangle_60").slope
     ((0.0, 60.0),)
@@ -519,6 +520,11 @@ def make_scenario(spec: str | Mapping[str, Any] | Scenario | os.PathLike | None 
         raise ScenarioError(f"a scenario path must be text, not {type(path).__name__}")
     if path.endswith((".yaml", ".yml")) or os.sep in path:
         return _load_yaml(path)
+    from cliffbot_env import families  # imports this module
+    from cliffbot_env.presets import PRESETS
+
+    if path not in PRESETS and path in families.names():
+        return families.family(path)
     return get_preset(path)
 
 

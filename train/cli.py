@@ -206,6 +206,7 @@ def _check_device(device: str) -> str:
 def resolve(args: argparse.Namespace) -> dict[str, Any]:
     """The resolved config of a new run from the parsed flags (validated)."""
     import cliffbot_env
+    from cliffbot_env.families import names as family_names
     from cliffbot_env.presets import PRESETS
     from cliffbot_env.scenario import make_scenario
     from train.envs import ENV_IDS, EnvSpec, check_env_id, check_spec, layout_of
@@ -214,15 +215,16 @@ def resolve(args: argparse.Namespace) -> dict[str, Any]:
     route = a["algo"]
     env_id = check_env_id(a["env"])
     scenario = a["scenario"]
+    named = [*PRESETS, *family_names()]
     if scenario is not None:
         make_scenario(scenario)  # ScenarioError with "did you mean" for a bad preset / file
-        if scenario not in PRESETS:
+        if scenario not in named:
             scenario = str(Path(scenario).resolve())
-    scenario_name = scenario if scenario in PRESETS else cliffbot_env.VARIANTS[env_id][0]
+    scenario_name = scenario if scenario in named else cliffbot_env.VARIANTS[env_id][0]
     if a["config"] is not None and not Path(a["config"]).is_file():
         raise ConfigError(f"--config: file {a['config']!r} does not exist")
     hp, sections = load_route_config(
-        route, a["config"], [env_id, scenario_name], [*ENV_IDS, *PRESETS]
+        route, a["config"], [env_id, scenario_name], [*ENV_IDS, *named]
     )
     hp.update(check_hyperparams(parse_pairs(a["hparams"], "--hparams"), route, "--hparams"))
     env_kwargs = deep_merge(
