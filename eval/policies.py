@@ -14,6 +14,8 @@ spec                                   policy
 ``velocity-sync``                      Velocity Sync alone toward the goal (a weak scripted
                                        reference: :class:`baselines.reference.VelocitySyncPolicy`)
 ``ppo:PATH``                           a trained run folder, policy folder or ``model.zip``
+``residual:PATH``                      the behavior controller plus a trained correction
+                                       (:class:`train.residual.ResidualPolicy`)
 ``ppo-shared:PATH``, ``mappo:PATH``,   the multi-agent routes (the same ``PATH`` forms)
 ``ppo-roles:PATH``
 ``ppo:RUN1,RUN2,...`` or ``ppo:runs/*``  several training seeds evaluated as one policy
@@ -51,7 +53,7 @@ from cliffbot_env.scenario import Scenario
 
 CONTROLLERS = ("behavior", "behavior-paper")  # the controller's presets (baselines.params)
 SCRIPTED = (*CONTROLLERS, "random", "velocity-sync")
-LEARNED = ("ppo", "ppo-shared", "mappo", "ppo-roles")
+LEARNED = ("ppo", "residual", "ppo-shared", "mappo", "ppo-roles")
 SB3 = "sb3"  # a plain SB3 model zip and its VecNormalize, no run folder
 KINDS = (*SCRIPTED, *LEARNED, SB3, "pretrained")
 GLOB_CHARS = frozenset("*?[")
@@ -75,8 +77,8 @@ class PolicyGroup:
 def _usage() -> str:
     return (
         "behavior[:key=value,...], behavior-paper[:key=value,...], random, velocity-sync, "
-        "ppo:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy "
-        "folder, model.zip; RUN1,RUN2 or a glob for training seeds), "
+        "ppo:PATH, residual:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run "
+        "folder, policy folder, model.zip; RUN1,RUN2 or a glob for training seeds), "
         "sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
     )
 
@@ -347,7 +349,12 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
 
             torch.set_num_threads(1)
             _LOADED[member] = _load(member)
-        return LearnedBatchPolicy(_LOADED[member])
+        learned = _LOADED[member]
+        if kind == "residual":
+            from train.residual import ResidualPolicy
+
+            return ResidualPolicy(lambda x: learned.predict(x)[0], scenario)
+        return LearnedBatchPolicy(learned)
     raise ValueError(f"policy {member!r} cannot be run directly; policies are {_usage()}")
 
 
@@ -355,4 +362,5 @@ def step_cost(member: str) -> float:
     """A rough relative cost of a member's step, to start the slow work first."""
     kind, _ = split_spec(member)
     costs = {"behavior": 2.0, "behavior-paper": 2.0, "random": 0.7, "velocity-sync": 1.0}
+    costs["residual"] = 2.2
     return costs.get(kind, 1.2)

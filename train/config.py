@@ -30,7 +30,7 @@ from typing import Any
 from cliffbot_env import safe_yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-ROUTES = ("ppo", "ppo-shared", "mappo", "ppo-roles")
+ROUTES = ("ppo", "residual", "ppo-shared", "mappo", "ppo-roles")
 MULTI_AGENT = ("ppo-shared", "mappo", "ppo-roles")
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch as th
 
+from train.config import MULTI_AGENT
 from train.modelfiles import (
     PICKLED_MODEL,
     PICKLED_STATS,
@@ -45,7 +46,7 @@ def _layout(folder: Path) -> object | None:
     from train.load import _layout_args, find_config, load_config
 
     cfg = load_config(find_config(folder))
-    if cfg["algo"] == "ppo":
+    if cfg["algo"] not in MULTI_AGENT:
         return None
     from train.adapter import RowLayout
 

@@ -132,6 +132,18 @@ def make_team(spec: EnvSpec, render_mode: str | None = None) -> TeamRowsEnv:
     return TeamRowsEnv(make_parallel(spec, render_mode), spec.indicator, spec.with_state)
 
 
+def make_learner(spec: EnvSpec) -> gym.Env:
+    """The env as the route's learner sees it: agent rows (multi-agent routes), the residual
+    view (observation + controller action in, correction out) or the plain team env."""
+    if spec.multi_agent:
+        return make_team(spec)
+    if spec.route == "residual":
+        from train.residual import ResidualEnv
+
+        return ResidualEnv(make_single(spec))
+    return make_single(spec)
+
+
 def make_env(spec: EnvSpec) -> gym.Env:
     """One training env: the route's env wrapped in SB3's ``Monitor`` (team episodes).
 
@@ -140,8 +152,7 @@ def make_env(spec: EnvSpec) -> gym.Env:
     """
     if multiprocessing.parent_process() is not None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    env = make_team(spec) if spec.multi_agent else make_single(spec)
-    return Monitor(env)
+    return Monitor(make_learner(spec))
 
 
 class LeanDummyVecEnv(DummyVecEnv):

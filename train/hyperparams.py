@@ -11,6 +11,7 @@ from typing import Any
 
 from stable_baselines3.common.utils import LinearSchedule
 
+from train.config import MULTI_AGENT
 from train.envs import EnvSpec
 from train.policies import ACTIVATIONS
 
@@ -52,7 +53,7 @@ def ppo_arguments(cfg: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
             policy_kwargs[key] = hp[key]
     if "activation_fn" in policy_kwargs:
         policy_kwargs["activation_fn"] = ACTIVATIONS[policy_kwargs["activation_fn"]]
-    if cfg["algo"] != "ppo":
+    if cfg["algo"] in MULTI_AGENT:
         layout = cfg["layout"]
         policy_kwargs.update(
             n_indicator=layout["n_indicator"],

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from train.config import read_yaml
+from train.config import MULTI_AGENT, read_yaml
 from train.modelfiles import (
     INFO,
     MODEL,
@@ -154,7 +154,7 @@ class LearnedPolicy:
     def __init__(self, model: Any, stats: Any, config: dict[str, Any], path: Path) -> None:
         self.model, self.stats, self.config, self.path = model, stats, config, path
         self.algo: str = config["algo"]
-        self.multi_agent = self.algo != "ppo"
+        self.multi_agent = self.algo in MULTI_AGENT
         if stats is not None:
             stats.training = False
             stats.norm_reward = False
@@ -274,7 +274,7 @@ def load_policy(
     stats = None
     if bundle.stats is not None:
         layout = None
-        if config["algo"] != "ppo":
+        if config["algo"] in MULTI_AGENT:
             from train.adapter import RowLayout
 
             layout = RowLayout(**_layout_args(config["layout"]))

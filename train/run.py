@@ -60,10 +60,11 @@ from train import evaluate as ev
 from train.adapter import RowNormalize
 from train.checkpoints import rng_state, save_folder, set_rng_state
 from train.config import ConfigError
-from train.envs import TimedVecEnv, make_single, make_team, make_vec_env
+from train.envs import TimedVecEnv, make_learner, make_single, make_vec_env
 from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
 from train.modelfiles import Bundle, apply_to_model, build_stats, bundle_of
 from train.policies import TeamPolicy, TeamPPO
+from train.residual import zero_output
 
 
 def _fmt_time(seconds: float) -> str:
@@ -220,6 +221,8 @@ class Trainer:
         if self.resume:
             apply_to_model(self.model, bundle)
             self._restore(self.checkpoint_loaded[2])
+        elif cfg["algo"] == "residual":
+            zero_output(self.model)  # the untrained policy is the controller
         self.model.set_logger(self._make_logger())
 
     def _restore(self, state: dict[str, Any]) -> None:
@@ -267,8 +270,7 @@ class Trainer:
         train_s = self.train_time()  # before the episodes: evaluating is not training
         t = time.perf_counter()
         spec = self.spec
-        make = (lambda: make_team(spec)) if spec.multi_agent else (lambda: make_single(spec))
-        episodes = ev.run_episodes(make, self._act(), self.eval_seeds())
+        episodes = ev.run_episodes(lambda: make_learner(spec), self._act(), self.eval_seeds())
         summary = ev.summarize(episodes)
         entry = {
             "team_steps": self.team_steps,

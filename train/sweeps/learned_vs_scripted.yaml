@@ -1,18 +1,21 @@
-# The learned-vs-scripted study: the two learned routes, five training seeds each, on the
-# training distribution (CliffDescent-v0, the randomised `default` scenario), each with the
-# route's own hyperparameters (train/configs/<route>.yaml) and the budget of the shipped
-# policies; then the benchmark's standard suite with the seeds of each route pooled, against
-# the behavior controller and the two references. No residual route exists yet: add it to
-# `routes` when it does.
+# The learned-vs-scripted study (docs/results.md): every learned route, five training seeds
+# each, on the `train` family (domain randomisation of faces, breaks, rocks, masses, traction,
+# gravity and sensors), each with its route's hyperparameters (train/configs/<route>.yaml) and
+# one budget: 500,000 team steps a run (about 4 min of one quiet core for ppo, ~2,800 team
+# steps/s; the residual route runs the controller inside and is slower). Selection (each run's
+# best/) uses only the train family's validation seeds (10,000 + i, never a training episode's
+# seed). Then the full suite of test families, every route's seeds pooled, against the behavior
+# controller and the references on the same paired episodes.
 #
 #   cliffbot sweep train/sweeps/learned_vs_scripted.yaml --out runs/learned_vs_scripted
 #   cliffbot sweep train/sweeps/learned_vs_scripted.yaml --backend ray --address auto ...
-routes: [ppo, mappo]
+routes: [residual, ppo, mappo, ppo-roles]
 seeds: 5                      # 0..4
 env: CliffDescent-v0
-timesteps: 1500000            # team steps per run
-train: {eval_freq: 25000, eval_episodes: 20, save_freq: 100000}
+scenarios: [train]
+timesteps: 500000             # team steps per run
+train: {eval_freq: 50000, eval_episodes: 20, save_freq: 100000}
 evaluate:
-  suite: standard
+  suite: full
   episodes: 50
-  policies: [behavior, random, velocity-sync]
+  policies: [behavior, behavior-paper, random, velocity-sync]

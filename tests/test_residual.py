@@ -1,0 +1,99 @@
+"""The residual route: controller + learned correction (train/residual.py).
+
+Expectations come from the controller's own episodes (an untrained residual policy must be the
+controller, step for step) and from hand-computed compositions, never from the route's output.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cliffbot_env  # noqa: F401  (registers the envs)
+from baselines import ControllerPolicy
+from cliffbot_env.layout import N_ACTIONS, N_OBS
+from cliffbot_env.runner import run_episodes
+from train.residual import ResidualEnv, ResidualPolicy, compose, zero_output
+
+SEEDS = [3, 11]
+
+
+def _env() -> gym.Env:
+    return gym.make("CliffDescent-v0", scenario="train", max_episode_steps=200)
+
+
+def test_compose_adds_and_clips() -> None:
+    ctrl = np.array([0.9, -0.9, 0.0, 0.5, -1.0, 1.0, 0.2, -0.2], np.float32)
+    corr = np.array([0.5, -0.5, 0.3, -1.5, 2.0, -0.25, 0.0, 0.1], np.float32)
+    expected = [1.0, -1.0, 0.3, -1.0, 1.0, 0.75, 0.2, -0.1]
+    np.testing.assert_allclose(compose(ctrl, corr), expected, atol=1e-7)
+
+
+def test_augmented_observation_is_the_obs_then_the_controllers_action() -> None:
+    env = ResidualEnv(_env())
+    obs, _ = env.reset(seed=5)
+    assert obs.shape == (N_OBS + N_ACTIONS,) and env.observation_space.contains(obs)
+    plain = _env()
+    raw, _ = plain.reset(seed=5)
+    ctrl = ControllerPolicy(plain.unwrapped.base_scenario, preset="behavior")
+    ctrl.begin(0, 5)
+    np.testing.assert_array_equal(obs[:N_OBS], raw)
+    np.testing.assert_array_equal(obs[N_OBS:], ctrl.act(raw[None], [0])[0])
+
+
+def _controller_episodes() -> list:
+    policy = ControllerPolicy(_env().unwrapped.base_scenario, preset="behavior")
+    return run_episodes(_env, policy, SEEDS, batch=2, keep_rewards=True)
+
+
+def test_untrained_residual_policy_is_the_controller() -> None:
+    from stable_baselines3 import PPO
+
+    model = PPO("MlpPolicy", ResidualEnv(_env()), seed=0, device="cpu")
+    zero_output(model)
+    base = _env().unwrapped.base_scenario
+    policy = ResidualPolicy(lambda x: model.predict(x, deterministic=True)[0], base)
+    ours = run_episodes(_env, policy, SEEDS, batch=2, keep_rewards=True)
+    for a, b in zip(ours, _controller_episodes(), strict=True):
+        assert a.steps == b.steps and a.info["is_success"] == b.info["is_success"]
+        np.testing.assert_array_equal(a.rewards, b.rewards)
+
+
+def _correction(x: np.ndarray) -> np.ndarray:
+    """A fixed correction that depends on both parts of the augmented observation."""
+    x = np.atleast_2d(x)
+    return (0.3 * np.sin(x[:, :N_ACTIONS] + 2.0 * x[:, N_OBS:])).astype(np.float32)
+
+
+def test_training_view_and_benchmark_policy_run_the_same_episodes() -> None:
+    base = _env().unwrapped.base_scenario
+    bench = run_episodes(_env, ResidualPolicy(_correction, base), SEEDS, batch=2, keep_rewards=True)
+    for seed, b in zip(SEEDS, bench, strict=True):
+        env = ResidualEnv(_env())
+        obs, _ = env.reset(seed=seed)
+        rewards, done = [], False
+        while not done:
+            obs, r, term, trunc, _ = env.step(_correction(obs)[0])
+            rewards.append(r)
+            done = term or trunc
+        np.testing.assert_array_equal(rewards, b.rewards)
+    controller = _controller_episodes()
+    assert any(b.ret != c.ret for b, c in zip(bench, controller, strict=True))
+
+
+@pytest.mark.slow
+def test_cli_trains_and_evaluates_a_residual_run(tmp_path) -> None:
+    from train.cli import main as train_main
+
+    run = tmp_path / "run"
+    args = ["--algo", "residual", "--scenario", "train", "-n", "2048", "--n-envs", "2"]
+    args += ["--hparams", "n_steps=512", "batch_size=256", "n_epochs=1"]
+    args += ["--eval-freq", "0", "--eval-episodes", "2", "--out", str(run)]
+    assert train_main(args) == 0
+    from eval.policies import check_learned, parse_policies
+
+    (group,) = parse_policies([f"residual:{run}"])
+    assert group.kind == "residual"
+    with pytest.raises(ValueError, match="use residual:"):
+        check_learned(f"ppo:{run}")
