@@ -31,7 +31,7 @@ from train.envs import EnvSpec, make_team, make_vec_env  # noqa: E402
 from train.load import LoadError, load_policy  # noqa: E402
 from train.policies import TeamPolicy  # noqa: E402
 
-ROUTES = ("ppo", "ppo-shared", "mappo", "ppo-roles")
+ROUTES = config.ROUTES
 TINY = [
     "--n-envs", "1", "--seed", "3",
     "--hparams", "n_steps=64", "batch_size=64", "n_epochs=1", "net_arch=[16,16]",
@@ -76,7 +76,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
     r = run_cli("--algo", algo, "-n", "256", *TINY, "--out", str(run))
     assert r.returncode == 0, r.stderr
     assert "team steps" in r.stdout
-    if algo != "ppo":
+    if algo in config.MULTI_AGENT:
         assert "3 agent rows per team step" in r.stdout
     for name in (
         "config.yaml", "command.txt", "versions.json", "evaluations.jsonl", "summary.json",
@@ -100,7 +100,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
     assert versions["packages"]["stable-baselines3"] and "git_commit" in versions
     summary = json.loads((run / "summary.json").read_text())
     assert summary["team_steps"] == 256
-    assert summary["sb3_timesteps"] == 256 * (1 if algo == "ppo" else 3)
+    assert summary["sb3_timesteps"] == 256 * (3 if algo in config.MULTI_AGENT else 1)
     assert 0.0 < summary["env_time_fraction"] < 1.0 and summary["team_steps_per_s"] > 0
 
     r = run_cli("--resume", str(run), "-n", "384")
@@ -118,7 +118,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
 
 # ----------------------------------------------------------------------------- reproducibility
 @pytest.mark.slow
-@pytest.mark.parametrize("algo", ["ppo", "mappo"])
+@pytest.mark.parametrize("algo", ["ppo", "residual", "mappo"])
 def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     args = ["--algo", algo, "-n", "192", *TINY, "--eval-episodes", "0", "--save-freq", "0"]
     a, b = tmp_path / "a", tmp_path / "b"
