@@ -8,6 +8,8 @@ resamples, or by the coverage of a known population value over many simulated da
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.stats
@@ -208,3 +210,25 @@ def test_unpaired_improvement_averages_over_strata_and_has_an_interval() -> None
     q, _ = stats.probability_of_improvement_unpaired(strata, higher_is_better=False)
     assert q == pytest.approx(1.0 - expected)
     assert stats.probability_of_improvement_unpaired(strata, seed=1) == (p, (lo, hi))
+
+
+def test_seed_bootstrap_rate_spans_the_spread_between_training_runs() -> None:
+    """Ten runs, five that always fail and five that always succeed: every resample's mean is
+    Binomial(10, 1/2) / 10, so the 95% interval is its 2.5% and 97.5% quantiles (scipy)."""
+    from scipy.stats import binom
+
+    from train.stats import seed_bootstrap_rate
+
+    runs = [[0.0] * 50] * 5 + [[1.0] * 50] * 5
+    expected = binom.ppf([0.025, 0.975], 10, 0.5) / 10
+    np.testing.assert_allclose(seed_bootstrap_rate(runs, n_resamples=20000), expected)
+
+
+def test_seed_bootstrap_rate_of_identical_runs_is_the_binomial_interval() -> None:
+    """Five identical runs of 50 episodes at 50%: only episode luck is left, so the interval is
+    the normal approximation of a rate over 250 episodes, 0.5 +- 1.96 sqrt(0.25 / 250)."""
+    from train.stats import seed_bootstrap_rate
+
+    low, high = seed_bootstrap_rate([[0.0] * 25 + [1.0] * 25] * 5, n_resamples=20000)
+    half = 1.96 * math.sqrt(0.25 / 250)
+    assert abs(low - (0.5 - half)) < 0.015 and abs(high - (0.5 + half)) < 0.015

@@ -55,6 +55,42 @@ def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> I
     return (float(ci.low), float(ci.high))
 
 
+def seed_bootstrap_rate(
+    per_seed: Sequence[Sequence[float] | np.ndarray],
+    seed: int = 0,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+) -> Interval:
+    """Percentile interval of a rate pooled over training seeds, by a two-level bootstrap.
+
+    Each resample draws the training seeds (runs) with replacement, then each drawn run's
+    episodes with replacement, and takes the mean over all drawn episodes. The interval so
+    spans the spread between training runs as well as episode luck; a Wilson interval over
+    the pooled episodes would treat five runs of 50 episodes as 250 independent tries of one
+    policy. With fewer than two runs it falls back to the one level of episodes.
+
+    >>> seed_bootstrap_rate([[0.0] * 50, [1.0] * 50, [0.0] * 50, [1.0] * 50])
+    (0.0, 1.0)
+    """
+    runs = [np.asarray(r, np.float64) for r in per_seed if len(r)]
+    if not runs:
+        return NAN_INTERVAL
+    rng = np.random.default_rng(seed)
+    k = len(runs)
+    picks = rng.integers(0, k, (n_resamples, k)) if k > 1 else np.zeros((n_resamples, 1), int)
+    totals = np.zeros(n_resamples)
+    counts = np.zeros(n_resamples)
+    for i, run in enumerate(runs):
+        drawn = (picks == i).sum(axis=1)  # how often run i is drawn in each resample
+        for b in np.flatnonzero(drawn):
+            totals[b] += run[rng.integers(0, run.size, (drawn[b], run.size))].sum()
+            counts[b] += drawn[b] * run.size
+    means = totals / counts
+    alpha = (1.0 - confidence) / 2.0
+    low, high = np.quantile(means, [alpha, 1.0 - alpha])
+    return (float(low), float(high))
+
+
 def iqm(x: Sequence[float] | np.ndarray) -> float:
     """Interquartile mean: ``scipy.stats.trim_mean(x, 0.25)`` (``nan`` for no data).
 
