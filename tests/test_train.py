@@ -202,6 +202,26 @@ def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
     assert np.allclose(par.joint_action(team), np.clip(joint, -1, 1))
 
 
+def test_export_of_best_copies_the_selected_policy(tmp_path: Path) -> None:
+    from train.provenance import export_policy
+
+    run = tmp_path / "run"
+    for which in ("final", "best"):
+        (run / which).mkdir(parents=True)
+        for name in ("model.pt", "model.json", "vecnormalize.npz", "checksums.json"):
+            (run / which / name).write_text(f"{which} {name}")
+    (run / "best" / "eval.json").write_text("selection")
+    (run / "config.yaml").write_text("algo: ppo")
+    out = export_policy(run, tmp_path / "export", policy="best")
+    assert (out / "model.pt").read_text() == "best model.pt"
+    assert (out / "eval.json").read_text() == "selection"
+    assert (out / "config.yaml").read_text() == "algo: ppo"
+    out = export_policy(run, tmp_path / "export2")
+    assert (out / "model.pt").read_text() == "final model.pt" and not (out / "eval.json").exists()
+    with pytest.raises(ValueError, match="'final' or 'best'"):
+        export_policy(run, tmp_path / "export3", policy="last")
+
+
 @pytest.mark.slow
 def test_broken_model_and_stats_files_give_one_line(tmp_path: Path) -> None:
     run = tmp_path / "run"

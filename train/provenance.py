@@ -75,11 +75,12 @@ def command_line(argv: list[str]) -> str:
     return f"cd {shlex.quote(os.getcwd())} && cliffbot train {shlex.join(argv)}"
 
 
-#: what ``--export`` copies from a run folder (``final/`` files first)
+#: what ``--export`` copies from a run folder: the policy's files (from ``final/`` or ``best/``;
+#: ``eval.json``, only in ``best/``, is the validation evaluation that selected it), then the run's
+POLICY_FILES = (MODEL, INFO, STATS, CHECKSUMS, "eval.json")
 EXPORT_FILES = (
-    "final/" + MODEL, "final/" + INFO, "final/" + STATS, "final/" + CHECKSUMS, CONFIG,
-    "learning_curve.png", "summary.json", "evaluations.jsonl", "controller.json",
-    "versions.json", "command.txt",
+    *POLICY_FILES, CONFIG, "learning_curve.png", "summary.json", "evaluations.jsonl",
+    "controller.json", "versions.json", "command.txt",
 )  # fmt: skip
 
 
@@ -98,16 +99,19 @@ def check_export_dir(folder: Path) -> None:
         )
 
 
-def export_policy(run_dir: Path, folder: Path) -> Path:
-    """Copy a finished run's final policy, stats, config, curve and logs into ``folder``.
+def export_policy(run_dir: Path, folder: Path, policy: str = "final") -> Path:
+    """Copy a finished run's ``final`` (or ``best``: selected on the validation evaluations)
+    policy with its stats, and the run's config, curve and logs, into ``folder``.
 
     The result is a policy folder (:func:`train.load.load_policy` loads it) small enough to
     commit: no checkpoints, no TensorBoard events, per-episode results kept.
     """
+    if policy not in ("final", "best"):
+        raise ValueError(f"policy must be 'final' or 'best', got {policy!r}")
     check_export_dir(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for name in EXPORT_FILES:
-        src = run_dir / name
+        src = run_dir / (f"{policy}/{name}" if name in POLICY_FILES else name)
         if src.exists():
             shutil.copyfile(src, folder / Path(name).name)
     return folder
