@@ -1,0 +1,36 @@
+"""``scripts/study.py``: its verdicts and selections, on data built so the answer is known."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+
+from conftest import REPO
+
+_spec = importlib.util.spec_from_file_location("study", REPO / "scripts" / "study.py")
+assert _spec is not None and _spec.loader is not None
+study = importlib.util.module_from_spec(_spec)
+sys.modules["study"] = study
+_spec.loader.exec_module(study)
+
+
+def test_a_route_wins_or_loses_only_with_disjoint_intervals() -> None:
+    ref = {"ci": (0.40, 0.60)}
+    assert study.verdict({"ci": (0.61, 0.90)}, ref) == "wins"
+    assert study.verdict({"ci": (0.10, 0.39)}, ref) == "loses"
+    assert study.verdict({"ci": (0.55, 0.90)}, ref) == "ties"
+    assert study.verdict({"ci": (0.10, 0.45)}, ref) == "ties"
+
+
+def test_time_to_the_controllers_level_is_the_first_evaluation_at_or_above_it() -> None:
+    curve = [{"team_steps": s, "success_rate": r} for s, r in [(0, 0.1), (5, 0.85), (9, 0.9)]]
+    assert study.reach({"curve": curve, "controller": 0.85})["team_steps"] == 5
+    assert study.reach({"curve": curve, "controller": 0.95}) is None
+
+
+def test_the_recommended_seed_is_chosen_on_validation_only() -> None:
+    def run(seed: int, success: float, ret: float) -> dict:
+        return {"seed": seed, "best": {"success_rate": success, "return_mean": ret}}
+
+    runs = {"ppo": [run(0, 0.8, 5.0), run(1, 0.9, 1.0), run(2, 0.9, 2.0), run(3, 0.9, 2.0)]}
+    assert study.recommended(runs)["ppo"]["seed"] == 2  # best success, then return, then seed
