@@ -166,6 +166,11 @@ class LearnedPolicy:
             self._layout = RowLayout(**_layout_args(config["layout"]))
             self._build_joint_maps()
 
+    @property
+    def layout(self) -> Any:
+        """The agent-row layout (:class:`train.adapter.RowLayout`; ``None`` for one team)."""
+        return self._layout
+
     # ------------------------------------------------------------------ team rows
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` normalised with the training statistics (unchanged without them)."""
