@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import REPO
+
 from train.load import load_policy
 from train.modelfiles import LoadError
 from train.roles import export_roles, load_role
