@@ -4,7 +4,8 @@
 the wheel traction and the tether-angle bias, then calls :func:`draw_more` for the rest, in this
 order (each only when its field is set, so a scenario that does not use a field draws nothing
 for it): slope breaks, gravity, the rappeller's mass and motor force, the anchors' mass, traction
-and setback, rocks, bumps, the tether-angle noise and dropout, the load cells' noise.
+and setback, rocks, bumps, the tether-angle noise and dropout, the load cells' noise, the team
+radio's latency and dropout.
 
 Rocks are irregular convex polygons: ``k`` corners on an ellipse (half axes ``a`` and
 ``a * aspect``, ``aspect`` in [0.5, 1], turned by a random angle), at angles spread evenly
@@ -216,6 +217,13 @@ def draw_more(s: Scenario, r: Randomization, rng: Any) -> Scenario:
             noise[name] = dataclasses.replace(noise.get(name, _NO_NOISE), std=std)
     if noise != dict(s.noise):
         changes["noise"] = tuple(noise.items())
+    radio = {}
+    if r.radio_latency_s is not None:
+        radio["latency_s"] = u(*r.radio_latency_s)
+    if r.radio_dropout is not None:
+        radio["dropout"] = u(*r.radio_dropout)
+    if radio:
+        changes["radio"] = dataclasses.replace(s.radio, **radio)
     return dataclasses.replace(s, **changes) if changes else s
 
 

@@ -1,8 +1,8 @@
 """Scenarios: validated, frozen descriptions of one cliff, one team and one task.
 
 A :class:`Scenario` holds everything a simulation needs (geometry, slope profile, rocks, bumps,
-unsafe regions, masses, gravity, limits, sensor noise, waypoints) plus optional randomisation
-ranges. It can be given as a preset name, a dict, a dataclass or a YAML file path; see
+unsafe regions, masses, gravity, limits, sensor noise, waypoints, the team radio) plus optional
+randomisation ranges. It can be given as a preset name, a dict, a dataclass or a YAML file path; see
 :func:`make_scenario`. Every field is checked at construction, and an unknown key or an
 out-of-range value is rejected with one line naming the field (and the closest valid name).
 
@@ -164,6 +164,25 @@ class Anchor(_Checked):
 
 
 @dataclass(frozen=True)
+class RadioLink(_Checked):
+    """The team radio of the PettingZoo env (paper section 4.1, *Communicate*).
+
+    The defaults are the paper's clean 10 Hz link. ``CliffDescent-v0`` is the team with a
+    perfect radio and ignores these; :class:`~cliffbot_env.envs.team.CliffDescentTeamEnv` runs
+    them through :class:`cliffbot_env.radio.RadioConfig` (the model: broadcasts every
+    ``round(10 / rate_hz)`` cycles, delivered ``ceil(latency_s / 0.1)`` cycles after sending,
+    each sender-receiver link lost with probability ``dropout``).
+    """
+
+    rate_hz: float = _f(10.0, 0.01, 10.0, "broadcast rate (Hz), one reading per 0.1 s cycle")
+    latency_s: float = _f(0.0, 0.0, 60.0, "delay of every message (s)")
+    dropout: float = _f(0.0, 0.0, 1.0, "probability that a message is lost, per link")
+
+    def __post_init__(self) -> None:
+        _validate(self, "radio")
+
+
+@dataclass(frozen=True)
 class Randomization:
     """Ranges sampled on every reset (``None``: keep the scenario's value).
 
@@ -185,6 +204,8 @@ class Randomization:
     * the four tether-angle sensors (``phi_*``): ``phi_bias_deg`` a constant bias,
       ``angle_noise_std_deg`` a gaussian std, ``angle_dropout`` a dropout probability, each drawn
       per channel; ``tension_noise_std`` (N) per load cell.
+    * the team radio (:class:`RadioLink`, the PettingZoo env's): ``radio_latency_s`` (s) and
+      ``radio_dropout`` (probability per link), drawn last.
     """
 
     slope_deg: Range | None = None
@@ -217,6 +238,8 @@ class Randomization:
     angle_noise_std_deg: Range | None = None
     angle_dropout: Range | None = None
     tension_noise_std: Range | None = None
+    radio_latency_s: Range | None = None
+    radio_dropout: Range | None = None
 
     def __post_init__(self) -> None:
         limits = {
@@ -230,6 +253,7 @@ class Randomization:
             "anchor_mass": (0.1, 1e5), "anchor_mu": (0.0, 5.0), "anchor_setback": (0.0, 50.0),
             "angle_noise_std_deg": (0.0, 90.0), "angle_dropout": (0.0, 1.0),
             "tension_noise_std": (0.0, 1e4), "rock_corners": (3, 16),
+            "radio_latency_s": (0.0, 60.0), "radio_dropout": (0.0, 1.0),
         }  # fmt: skip
         for name, (lo, hi) in limits.items():
             r = getattr(self, name)
@@ -294,6 +318,7 @@ class Scenario:
     bumps: tuple[Bump, ...] = ()
     unsafe: tuple[Region, ...] = ()
     noise: tuple[tuple[str, Noise], ...] = ()
+    radio: RadioLink = RadioLink()
     randomize: Randomization | None = None
     substeps: int = _f(
         5, 1, 1000, "least physics substeps per 0.1 s step (more where the lines are stiff)"
@@ -422,7 +447,7 @@ def _build(cls: type, data: Any, where: str) -> Any:
         raise ScenarioError(f"{where}: {e}") from None
 
 
-_NESTED = {Rappeller, Tether, Anchor, Randomization, Noise, Rock, Bump, Region}
+_NESTED = {Rappeller, Tether, Anchor, Randomization, Noise, Rock, Bump, Region, RadioLink}
 
 
 def _convert(hint: Any, value: Any, where: str) -> Any:
@@ -471,8 +496,8 @@ def _convert(hint: Any, value: Any, where: str) -> Any:
 def scenario_from_dict(data: Mapping[str, Any], base: Scenario | None = None) -> Scenario:
     """Build a scenario from plain data; ``base`` (a preset) supplies the missing fields.
 
-    Nested sections (``rappeller``, ``tether``, ``anchor``, ``randomize``) given as dicts
-    override only the keys they name.
+    Nested sections (``rappeller``, ``tether``, ``anchor``, ``radio``, ``randomize``) given as
+    dicts override only the keys they name.
     """
     data = dict(data)
     if "preset" in data:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import os
 import warnings
@@ -126,8 +127,14 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
     time_limit_s)`` s).
 
     ## Radio
-    ``radio={"rate_hz": 10.0, "latency_s": 0.0, "dropout": 0.0}`` (the defaults: the paper's
-    clean 10 Hz link). The full model is in :mod:`cliffbot_env.radio`: broadcasts every
+    The radio is part of the scenario (``Scenario.radio``: ``rate_hz``, ``latency_s``,
+    ``dropout``; the defaults ``10.0, 0.0, 0.0`` are the paper's clean 10 Hz link), and a
+    randomised scenario can draw ``latency_s`` and ``dropout`` per episode from the env's
+    ``np_random`` (``randomize.radio_latency_s``, ``randomize.radio_dropout``; the values drawn
+    are in ``scenario_dict()["radio"]``). The constructor's ``radio`` argument, when given,
+    overrides the scenario's radio in every episode (fixed or drawn). ``radio_config`` is the
+    radio of the current episode, ``radio_override`` the constructor's (``None``: the
+    scenario's). The full model is in :mod:`cliffbot_env.radio`: broadcasts every
     ``round(10 / rate_hz)`` cycles, delivery ``ceil(latency_s / 0.1)`` cycles after sending,
     each sender-receiver link lost with probability ``dropout``; a lost message leaves the last
     one in place and the age says how old it is. At reset the robots exchange their first
@@ -171,7 +178,8 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
     ``CliffDescentTeamEnv(max_cycles=600, scenario="default", render_mode=None, radio=None,
     **overrides)``: ``scenario`` and ``overrides`` as for ``CliffDescent-v0`` (a preset name, a
     dict, a ``Scenario`` or a YAML path; scenario fields such as ``gravity="mars"``);
-    ``radio``: ``None``, a dict or a :class:`~cliffbot_env.radio.RadioConfig`;
+    ``radio``: ``None`` (the scenario's radio), a dict or a
+    :class:`~cliffbot_env.radio.RadioConfig` (overrides the scenario's);
     ``render_mode``: ``"human"`` or ``"rgb_array"`` (the single-agent env's renderer).
     ``info_format``: ``"dict"`` or ``"tensor"``, as for ``CliffDescent-v0`` (``"tensor"`` for
     TorchRL's ``PettingZooWrapper``).
@@ -184,6 +192,9 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
       trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
       anchor-end wrapping, signed load cells; success excludes failure): see the CHANGELOG.
       Added ``info_format="tensor"``; the default ``"dict"`` infos are unchanged.
+      The radio became part of the scenario (``Scenario.radio``, drawn per episode with
+      ``randomize.radio_latency_s`` / ``radio_dropout``); the ``radio`` argument still works
+      and overrides it. With the default (clean) scenario radio every episode is unchanged.
     """
 
     metadata = {
@@ -211,7 +222,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         ):
             raise ValueError(f"max_cycles must be a positive int or None, got {max_cycles!r}")
         self.max_cycles = max_cycles
-        self.radio_config = RadioConfig.make(radio)
+        self.radio_override = None if radio is None else RadioConfig.make(radio)
         self._core = CliffDescentEnv(scenario, render_mode, info_format=info_format, **overrides)
         self.info_format = info_format
         self.render_mode = render_mode
@@ -221,6 +232,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
 
         own = {a: list(AGENT_SENSOR_COLS[a]) for a in AGENTS}
         self._own_cols = own
+        self.radio_config = self._radio_for(s)
         self._radio = Radio(self.radio_config, [own[a] for a in AGENTS])
         # Index maps from a flat source vector to each agent's observation. Clean radio:
         # source = [core observation (25) | 0] (the team block is this cycle's readings).
@@ -237,8 +249,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
             self._radio_index[agent] = np.array(
                 head + [base_k + c for c in team] + [base_a + k for k in others], np.intp
             )
-        self._clean = self.radio_config.clean
-        self._index = self._fast_index if self._clean else self._radio_index
+        self._use_radio(self.radio_config)
         self._zero = np.zeros(1, np.float32)
 
         budget = s.max_steps  # the single env's own time budget
@@ -296,6 +307,11 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         return self._core.scenario
 
     @property
+    def core(self) -> CliffDescentEnv:
+        """The ``CliffDescent-v0`` env this team drives (its renderer, task and scenario)."""
+        return self._core
+
+    @property
     def sim(self) -> Sim | None:
         """The simulation of the current episode (``None`` before :meth:`reset`)."""
         return self._core.sim
@@ -307,6 +323,12 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         """Start an episode; returns per-agent observations and infos."""
         self._limit = self.max_cycles
         core_obs, info = self._core.reset(seed=seed, options=options)
+        config = self._radio_for(self._core.scenario)
+        if config != self._radio.config:  # this episode's radio: a new link, the same generator
+            generator = self._radio._rng
+            self._radio = Radio(config, [self._own_cols[a] for a in AGENTS])
+            self._radio._rng = generator
+            self._use_radio(config)
         self._radio.reset(
             core_obs[:N_SENSORS], seed, reseed=seed is not None or not self._radio_seeded
         )
@@ -352,6 +374,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
                 {
                     "radio": self._radio,
                     "radio_config": self.radio_config,
+                    "radio_override": self.radio_override,
                     "radio_seeded": self._radio_seeded,
                     "cycles": self._cycles,
                     "limit": self._limit,
@@ -365,11 +388,12 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         """Continue the episode of a :meth:`get_state` snapshot (the snapshot is not changed)."""
         if not isinstance(state, Mapping) or state.get("env") != "cliff_descent_v0":
             raise ValueError("set_state needs a snapshot from CliffDescentTeamEnv.get_state()")
-        if state["radio_config"] != self.radio_config:
+        if state["radio_override"] != self.radio_override:
             raise ValueError("the snapshot was taken in an env with another radio")
         self._core.set_state(state["core"])
         s = copy.deepcopy({k: v for k, v in state.items() if k != "core"})
         self._radio, self._radio_seeded = s["radio"], s["radio_seeded"]
+        self._use_radio(s["radio_config"])
         self._cycles, self._limit = s["cycles"], s["limit"]
         self.agents, self._task = s["agents"], s["task"]
 
@@ -452,6 +476,17 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
             out[cols] = obs[: len(cols)]
         out[N_SENSORS:] = observations[AGENTS[0]][len(self._own_cols[AGENTS[0]]) :][:N_TASK]
         return out
+
+    def _radio_for(self, scenario: Scenario) -> RadioConfig:
+        """The radio of an episode on ``scenario``: the constructor's, else the scenario's."""
+        if self.radio_override is not None:
+            return self.radio_override
+        return RadioConfig.make(dataclasses.asdict(scenario.radio))
+
+    def _use_radio(self, config: RadioConfig) -> None:
+        self.radio_config = config
+        self._clean = config.clean
+        self._index = self._fast_index if self._clean else self._radio_index
 
     def _observe(self, core_obs: np.ndarray) -> dict[str, np.ndarray]:
         self._task = core_obs[N_SENSORS:]
