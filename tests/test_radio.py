@@ -160,3 +160,28 @@ def test_bad_radio_fields_are_refused_in_one_line(spec: dict, field: str) -> Non
     with pytest.raises(ScenarioError) as e:
         scenario_from_dict({"preset": "default", **spec})
     assert field in str(e.value) and "\n" not in str(e.value)
+
+
+def test_radio_faults_is_the_train_family_with_radio_ranges() -> None:
+    from cliffbot_env import families
+
+    train, faults = families.family("train"), families.family("radio_faults")
+    assert "radio_faults" in families.test_families()
+    assert faults.randomize.radio_latency_s == (0.0, 0.3)
+    assert faults.randomize.radio_dropout == (0.0, 0.3)
+    same = dataclasses.replace(
+        faults,
+        name=train.name,
+        description=train.description,
+        figure=train.figure,
+        randomize=dataclasses.replace(faults.randomize, radio_latency_s=None, radio_dropout=None),
+    )
+    assert same == train
+    env = team("radio_faults")
+    delays = set()
+    for seed in range(100_000, 100_010):
+        env.reset(seed=seed)
+        config = env.unwrapped.radio_config
+        assert 0.0 <= config.latency_s <= 0.3 and 0.0 <= config.dropout <= 0.3
+        delays.add(config.delay)
+    assert delays <= {0, 1, 2, 3} and len(delays) > 1
