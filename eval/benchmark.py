@@ -34,17 +34,18 @@ import shlex
 import signal
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from cliffbot_env import families
 from cliffbot_env.scenario import Scenario, ScenarioError, make_scenario
-from eval import plots, report
+from eval import plots, radio, report
 from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, video_name
 from eval.html import to_html
 from eval.output import Output, append_to, atomic_write, dumps, read_jsonl, row_key
 from eval.policies import PolicyGroup, parse_policies, step_cost
+from eval.radio import Condition
 from train.folder_lock import hold
 
 PROG = "cliffbot eval"
@@ -177,6 +178,7 @@ def build_config(
         "trajectories": args.trajectories,
         "block": BLOCK,
         "code": code_digest(),
+        **({"radio": list(args.radio)} if args.radio else {}),
     }
 
 
@@ -186,8 +188,13 @@ def plan_units(
     scenarios: Sequence[tuple[str, Scenario]],
     args: argparse.Namespace,
     out: Output,
+    radio: Mapping[str, Condition] | None = None,
 ) -> list[Unit]:
-    """Every unit of the benchmark, the expensive ones first (the cut never depends on workers)."""
+    """Every unit of the benchmark, the expensive ones first (the cut never depends on workers).
+
+    ``radio``: the radio condition of each decentralised scenario label (:mod:`eval.radio`).
+    """
+    radio = radio or {}
     seeds = [args.seed + i for i in range(args.episodes)]
     record = tuple(seeds[: args.trajectories])
     video = tuple(seeds[: args.video])
@@ -211,6 +218,8 @@ def plan_units(
                                 video_name(slug(g.label), slug(label), s) for s in vids
                             ),
                             cost=step_cost(member) * spec.time_limit_s,
+                            decentralised=label in radio,
+                            radio=radio[label].radio if label in radio else None,
                         )
                     )
     return sorted(units, key=lambda u: -u.cost * len(u.seeds))
@@ -305,6 +314,14 @@ def build_parser() -> argparse.ArgumentParser:
         "--address", metavar="ADDR",
         help="with --backend ray: join the running Ray cluster at ADDR (host:port, or auto)",
     )  # fmt: skip
+    p.add_argument(
+        "--radio", nargs="+", metavar="COND",
+        help="evaluate decentralised through the PettingZoo env, each robot on its own "
+        "observation and the radio's team state, once per radio condition: clean, "
+        "key=value,... (rate_hz, latency_s, dropout; e.g. latency_s=0.2,dropout=0.1) or "
+        "scenario (the scenario's own radio); policies: behavior, behavior-paper, random, "
+        "ppo-shared, mappo, ppo-roles (default: those, with the multi-agent pretrained ones)",
+    )  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="tables only: no PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
@@ -357,7 +374,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     if len(set(labels)) != len(labels):
         raise ValueError("a scenario is listed twice")
     scenarios = [(label, resolve_scenario(label)) for label in labels]
-    groups = parse_policies(args.policies or default_policies())
+    conditions, radio_of = [], {}
+    if args.radio:
+        conditions = radio.parse_conditions(args.radio)
+        groups = parse_policies(args.policies or radio.default_policies())
+        radio.check_policies(groups)
+        radio_of = {radio.label(s, c): (c, spec) for s, spec in scenarios for c in conditions}
+        base_labels, labels = labels, list(radio_of)
+        scenarios = [(name, spec) for name, (_, spec) in radio_of.items()]
+    else:
+        for label, spec in scenarios:
+            if radio.has_radio_faults(spec):
+                raise ValueError(
+                    f"scenario {label!r} has radio faults, which the central team "
+                    "(CliffDescent-v0) does not model: evaluate it decentralised with "
+                    "--radio scenario"
+                )
+        groups = parse_policies(args.policies or default_policies())
     command = " ".join([PROG, *(shlex.quote(a) for a in argv)])
     config = build_config(groups, scenarios, args)
     _lock = hold(args.out, "--out")  # one writer per folder, held until main returns
@@ -366,7 +399,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     rows = {row_key(r): r for r in read_jsonl([out.episodes, out.partial])}
     tracks = {row_key(t): t for t in read_jsonl([out.trajectories, out.partial_tracks])}
-    units = plan_units(groups, scenarios, args, out)
+    units = plan_units(groups, scenarios, args, out, {k: c for k, (c, _) in radio_of.items()})
     todo = [u for u in units if _needed(u, set(rows), set(tracks), out)]
     total = sum(len(u.seeds) for u in units)
     before = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
@@ -424,8 +457,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.partial_tracks.unlink(missing_ok=True)
 
     seeds = [args.seed + i for i in range(args.episodes)]
-    distinct = {label: distinct_episodes(s, seeds) for label, s in scenarios}
+    distinct = {
+        label: len(seeds)
+        if label in radio_of and radio_of[label][0].drops(s)
+        else distinct_episodes(s, seeds)
+        for label, s in scenarios
+    }
     summary = report.summarize(final_rows, groups, labels, seed=args.seed, distinct=distinct)
+    sections = []
+    if conditions:
+        text, numbers = radio.section(
+            final_rows, groups, base_labels, conditions, args.seed, distinct
+        )
+        sections.append(("Per radio condition (decentralised)", text))
+        summary["radio"] = numbers
     for line in report.repeated_warnings(summary):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     plot_files = (
@@ -458,12 +503,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "episodes": args.episodes,
         "timing": timing,
     }
-    text = report.markdown(summary, meta, plot_files, videos)
+    text = report.markdown(summary, meta, plot_files, videos, sections)
     timing["total_s"] = time.perf_counter() - t0
     atomic_write(out.summary, json.dumps({**summary, "run": meta}, indent=1) + "\n")
     atomic_write(out.report, text)
     atomic_write(out.root / "report.html", to_html(text, out.root))  # one file, images inline
-    print(report.aggregate_table(summary))
+    print(sections[0][1] if sections else report.aggregate_table(summary))
     print(
         f"\n{len(final_rows)} episodes; {ran['episodes']} run in {wall:.1f} s "
         f"({timing['episodes_per_s']:.2f} episodes/s); report: {out.report}"

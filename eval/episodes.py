@@ -34,6 +34,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from cliffbot_env.envs import CliffDescentEnv
+from cliffbot_env.radio import RadioConfig
 from cliffbot_env.runner import EpisodeResult, run_episodes
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import CONTROL_DT
@@ -66,6 +67,9 @@ class Unit:
         video: seeds rendered to ``video_dir``.
         video_dir: where the GIFs go.
         video_names: file name (no folder) per video seed.
+        decentralised: run through the PettingZoo env, each robot on its own observation
+            (:func:`run_team_unit`); else the central team on ``CliffDescent-v0``.
+        radio: with ``decentralised``, the radio of every episode (``None``: the scenario's).
     """
 
     policy: str
@@ -77,6 +81,8 @@ class Unit:
     video_dir: str | None = None
     video_names: tuple[str, ...] = ()
     cost: float = field(default=1.0, compare=False)
+    decentralised: bool = False
+    radio: RadioConfig | None = None
 
 
 @dataclass
@@ -167,6 +173,8 @@ class _Track:
 
 def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
     """Run the unit's episodes as one batch; ``emit`` each as it finishes. Returns their count."""
+    if unit.decentralised:
+        return run_team_unit(unit, emit)
     policy = make_policy(unit.policy, unit.spec)
     tracks: dict[int, _Track] = {}
     videos: dict[int, _Video] = {}
@@ -205,6 +213,43 @@ def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
     finally:
         for v in videos.values():
             v.close()
+    return len(unit.seeds)
+
+
+def run_team_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
+    """The unit's episodes through the PettingZoo env, one after the other, each robot acting
+    on its own observation and the radio's team state (:mod:`eval.radio`)."""
+    from cliffbot_env.envs.team import CliffDescentTeamEnv
+    from eval.radio import make_team_policy
+
+    env = CliffDescentTeamEnv(scenario=unit.spec, max_cycles=None, radio=unit.radio)
+    policy = make_team_policy(unit.policy, unit.spec, env.split_action)
+    try:
+        for seed in unit.seeds:
+            observations, infos = env.reset(seed=seed)
+            info = next(iter(infos.values()))
+            track = _Track(env.core, info) if seed in unit.record else None
+            video = _Video(env.core) if seed in unit.video else None
+            policy.begin(seed)
+            ret, steps, truncated = 0.0, 0, False
+            while env.agents:
+                observations, rewards, _, truncations, infos = env.step(policy.act(observations))
+                info = next(iter(infos.values()))
+                ret += next(iter(rewards.values()))
+                truncated = next(iter(truncations.values()))
+                steps += 1
+                if track is not None:
+                    track.add(info)
+                if video is not None and (steps % VIDEO_EVERY == 0 or not env.agents):
+                    video.add()
+            row = episode_row(unit.policy, unit.scenario, seed, ret, info, truncated)
+            path = None
+            if video is not None:
+                name = unit.video_names[unit.video.index(seed)]
+                path = video.write(os.path.join(str(unit.video_dir), name))
+            emit(Episode(row, track.done(row) if track is not None else None, steps, path))
+    finally:
+        env.close()
     return len(unit.seeds)
 
 

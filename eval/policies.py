@@ -328,6 +328,19 @@ class LearnedBatchPolicy:
 _LOADED: dict[str, Any] = {}  # member spec -> LearnedPolicy, per process
 
 
+def loaded(member: str) -> Any:
+    """The :class:`train.load.LearnedPolicy` of a learned member, loaded once per process.
+
+    Torch runs on one thread so that results do not depend on the process it runs in.
+    """
+    if member not in _LOADED:
+        import torch
+
+        torch.set_num_threads(1)
+        _LOADED[member] = _load(member)
+    return _LOADED[member]
+
+
 def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
     """The runner's policy for one member spec on ``scenario`` (the a priori, unsampled one)."""
     kind, arg = split_spec(member)
@@ -342,12 +355,7 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
 
         return ControllerPolicy(scenario, preset=kind, **parse_options(member, arg))
     if kind in LEARNED or kind == SB3:
-        if member not in _LOADED:
-            import torch
-
-            torch.set_num_threads(1)
-            _LOADED[member] = _load(member)
-        return LearnedBatchPolicy(_LOADED[member])
+        return LearnedBatchPolicy(loaded(member))
     raise ValueError(f"policy {member!r} cannot be run directly; policies are {_usage()}")
 
 

@@ -467,6 +467,7 @@ def markdown(
     meta: dict[str, Any],
     plots: Sequence[tuple[str, str]],
     videos: Sequence[tuple[str, str, int, str]],
+    sections: Sequence[tuple[str, str]] = (),
 ) -> str:
     """The whole ``report.md``.
 
@@ -476,6 +477,7 @@ def markdown(
             ``episodes_per_s``, ``steps_per_s``, ``workers``, ``resumed``), ``notes``.
         plots: ``(title, relative png path)``.
         videos: ``(policy, scenario, seed, relative path)``.
+        sections: ``(title, markdown)`` placed after *All scenarios* (the radio's tables).
     """
     low, high = summary["references"]["random"], summary["references"]["behavior"]
     t = meta["timing"]
@@ -512,6 +514,7 @@ def markdown(
         "",
         aggregate_table(summary),
         "",
+        *[line for title, body in sections for line in (f"## {title}", "", body, "")],
         "## Per scenario",
         "",
         scenario_table(summary),

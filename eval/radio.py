@@ -1,0 +1,420 @@
+"""Decentralised evaluation over the team radio: ``cliffbot eval --radio COND [COND ...]``.
+
+With ``--radio`` every policy runs through the PettingZoo env
+(:class:`cliffbot_env.envs.team.CliffDescentTeamEnv`): each robot acts on its own observation,
+its own sensors plus the team state it last received over the radio (delayed, lossy), on the
+same paired seeds as the central benchmark. Each condition is one radio for every episode:
+
+=========================  =====================================================================
+condition                  radio
+=========================  =====================================================================
+``clean``                  the paper's link (10 Hz, no latency, no loss)
+``latency_s=0.2``          any :class:`cliffbot_env.radio.RadioConfig` fields, comma-separated:
+``dropout=0.1``            ``rate_hz``, ``latency_s``, ``dropout`` (the rest at their defaults)
+``latency_s=0.2,dropout=0.1``
+``scenario``               the scenario's own radio (``Scenario.radio``; drawn per episode in a
+                           family such as ``radio_faults``)
+=========================  =====================================================================
+
+A scenario evaluated under a condition is labelled ``SCENARIO@CONDITION`` in the rows, so every
+table of the report holds it as a scenario of its own (the comparison with the decentralised
+controller, ``behavior``, on paired episodes included), and :func:`section` adds a table per
+condition and a computed sentence on how each policy degrades against ``clean``.
+
+The decentralised policies: the controller run by each robot
+(:class:`baselines.decentralised.DecentralisedController`, ``behavior`` and ``behavior-paper``
+with their options), ``random``, and the multi-agent routes (``ppo-shared``, ``mappo``,
+``ppo-roles``: :meth:`train.load.LearnedPolicy.act`, each robot's actor on its own
+observation). A central
+policy (``ppo``, ``sb3``, ``velocity-sync``) reads the whole team's observation and is refused.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from cliffbot_env.radio import RadioConfig
+from cliffbot_env.scenario import Scenario
+from eval import report
+from eval.policies import CONTROLLERS, PolicyGroup, parse_options, split_spec
+from train import stats
+
+CLEAN, SCENARIO = "clean", "scenario"
+DECENTRALISED = (*CONTROLLERS, "random", "ppo-shared", "mappo", "ppo-roles")
+SEP = "@"  # SCENARIO@CONDITION
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One radio condition: its label and its radio (``None``: the scenario's own)."""
+
+    label: str
+    radio: RadioConfig | None
+
+    def faulty(self, spec: Scenario) -> bool:
+        """Whether episodes of ``spec`` under this condition may lose or delay messages."""
+        if self.radio is not None:
+            return not self.radio.clean
+        return has_radio_faults(spec)
+
+    def drops(self, spec: Scenario) -> bool:
+        """Whether the radio draws per episode (message loss): every seed is its own episode."""
+        if self.radio is not None:
+            return self.radio.dropout > 0.0
+        r = spec.randomize
+        return spec.radio.dropout > 0.0 or (
+            r is not None and r.radio_dropout is not None and r.radio_dropout[1] > 0.0
+        )
+
+
+def has_radio_faults(spec: Scenario) -> bool:
+    """Whether a scenario's own radio is not the clean link (fixed or drawn per episode)."""
+    fixed = RadioConfig(**dataclasses.asdict(spec.radio))
+    r = spec.randomize
+    drawn = r is not None and any(
+        rng is not None and rng[1] > 0.0 for rng in (r.radio_latency_s, r.radio_dropout)
+    )
+    return not fixed.clean or drawn
+
+
+def _label(config: RadioConfig) -> str:
+    if config.clean:
+        return CLEAN
+    default = RadioConfig()
+    parts = [
+        f"{f.name}={getattr(config, f.name):g}"
+        for f in dataclasses.fields(config)
+        if getattr(config, f.name) != getattr(default, f.name)
+    ]
+    return ",".join(parts)
+
+
+def parse_condition(text: str) -> Condition:
+    """A ``--radio`` condition; ``ValueError`` in one line naming the bad field or value."""
+    text = text.strip()
+    if text == SCENARIO:
+        return Condition(SCENARIO, None)
+    if text == CLEAN:
+        return Condition(CLEAN, RadioConfig())
+    fields: dict[str, Any] = {}
+    for item in filter(None, (s.strip() for s in text.split(","))):
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ValueError(
+                f"--radio {text!r}: {item!r} must be key=value (keys: rate_hz, latency_s, "
+                "dropout), or the condition clean or scenario"
+            )
+        try:
+            fields[key.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--radio {text!r}: {key.strip()} must be a number") from None
+    if not fields:
+        raise ValueError(f"--radio {text!r}: give key=value, clean or scenario")
+    try:
+        config = RadioConfig.make(fields)
+    except ValueError as e:
+        raise ValueError(f"--radio {text!r}: {e}") from None
+    return Condition(_label(config), config)
+
+
+def parse_conditions(texts: Sequence[str]) -> list[Condition]:
+    """Every ``--radio`` condition, in order; a condition given twice is refused."""
+    conditions = [parse_condition(t) for t in texts]
+    labels = [c.label for c in conditions]
+    for label in labels:
+        if labels.count(label) > 1:
+            raise ValueError(f"--radio: the condition {label!r} is given twice")
+    return conditions
+
+
+def check_policies(groups: Sequence[PolicyGroup]) -> None:
+    """Refuse a central policy under ``--radio`` (one line naming it)."""
+    for g in groups:
+        if g.kind not in DECENTRALISED:
+            raise ValueError(
+                f"policy {g.label!r} acts on the whole team's observation; --radio evaluates "
+                f"decentralised policies: {', '.join(DECENTRALISED)}"
+            )
+
+
+def default_policies() -> list[str]:
+    """The decentralised controller (ours and the paper's), ``random`` and every shipped
+    multi-agent pretrained policy."""
+    from eval.policies import _pretrained
+
+    try:
+        shipped = _pretrained()
+    except ImportError:
+        shipped = []
+    learned = [f"{route}:{folder}" for route, folder in shipped if route in DECENTRALISED]
+    return [*CONTROLLERS, "random", *learned]
+
+
+def label(scenario: str, condition: Condition) -> str:
+    """The rows' scenario label of ``scenario`` under ``condition``."""
+    return f"{scenario}{SEP}{condition.label}"
+
+
+# ----------------------------------------------------------------------------- the policies
+class TeamPolicy(Protocol):
+    """A decentralised policy on the PettingZoo env: ``begin(seed)`` per episode, then
+    ``act({agent: obs}) -> {agent: action}``."""
+
+    def begin(self, seed: int) -> None:
+        """Start an episode."""
+
+    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Each robot's action from its own observation."""
+
+
+class ControllerTeam:
+    """The behavior controller run by each robot; a fresh one per episode."""
+
+    def __init__(self, scenario: Scenario, options: dict[str, Any]) -> None:
+        self.scenario, self.options = scenario, options
+
+    def begin(self, seed: int) -> None:
+        from baselines.decentralised import DecentralisedController
+
+        self.controller = DecentralisedController(self.scenario, **self.options)
+
+    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return self.controller.act(observations)
+
+
+class RandomTeam:
+    """The benchmark's ``random`` (the same draws per seed), split into the robots' parts."""
+
+    def __init__(self, split: Any) -> None:
+        from eval.policies import RandomPolicy
+
+        self._random, self._split = RandomPolicy(), split
+
+    def begin(self, seed: int) -> None:
+        self._random.begin(0, seed)
+
+    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return self._split(self._random.act(np.empty((1, 0)), [0])[0])
+
+
+class LearnedTeam:
+    """A multi-agent route: each robot's actor on its own observation (deterministic)."""
+
+    def __init__(self, learned: Any) -> None:
+        self._learned = learned
+
+    def begin(self, seed: int) -> None:
+        """Feed-forward actors keep no per-episode state."""
+
+    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return self._learned.act(dict(observations), deterministic=True)
+
+
+def make_team_policy(member: str, scenario: Scenario, split: Any) -> TeamPolicy:
+    """The decentralised policy of one member spec on ``scenario`` (the a priori one).
+
+    ``split``: the env's ``split_action`` (a joint action into the robots' parts).
+    """
+    kind, arg = split_spec(member)
+    if kind in CONTROLLERS:
+        return ControllerTeam(scenario, {"preset": kind, **parse_options(member, arg)})
+    if kind == "random":
+        return RandomTeam(split)
+    if kind in DECENTRALISED:
+        from eval.policies import loaded
+
+        return LearnedTeam(loaded(member))
+    raise ValueError(f"policy {member!r} is not decentralised; --radio runs {DECENTRALISED}")
+
+
+# ----------------------------------------------------------------------------- the report
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.0f}%"
+
+
+def _m(x: float | None) -> str:
+    return "–" if x is None or not math.isfinite(x) else f"{x:.3g} m"
+
+
+def _cell(c: Mapping[str, Any]) -> str:
+    err = c["final_error_m"]
+    success = report._pct(c["success_rate"], c["success_ci95"])
+    return f"{success}; {report._ci(err['iqm'], err['ci95'])} m"
+
+
+def _versus(c: Mapping[str, Any]) -> str:
+    poi = c["improvement_over_behavior"]
+    if not poi:
+        return "–"
+    p = poi["final_error_m"]
+    return report._ci(p["p"], p["ci95"], 2)
+
+
+def condition_cells(
+    rows: Sequence[dict],
+    groups: Sequence[PolicyGroup],
+    scenarios: Sequence[str],
+    conditions: Sequence[Condition],
+    seed: int,
+    distinct: Mapping[str, int] | None,
+) -> dict[str, dict[str, Any]]:
+    """Per condition, per policy: :func:`eval.report.summarize`'s cell over every scenario
+    under that condition (stratified by scenario; training seeds pooled)."""
+    out: dict[str, dict[str, Any]] = {}
+    for c in conditions:
+        labels = [label(s, c) for s in scenarios]
+        mine = [r for r in rows if r["scenario"] in labels]
+        sub = report.summarize(mine, groups, labels, seed=seed, distinct=distinct)
+        out[c.label] = sub["aggregate"]
+    return out
+
+
+def degradation(
+    rows: Sequence[dict],
+    groups: Sequence[PolicyGroup],
+    scenarios: Sequence[str],
+    condition: Condition,
+    cells: Mapping[str, Mapping[str, Any]],
+    seed: int,
+) -> dict[str, dict[str, Any]]:
+    """Per policy: how ``condition`` compares with ``clean`` on paired episodes.
+
+    A pair is the same member (training seed), scenario and episode seed under both radios.
+    ``p_worse`` is the probability that the final error under ``condition`` is higher than on
+    the clean radio (1/2 on a tie; per scenario, then averaged; stratified bootstrap 95%
+    interval). ``verdict``: ``degrades`` when the interval lies above 1/2, ``improves`` below,
+    ``unchanged`` when every pair ties, else ``no clear change``.
+    """
+    clean = cells[CLEAN]
+    mine = cells[condition.label]
+    out: dict[str, dict[str, Any]] = {}
+    for g in groups:
+        strata = []
+        ties = True
+        for s in scenarios:
+            ref = {
+                (r["policy"], r["seed"]): r["final_error_m"]
+                for r in rows
+                if r["scenario"] == f"{s}{SEP}{CLEAN}"
+            }
+            pairs = [
+                (ref[(r["policy"], r["seed"])], r["final_error_m"])
+                for r in rows
+                if r["scenario"] == label(s, condition)
+                and r["policy"] in g.members
+                and (r["policy"], r["seed"]) in ref
+            ]
+            pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
+            if pairs:
+                a, b = zip(*pairs)
+                strata.append(stats.improvement(a, b, higher_is_better=False))
+                ties = ties and all(x == y for x, y in pairs)
+        p, ci = stats.probability_of_improvement(
+            strata, report._seed(seed, g.label, condition.label, "radio")
+        )
+        if not strata or not math.isfinite(p):
+            verdict = "not compared"
+        elif ties:
+            verdict = "unchanged"
+        elif math.isfinite(ci[0]) and ci[0] > 0.5:
+            verdict = "degrades"
+        elif math.isfinite(ci[1]) and ci[1] < 0.5:
+            verdict = "improves"
+        else:
+            verdict = "no clear change"
+        out[g.label] = {
+            "p_worse": p if math.isfinite(p) else None,
+            "p_worse_ci95": [x if math.isfinite(x) else None for x in ci],
+            "success_clean": clean[g.label]["success_rate"],
+            "success": mine[g.label]["success_rate"],
+            "error_clean": clean[g.label]["final_error_m"]["iqm"],
+            "error": mine[g.label]["final_error_m"]["iqm"],
+            "verdict": verdict,
+        }
+    return out
+
+
+def sentence(policy: str, condition: str, d: Mapping[str, Any]) -> str:
+    """One computed sentence on how ``policy`` does under ``condition`` against ``clean``."""
+    s0, s1 = d["success_clean"], d["success"]
+    change = "" if s0 is None or s1 is None else f" ({100 * (s1 - s0):+.0f} points)"
+    text = (
+        f"`{policy}` with `{condition}`: success {_pct(s0)} on the clean radio, {_pct(s1)} here"
+        f"{change}; final error IQM {_m(d['error_clean'])} -> {_m(d['error'])}"
+    )
+    if d["verdict"] == "not compared":
+        return text + "; no paired episodes to compare."
+    if d["verdict"] == "unchanged":
+        return text + "; every paired episode ends with the same final error: unchanged."
+    p = report._ci(d["p_worse"], d["p_worse_ci95"], 2)
+    words = {
+        "degrades": "it degrades",
+        "improves": "it does better than on the clean radio",
+        "no clear change": "no clear change (the interval holds 1/2)",
+    }[d["verdict"]]
+    return (
+        text + f"; on paired episodes its final error is higher than on the clean radio with "
+        f"probability {p}: {words}."
+    )
+
+
+def section(
+    rows: Sequence[dict],
+    groups: Sequence[PolicyGroup],
+    scenarios: Sequence[str],
+    conditions: Sequence[Condition],
+    seed: int,
+    distinct: Mapping[str, int] | None,
+) -> tuple[str, dict[str, Any]]:
+    """The report's radio section (markdown) and its numbers for ``summary.json``."""
+    cells = condition_cells(rows, groups, scenarios, conditions, seed, distinct)
+    names = [c.label for c in conditions]
+    where = "every scenario" if len(scenarios) > 1 else f"`{scenarios[0]}`"
+    lines = [
+        f"Decentralised: every robot acts on its own observation and the team state received "
+        f"over the radio (PettingZoo env). Paired episodes: the same seeds under every "
+        f"condition. Over {where}; each cell: success [Wilson 95%]; final error IQM "
+        "[stratified bootstrap 95%].",
+        "",
+        report.table(
+            ["policy", *[f"`{n}`" for n in names]],
+            [[f"`{g.label}`", *[_cell(cells[n][g.label]) for n in names]] for g in groups],
+        ),
+        "",
+    ]
+    high = next((g.label for g in groups if g.kind == "behavior"), None)
+    if high is not None and len(groups) > 1:
+        lines += [
+            f"P(final error < `{high}`, the decentralised controller) on paired episodes "
+            "[95%], per condition:",
+            "",
+            report.table(
+                ["policy", *[f"`{n}`" for n in names]],
+                [
+                    [f"`{g.label}`", *[_versus(cells[n][g.label]) for n in names]]
+                    for g in groups
+                    if g.label != high
+                ],
+            ),
+            "",
+        ]
+    compared: dict[str, Any] = {}
+    if CLEAN in names:
+        for c in conditions:
+            if c.label == CLEAN:
+                continue
+            compared[c.label] = degradation(rows, groups, scenarios, c, cells, seed)
+        if compared:
+            lines += ["How each policy degrades against the clean radio:", ""]
+            for cond, per in compared.items():
+                lines += [f"- {sentence(p, cond, d)}" for p, d in per.items()]
+            lines.append("")
+    else:
+        lines += ["Add `--radio clean` to compare each condition with the clean radio.", ""]
+    return "\n".join(lines), {"conditions": names, "cells": cells, "against_clean": compared}
