@@ -185,3 +185,26 @@ def test_radio_faults_is_the_train_family_with_radio_ranges() -> None:
         assert 0.0 <= config.latency_s <= 0.3 and 0.0 <= config.dropout <= 0.3
         delays.add(config.delay)
     assert delays <= {0, 1, 2, 3} and len(delays) > 1
+
+
+def test_training_draws_radio_faults_through_env_kwargs() -> None:
+    """A multi-agent route's training env gets the ranges as a scenario override (no train/
+    code of its own): ``--env-kwargs randomize.radio_dropout=[0,0.3] ...``."""
+    pytest.importorskip("stable_baselines3")
+    from train.config import parse_pairs
+    from train.envs import EnvSpec, make_team
+
+    kwargs = parse_pairs(
+        ["randomize.radio_latency_s=[0.0,0.3]", "randomize.radio_dropout=[0.0,0.3]"],
+        "--env-kwargs",
+        nested=True,
+    )
+    env = make_team(EnvSpec("mappo", "CliffDescent-v0", "train", kwargs)).par
+    drawn = set()
+    for seed in range(8):
+        env.reset(seed=seed)
+        config = env.unwrapped.radio_config
+        assert 0.0 <= config.latency_s <= 0.3 and 0.0 <= config.dropout <= 0.3
+        drawn.add((config.latency_s, config.dropout))
+    assert len(drawn) == 8
+    assert env.unwrapped.scenario.randomize is None  # a drawn, concrete episode
