@@ -6,10 +6,13 @@ Examples::
     cliffbot eval --policies behavior random velocity-sync ppo:runs/ppo/run1 \\
         --scenarios default rock_field scenarios/heldout_mars_ledge.yaml --episodes 50
     cliffbot eval --policies behavior "ppo:runs/ppo/*_s*" --suite standard --out runs/eval/seeds
+    cliffbot eval --radio clean latency_s=0.2 dropout=0.1 dropout=0.3 --scenarios train \
+        --policies behavior "mappo:runs/mappo/*_s*" --out runs/eval/radio   # decentralised
 
 (also ``python -m eval.benchmark ...``). Every policy meets the same episodes: episode ``i`` of
 a scenario resets with seed ``--seed + i``. The same command writes the same ``episodes.jsonl``,
-whatever ``--workers`` is. Output folder ``--out``:
+whatever ``--workers`` is. With ``--radio`` every policy runs decentralised through the
+PettingZoo env, once per radio condition (:mod:`eval.radio`). Output folder ``--out``:
 
 ===========================  =================================================================
 ``run.json``                 the configuration (a different one in the same folder is refused)
@@ -119,7 +122,7 @@ def scenario_digest(s: Scenario) -> str:
 
 #: the code that produces the episodes: a change there is another configuration
 CODE_PACKAGES = ("cliffbot_env", "baselines")
-CODE_MODULES = ("eval.episodes", "eval.policies", "train.load", "train.adapter")
+CODE_MODULES = ("eval.episodes", "eval.policies", "eval.radio", "train.load", "train.adapter")
 
 
 def code_digest() -> str:

@@ -2,6 +2,12 @@
 # observation + robot-type one-hot), centralised critic on the agent-specific global state
 # (one-hot + own observation + state()). MAPPO's advice (Yu et al. 2022): value normalisation
 # instead of reward scaling, few epochs, few large minibatches, clip 0.2.
+# Radio faults (docs/radio.md): to train on stale team state, draw the radio per episode with
+# scenario overrides of the PettingZoo env (the in-training evaluation draws them too):
+#   cliffbot train --algo mappo --scenario train \
+#     --env-kwargs 'randomize.radio_latency_s=[0.0,0.3]' 'randomize.radio_dropout=[0.0,0.3]'
+# or `env_kwargs: {randomize: {radio_latency_s: [0.0, 0.3], radio_dropout: [0.0, 0.3]}}` in a
+# section below.
 default:
   n_timesteps: 1500000      # team steps
   n_envs: 16

@@ -1,5 +1,11 @@
 # Hyperparameters of `cliffbot train --algo ppo-roles`: one policy per robot type (the two
 # anchors share one, the rappeller has its own), each with its own critic on its own input.
+# Radio faults (docs/radio.md): to train on stale team state, draw the radio per episode with
+# scenario overrides of the PettingZoo env (the in-training evaluation draws them too):
+#   cliffbot train --algo ppo-roles --scenario train \
+#     --env-kwargs 'randomize.radio_latency_s=[0.0,0.3]' 'randomize.radio_dropout=[0.0,0.3]'
+# or `env_kwargs: {randomize: {radio_latency_s: [0.0, 0.3], radio_dropout: [0.0, 0.3]}}` in a
+# section below.
 default:
   n_timesteps: 1500000      # team steps
   n_envs: 16

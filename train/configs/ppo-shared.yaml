@@ -1,6 +1,12 @@
 # Hyperparameters of `cliffbot train --algo ppo-shared`: one policy shared by the three robots
 # (PettingZoo env through train.adapter; each row: robot-type one-hot + own observation).
 # Sizes: n_steps is per team copy; batch_size counts agent rows (3 per team step).
+# Radio faults (docs/radio.md): to train on stale team state, draw the radio per episode with
+# scenario overrides of the PettingZoo env (the in-training evaluation draws them too):
+#   cliffbot train --algo ppo-shared --scenario train \
+#     --env-kwargs 'randomize.radio_latency_s=[0.0,0.3]' 'randomize.radio_dropout=[0.0,0.3]'
+# or `env_kwargs: {randomize: {radio_latency_s: [0.0, 0.3], radio_dropout: [0.0, 0.3]}}` in a
+# section below.
 default:
   n_timesteps: 1500000      # team steps
   n_envs: 16
