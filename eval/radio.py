@@ -289,7 +289,8 @@ def degradation(
     ``p_worse`` is the probability that the final error under ``condition`` is higher than on
     the clean radio (1/2 on a tie; per scenario, then averaged; stratified bootstrap 95%
     interval). ``verdict``: ``degrades`` when the interval lies above 1/2, ``improves`` below,
-    ``unchanged`` when every pair ties, else ``no clear change``.
+    ``unchanged`` when every pair ties, else ``no clear change``. ``lost``: pairs solved on
+    the clean radio and not under ``condition``; ``gained`` the reverse.
     """
     clean = cells[CLEAN]
     mine = cells[condition.label]
@@ -297,19 +298,19 @@ def degradation(
     for g in groups:
         strata = []
         ties = True
+        lost = gained = 0
         for s in scenarios:
-            ref = {
-                (r["policy"], r["seed"]): r["final_error_m"]
-                for r in rows
-                if r["scenario"] == f"{s}{SEP}{CLEAN}"
-            }
-            pairs = [
-                (ref[(r["policy"], r["seed"])], r["final_error_m"])
+            ref = {(r["policy"], r["seed"]): r for r in rows if r["scenario"] == f"{s}{SEP}{CLEAN}"}
+            both = [
+                (ref[(r["policy"], r["seed"])], r)
                 for r in rows
                 if r["scenario"] == label(s, condition)
                 and r["policy"] in g.members
                 and (r["policy"], r["seed"]) in ref
             ]
+            lost += sum(a["success"] and not b["success"] for a, b in both)
+            gained += sum(b["success"] and not a["success"] for a, b in both)
+            pairs = [(a["final_error_m"], b["final_error_m"]) for a, b in both]
             pairs = [(a, b) for a, b in pairs if a is not None and b is not None]
             if pairs:
                 a, b = zip(*pairs)
@@ -335,6 +336,8 @@ def degradation(
             "success": mine[g.label]["success_rate"],
             "error_clean": clean[g.label]["final_error_m"]["iqm"],
             "error": mine[g.label]["final_error_m"]["iqm"],
+            "lost": lost,
+            "gained": gained,
             "verdict": verdict,
         }
     return out
@@ -346,7 +349,9 @@ def sentence(policy: str, condition: str, d: Mapping[str, Any]) -> str:
     change = "" if s0 is None or s1 is None else f" ({100 * (s1 - s0):+.0f} points)"
     text = (
         f"`{policy}` with `{condition}`: success {_pct(s0)} on the clean radio, {_pct(s1)} here"
-        f"{change}; final error IQM {_m(d['error_clean'])} -> {_m(d['error'])}"
+        f"{change}, {d['lost']} paired episode{'' if d['lost'] == 1 else 's'} solved on the "
+        f"clean radio and not here, {d['gained']} the other way; final error IQM "
+        f"{_m(d['error_clean'])} -> {_m(d['error'])}"
     )
     if d["verdict"] == "not compared":
         return text + "; no paired episodes to compare."

@@ -131,13 +131,13 @@ def _row(policy: str, scenario: str, seed: int, error: float, success: bool) -> 
 
 def test_the_verdicts_follow_the_paired_episodes() -> None:
     """Rows built so that the answer is known: ``worse`` ends 0.4 m further on every seed
-    under latency, ``better`` 0.05 m nearer, ``same`` equal, ``mixed`` half and half."""
+    under latency, ``better`` 0.15 m nearer, ``same`` equal, ``mixed`` half and half."""
     late = radio.parse_condition("latency_s=0.3")
     clean = radio.parse_condition("clean")
     seeds = range(10)
     cases = {
         "worse": lambda k: (0.1, 0.5),
-        "better": lambda k: (0.2, 0.15),
+        "better": lambda k: (0.3, 0.15),
         "same": lambda k: (0.3, 0.3),
         "mixed": lambda k: (0.1, 0.2) if k % 2 else (0.2, 0.1),
     }
@@ -158,7 +158,11 @@ def test_the_verdicts_follow_the_paired_episodes() -> None:
     assert (found["worse"]["success_clean"], found["worse"]["success"]) == (1.0, 0.0)
     assert cells[late.label]["worse"]["episodes"] == 20  # both training seeds pooled
     text = radio.sentence("worse", late.label, found["worse"])
-    assert "100% on the clean radio, 0% here (-100 points)" in text
+    # success is error < 0.25: worse loses all 20 pairs, better gains all 20, mixed neither
+    assert (found["worse"]["lost"], found["worse"]["gained"]) == (20, 0)
+    assert (found["better"]["lost"], found["better"]["gained"]) == (0, 20)
+    assert (found["same"]["lost"], found["mixed"]["lost"], found["mixed"]["gained"]) == (0, 0, 0)
+    assert "100% on the clean radio, 0% here (-100 points), 20 paired episodes solved" in text
     assert "0.1 m -> 0.5 m" in text and text.endswith("it degrades.")
 
 
