@@ -191,3 +191,24 @@ def test_eval_radio_writes_a_table_per_condition(tmp_path: Path) -> None:
     for name, d in against.items():
         assert radio.sentence(name, "dropout=1", d) in report
     assert json.loads((out / "run.json").read_text())["config"]["radio"] == ["clean", "dropout=1"]
+
+
+def test_the_scenario_condition_runs_a_radio_family(tmp_path: Path) -> None:
+    from cliffbot_env import families
+
+    faults, train = families.family("radio_faults"), families.family("train")
+    assert radio.has_radio_faults(faults) and not radio.has_radio_faults(train)
+    own = radio.parse_condition("scenario")
+    assert own.drops(faults) and not own.drops(train)
+    assert not radio.parse_condition("latency_s=0.3").drops(train)
+    out = tmp_path / "faults"
+    argv = [
+        "--radio", "scenario", "--policies", "random", "--scenarios", "radio_faults",
+        "--episodes", "1", "--no-plots", "--video", "0", "--trajectories", "0",
+        "--workers", "1", "--no-progress", "--out", str(out),
+    ]  # fmt: skip
+    assert main(argv) == 0
+    (row,) = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
+    assert row["scenario"] == "radio_faults@scenario"
+    report = (out / "report.md").read_text()
+    assert "Add `--radio clean` to compare" in report
