@@ -10,6 +10,8 @@ import pytest
 
 pytest.importorskip("pettingzoo")
 
+from conftest import REPO  # noqa: E402
+
 from cliffbot_env.layout import AGENT_SENSOR_COLS  # noqa: E402
 from cliffbot_env.radio import RadioConfig  # noqa: E402
 from cliffbot_env.scenario import make_scenario  # noqa: E402
@@ -18,7 +20,6 @@ from eval.benchmark import main  # noqa: E402
 from eval.episodes import ROW_KEYS, Unit, run_unit  # noqa: E402
 from eval.policies import PolicyGroup  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[1]
 MAPPO = "mappo:train/pretrained/mappo_default"
 
 
@@ -166,7 +167,10 @@ def test_the_verdicts_follow_the_paired_episodes() -> None:
     assert "0.1 m -> 0.5 m" in text and text.endswith("it degrades.")
 
 
-def test_eval_radio_writes_a_table_per_condition(tmp_path: Path) -> None:
+def test_eval_radio_writes_a_table_per_condition(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(REPO)  # MAPPO is a path relative to the repository
     out = tmp_path / "radio"
     argv = [
         "--radio", "clean", "dropout=1", "--policies", "behavior", "random", MAPPO,
@@ -222,8 +226,7 @@ def test_runs_trained_with_radio_faults_pool_as_training_seeds(tmp_path: Path) -
     import sys
 
     import yaml
-
-    from tests.conftest import subprocess_env
+    from conftest import subprocess_env
 
     faults = ["randomize.radio_latency_s=[0.0,0.3]", "randomize.radio_dropout=[0.0,0.3]"]
     for seed in (0, 1):
