@@ -181,7 +181,7 @@ def build_config(
         "trajectories": args.trajectories,
         "block": BLOCK,
         "code": code_digest(),
-        **({"radio": list(args.radio)} if args.radio else {}),
+        **({"radio": [c.label for c in radio.parse_conditions(args.radio)]} if args.radio else {}),
     }
 
 
@@ -191,13 +191,14 @@ def plan_units(
     scenarios: Sequence[tuple[str, Scenario]],
     args: argparse.Namespace,
     out: Output,
-    radio: Mapping[str, Condition] | None = None,
+    conditions: Mapping[str, Condition] | None = None,
 ) -> list[Unit]:
     """Every unit of the benchmark, the expensive ones first (the cut never depends on workers).
 
-    ``radio``: the radio condition of each decentralised scenario label (:mod:`eval.radio`).
+    ``conditions``: the radio condition of each decentralised scenario label
+    (:mod:`eval.radio`).
     """
-    radio = radio or {}
+    conditions = conditions or {}
     seeds = [args.seed + i for i in range(args.episodes)]
     record = tuple(seeds[: args.trajectories])
     video = tuple(seeds[: args.video])
@@ -221,8 +222,8 @@ def plan_units(
                                 video_name(slug(g.label), slug(label), s) for s in vids
                             ),
                             cost=step_cost(member) * spec.time_limit_s,
-                            decentralised=label in radio,
-                            radio=radio[label].radio if label in radio else None,
+                            decentralised=label in conditions,
+                            radio=conditions[label].radio if label in conditions else None,
                         )
                     )
     return sorted(units, key=lambda u: -u.cost * len(u.seeds))
