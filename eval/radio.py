@@ -57,12 +57,6 @@ class Condition:
     label: str
     radio: RadioConfig | None
 
-    def faulty(self, spec: Scenario) -> bool:
-        """Whether episodes of ``spec`` under this condition may lose or delay messages."""
-        if self.radio is not None:
-            return not self.radio.clean
-        return has_radio_faults(spec)
-
     def drops(self, spec: Scenario) -> bool:
         """Whether the radio draws per episode (message loss): every seed is its own episode."""
         if self.radio is not None:
