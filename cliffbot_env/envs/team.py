@@ -131,7 +131,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
     ``dropout``; the defaults ``10.0, 0.0, 0.0`` are the paper's clean 10 Hz link), and a
     randomised scenario can draw ``latency_s`` and ``dropout`` per episode from the env's
     ``np_random`` (``randomize.radio_latency_s``, ``randomize.radio_dropout``; the values drawn
-    are in ``scenario_dict()["radio"]``). The constructor's ``radio`` argument, when given,
+    are in ``env.core.scenario_dict()["radio"]``). The constructor's ``radio`` argument, when given,
     overrides the scenario's radio in every episode (fixed or drawn). ``radio_config`` is the
     radio of the current episode, ``radio_override`` the constructor's (``None``: the
     scenario's). The full model is in :mod:`cliffbot_env.radio`: broadcasts every
