@@ -68,7 +68,7 @@ class Unit:
         video_dir: where the GIFs go.
         video_names: file name (no folder) per video seed.
         decentralised: run through the PettingZoo env, each robot on its own observation
-            (:func:`run_team_unit`); else the central team on ``CliffDescent-v0``.
+            (:class:`eval.radio.FlatTeam`); else the central team on ``CliffDescent-v0``.
         radio: with ``decentralised``, the radio of every episode (``None``: the scenario's).
     """
 
@@ -173,9 +173,19 @@ class _Track:
 
 def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
     """Run the unit's episodes as one batch; ``emit`` each as it finishes. Returns their count."""
-    if unit.decentralised:
-        return run_team_unit(unit, emit)
-    policy = make_policy(unit.policy, unit.spec)
+    if unit.decentralised:  # the PettingZoo env, each robot on its own observation
+        from eval.radio import FlatTeam, make_team_policy
+
+        policy = make_team_policy(unit.policy, unit.spec)
+
+        def make_env() -> Any:
+            return FlatTeam(unit.spec, unit.radio)
+    else:
+        policy = make_policy(unit.policy, unit.spec)
+
+        def make_env() -> Any:
+            return CliffDescentEnv(scenario=unit.spec)
+
     tracks: dict[int, _Track] = {}
     videos: dict[int, _Video] = {}
 
@@ -203,7 +213,7 @@ def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
 
     try:
         run_episodes(
-            lambda: CliffDescentEnv(scenario=unit.spec),
+            make_env,
             policy,
             unit.seeds,
             on_reset=on_reset,
@@ -213,43 +223,6 @@ def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
     finally:
         for v in videos.values():
             v.close()
-    return len(unit.seeds)
-
-
-def run_team_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
-    """The unit's episodes through the PettingZoo env, one after the other, each robot acting
-    on its own observation and the radio's team state (:mod:`eval.radio`)."""
-    from cliffbot_env.envs.team import CliffDescentTeamEnv
-    from eval.radio import make_team_policy
-
-    env = CliffDescentTeamEnv(scenario=unit.spec, max_cycles=None, radio=unit.radio)
-    policy = make_team_policy(unit.policy, unit.spec, env.split_action)
-    try:
-        for seed in unit.seeds:
-            observations, infos = env.reset(seed=seed)
-            info = next(iter(infos.values()))
-            track = _Track(env.core, info) if seed in unit.record else None
-            video = _Video(env.core) if seed in unit.video else None
-            policy.begin(seed)
-            ret, steps, truncated = 0.0, 0, False
-            while env.agents:
-                observations, rewards, _, truncations, infos = env.step(policy.act(observations))
-                info = next(iter(infos.values()))
-                ret += next(iter(rewards.values()))
-                truncated = next(iter(truncations.values()))
-                steps += 1
-                if track is not None:
-                    track.add(info)
-                if video is not None and (steps % VIDEO_EVERY == 0 or not env.agents):
-                    video.add()
-            row = episode_row(unit.policy, unit.scenario, seed, ret, info, truncated)
-            path = None
-            if video is not None:
-                name = unit.video_names[unit.video.index(seed)]
-                path = video.write(os.path.join(str(unit.video_dir), name))
-            emit(Episode(row, track.done(row) if track is not None else None, steps, path))
-    finally:
-        env.close()
     return len(unit.seeds)
 
 

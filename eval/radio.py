@@ -35,11 +35,13 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
+from cliffbot_env.layout import AGENT_ACTION_COLS, AGENTS, N_ACTIONS
 from cliffbot_env.radio import RadioConfig
+from cliffbot_env.runner import BatchPolicy
 from cliffbot_env.scenario import Scenario
 from eval import report
 from eval.policies import CONTROLLERS, PolicyGroup, parse_options, split_spec
@@ -155,71 +157,112 @@ def label(scenario: str, condition: Condition) -> str:
     return f"{scenario}{SEP}{condition.label}"
 
 
-# ----------------------------------------------------------------------------- the policies
-class TeamPolicy(Protocol):
-    """A decentralised policy on the PettingZoo env: ``begin(seed)`` per episode, then
-    ``act({agent: obs}) -> {agent: action}``."""
+# ----------------------------------------------------------------------------- the episodes
+class FlatTeam:
+    """The PettingZoo env as the episode runner's env (:func:`cliffbot_env.runner.run_episodes`).
 
-    def begin(self, seed: int) -> None:
-        """Start an episode."""
+    An observation is the three robots' observations side by side (``possible_agents``
+    order, :func:`split_observations` takes them apart); an action is ``CliffDescent-v0``'s
+    joint action, split by robot before the step; the reward, end and info are the team's. So
+    a decentralised unit runs through the same loop, batch and hooks as a central one.
+    """
 
-    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Each robot's action from its own observation."""
+    def __init__(self, scenario: Scenario, radio: RadioConfig | None) -> None:
+        from cliffbot_env.envs.team import CliffDescentTeamEnv
+
+        self.team = CliffDescentTeamEnv(scenario=scenario, max_cycles=None, radio=radio)
+        self.core = self.team.core  # scenario, sim, task and renderer for the hooks
+        self.metadata = self.core.metadata
+
+    def __getattr__(self, name: str) -> Any:  # scenario, base_scenario, sim, task
+        return getattr(self.__dict__["core"], name)
+
+    def reset(self, seed: int | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        observations, infos = self.team.reset(seed=seed)
+        return _flat(observations), infos[AGENTS[0]]
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        team = self.team
+        observations, rewards, terminated, truncated, infos = team.step(team.split_action(action))
+        a = AGENTS[0]
+        return _flat(observations), rewards[a], terminated[a], truncated[a], infos[a]
+
+    def close(self) -> None:
+        self.team.close()
+
+
+def _flat(observations: Mapping[str, np.ndarray]) -> np.ndarray:
+    return np.concatenate([observations[a] for a in AGENTS])
+
+
+def split_observations(flat: np.ndarray) -> dict[str, np.ndarray]:
+    """``{agent: observation}`` from a :class:`FlatTeam` observation."""
+    return dict(zip(AGENTS, np.split(np.asarray(flat), len(AGENTS))))
+
+
+def _joint(actions: Mapping[str, np.ndarray]) -> np.ndarray:
+    joint = np.empty(N_ACTIONS, np.float32)
+    for agent, cols in AGENT_ACTION_COLS.items():
+        joint[list(cols)] = actions[agent]
+    return joint
 
 
 class ControllerTeam:
-    """The behavior controller run by each robot; a fresh one per episode."""
+    """The behavior controller run by each robot (a fresh one per episode), per batch slot."""
 
     def __init__(self, scenario: Scenario, options: dict[str, Any]) -> None:
         self.scenario, self.options = scenario, options
+        self.slots: dict[int, Any] = {}
 
-    def begin(self, seed: int) -> None:
+    def begin(self, slot: int, seed: int) -> None:
         from baselines.decentralised import DecentralisedController
 
-        self.controller = DecentralisedController(self.scenario, **self.options)
+        self.slots[slot] = DecentralisedController(self.scenario, **self.options)
 
-    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        return self.controller.act(observations)
-
-
-class RandomTeam:
-    """The benchmark's ``random`` (the same draws per seed), split into the robots' parts."""
-
-    def __init__(self, split: Any) -> None:
-        from eval.policies import RandomPolicy
-
-        self._random, self._split = RandomPolicy(), split
-
-    def begin(self, seed: int) -> None:
-        self._random.begin(0, seed)
-
-    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        return self._split(self._random.act(np.empty((1, 0)), [0])[0])
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        return np.stack(
+            [_joint(self.slots[k].act(split_observations(o))) for k, o in zip(slots, obs)]
+        )
 
 
 class LearnedTeam:
-    """A multi-agent route: each robot's actor on its own observation (deterministic)."""
+    """A multi-agent route: each robot's actor on its own observation (deterministic).
+
+    Every robot of every slot in one forward pass, in the order the central form batches
+    them (slot by slot, the policy's agent order), so that on the clean radio the actions
+    are bit-identical to the central form's.
+    """
 
     def __init__(self, learned: Any) -> None:
         self._learned = learned
+        layout = learned._layout  # the run's agent rows (train.adapter.RowLayout)
+        self._agents = list(layout.agents)
+        self._n, self._dim = layout.n_indicator, layout.row_dim
+        self._indicator = np.stack([layout.indicator_row(a) for a in self._agents])
 
-    def begin(self, seed: int) -> None:
+    def begin(self, slot: int, seed: int) -> None:
         """Feed-forward actors keep no per-episode state."""
 
-    def act(self, observations: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-        return self._learned.act(dict(observations), deterministic=True)
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        per_agent = np.asarray(obs, np.float32).reshape(len(slots), len(AGENTS), -1)
+        order = [AGENTS.index(a) for a in self._agents]
+        rows = np.zeros((len(slots), len(self._agents), self._dim), np.float32)
+        rows[:, :, : self._n] = self._indicator
+        rows[:, :, self._n : self._n + per_agent.shape[-1]] = per_agent[:, order]
+        learned = self._learned
+        return learned.joint_from_rows(learned.predict_rows(rows, deterministic=True))
 
 
-def make_team_policy(member: str, scenario: Scenario, split: Any) -> TeamPolicy:
-    """The decentralised policy of one member spec on ``scenario`` (the a priori one).
-
-    ``split``: the env's ``split_action`` (a joint action into the robots' parts).
-    """
+def make_team_policy(member: str, scenario: Scenario) -> BatchPolicy:
+    """The decentralised policy of one member spec on ``scenario`` (the a priori one), as the
+    runner's :class:`~cliffbot_env.runner.BatchPolicy` on :class:`FlatTeam` observations."""
     kind, arg = split_spec(member)
     if kind in CONTROLLERS:
         return ControllerTeam(scenario, {"preset": kind, **parse_options(member, arg)})
     if kind == "random":
-        return RandomTeam(split)
+        from eval.policies import RandomPolicy
+
+        return RandomPolicy()  # joint actions, the same draws as the central form's
     if kind in DECENTRALISED:
         from eval.policies import loaded
 

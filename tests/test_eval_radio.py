@@ -89,6 +89,23 @@ def test_on_the_clean_radio_the_decentralised_controller_meets_the_central_episo
     assert [e.row for e in a] == [e.row for e in b]
 
 
+def test_on_the_clean_radio_a_learned_team_meets_its_central_episodes(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Expected: the shipped MAPPO policy's episodes on CliffDescent-v0, where its actors read
+    the robots' observations rebuilt from the joint one (the same batch of rows)."""
+    monkeypatch.chdir(REPO)
+    spec = make_scenario("train")
+    seeds = (100_000, 100_001, 100_002)
+    central = episodes(Unit(MAPPO, "train", spec, seeds))
+    team = episodes(Unit(MAPPO, "train", spec, seeds, decentralised=True, radio=RadioConfig()))
+    assert [e.row for e in central] == [e.row for e in team]
+    late = episodes(
+        Unit(MAPPO, "train", spec, seeds, decentralised=True, radio=RadioConfig(latency_s=0.2))
+    )
+    assert [e.row for e in late] != [e.row for e in central]  # the radio reaches the actors
+
+
 def test_the_runner_hands_each_robot_the_radio_state(monkeypatch: pytest.MonkeyPatch) -> None:
     """With every message lost, what the rappeller holds of anchor_0 stays anchor_0's own
     first reading (read off anchor_0's observation), whatever anchor_0 reads later."""
@@ -99,12 +116,12 @@ def test_the_runner_hands_each_robot_the_radio_state(monkeypatch: pytest.MonkeyP
         def __init__(self, inner: object) -> None:
             self.inner = inner
 
-        def begin(self, seed: int) -> None:
-            self.inner.begin(seed)
+        def begin(self, slot: int, seed: int) -> None:
+            self.inner.begin(slot, seed)
 
-        def act(self, observations: dict) -> dict:
-            seen.append({k: v.copy() for k, v in observations.items()})
-            return self.inner.act(observations)
+        def act(self, obs: np.ndarray, slots: list[int]) -> np.ndarray:
+            seen.append({k: v.copy() for k, v in radio.split_observations(obs[0]).items()})
+            return self.inner.act(obs, slots)
 
     real = radio.make_team_policy
     monkeypatch.setattr(radio, "make_team_policy", lambda *a: Spy(real(*a)))
