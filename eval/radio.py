@@ -24,8 +24,10 @@ condition and a computed sentence on how each policy degrades against ``clean``.
 The decentralised policies: the controller run by each robot
 (:class:`baselines.decentralised.DecentralisedController`, ``behavior`` and ``behavior-paper``
 with their options), ``random``, and the multi-agent routes (``ppo-shared``, ``mappo``,
-``ppo-roles``: :meth:`train.load.LearnedPolicy.act`, each robot's actor on its own
-observation). A central
+``ppo-roles``: each robot's actor on its own observation, :class:`LearnedTeam`). The episodes
+run through :func:`cliffbot_env.runner.run_episodes` on :class:`FlatTeam`, in the central
+form's batches, so on the clean radio every policy meets its central episodes bit for bit. A
+central
 policy (``ppo``, ``sb3``, ``velocity-sync``) reads the whole team's observation and is refused.
 """
 
