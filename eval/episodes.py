@@ -34,6 +34,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from cliffbot_env.envs import CliffDescentEnv
+from cliffbot_env.radio import RadioConfig
 from cliffbot_env.runner import EpisodeResult, run_episodes
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import CONTROL_DT
@@ -66,6 +67,9 @@ class Unit:
         video: seeds rendered to ``video_dir``.
         video_dir: where the GIFs go.
         video_names: file name (no folder) per video seed.
+        decentralised: run through the PettingZoo env, each robot on its own observation
+            (:class:`eval.radio.FlatTeam`); else the central team on ``CliffDescent-v0``.
+        radio: with ``decentralised``, the radio of every episode (``None``: the scenario's).
     """
 
     policy: str
@@ -77,6 +81,8 @@ class Unit:
     video_dir: str | None = None
     video_names: tuple[str, ...] = ()
     cost: float = field(default=1.0, compare=False)
+    decentralised: bool = False
+    radio: RadioConfig | None = None
 
 
 @dataclass
@@ -167,7 +173,19 @@ class _Track:
 
 def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
     """Run the unit's episodes as one batch; ``emit`` each as it finishes. Returns their count."""
-    policy = make_policy(unit.policy, unit.spec)
+    if unit.decentralised:  # the PettingZoo env, each robot on its own observation
+        from eval.radio import FlatTeam, make_team_policy
+
+        policy = make_team_policy(unit.policy, unit.spec)
+
+        def make_env() -> Any:
+            return FlatTeam(unit.spec, unit.radio)
+    else:
+        policy = make_policy(unit.policy, unit.spec)
+
+        def make_env() -> Any:
+            return CliffDescentEnv(scenario=unit.spec)
+
     tracks: dict[int, _Track] = {}
     videos: dict[int, _Video] = {}
 
@@ -195,7 +213,7 @@ def run_unit(unit: Unit, emit: Callable[[Episode], None]) -> int:
 
     try:
         run_episodes(
-            lambda: CliffDescentEnv(scenario=unit.spec),
+            make_env,
             policy,
             unit.seeds,
             on_reset=on_reset,
