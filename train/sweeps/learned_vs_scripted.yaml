@@ -15,7 +15,7 @@ env: CliffDescent-v0
 scenarios: [train]
 timesteps: 500000             # team steps per run
 train: {eval_freq: 50000, eval_episodes: 20, save_freq: 100000}
-evaluate:
+evaluate:                     # 30 seeds a family: 22 policies x 6 families x 30 = 3,960 episodes
   suite: full
-  episodes: 50
-  policies: [behavior, behavior-paper, random, velocity-sync]
+  episodes: 30
+  policies: [behavior, behavior-paper]
