@@ -342,11 +342,37 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> st
     return "\n".join(out) + "\n"
 
 
+def radio_section(radio: Path, command: str) -> str:
+    """The decentralised evaluation's section, as ``cliffbot eval --radio`` computed it."""
+    lines = (radio / "report.md").read_text().splitlines()
+    start = next(i for i, x in enumerate(lines) if x.startswith("#") and "radio condition" in x)
+    level = len(lines[start]) - len(lines[start].lstrip("#"))
+    end = next(
+        (
+            i
+            for i in range(start + 1, len(lines))
+            if lines[i].startswith("#") and len(lines[i]) - len(lines[i].lstrip("#")) <= level
+        ),
+        len(lines),
+    )
+    head = [
+        "## Decentralised over the radio: learned roles against the decentralised controller",
+        "",
+        f"From `{command}` (its report's section, verdicts computed there). Each robot acts on",
+        "its own observation and the team state received over the radio; learned routes pool",
+        "their five training seeds (Wilson intervals over the pooled episodes, which understate",
+        "the spread between seeds: see the two-level intervals above for the central runs).",
+        "",
+    ]
+    return "\n".join(head + lines[start + 1 : end]).rstrip() + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("sweep", type=Path, help="the study's sweep folder (with eval/)")
     p.add_argument("--out", type=Path, default=REPO / "docs" / "results.md")
     p.add_argument("--ship", type=Path, help="export each route's recommended policy here")
+    p.add_argument("--radio", type=Path, help="a `cliffbot eval --radio` folder to include")
     args = p.parse_args(argv)
     runs = load_runs(args.sweep)
     if not runs or not (args.sweep / "eval" / "summary.json").exists():
@@ -355,6 +381,9 @@ def main(argv: list[str] | None = None) -> int:
     figure = args.out.parent / "figures" / "study_curves.png"
     curves_figure(runs, figure)
     text = page(args.sweep, runs, figure)
+    if args.radio:
+        command = json.loads((args.radio / "run.json").read_text())["command"]
+        text += "\n" + radio_section(args.radio, command)
     tmp = args.out.with_suffix(".tmp")
     tmp.write_text(text)
     tmp.replace(args.out)

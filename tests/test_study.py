@@ -34,3 +34,11 @@ def test_the_recommended_seed_is_chosen_on_validation_only() -> None:
 
     runs = {"ppo": [run(0, 0.8, 5.0), run(1, 0.9, 1.0), run(2, 0.9, 2.0), run(3, 0.9, 2.0)]}
     assert study.recommended(runs)["ppo"]["seed"] == 2  # best success, then return, then seed
+
+
+def test_the_radio_section_is_taken_whole_from_the_radio_report(tmp_path) -> None:
+    report = "# Report\n\n## Per radio condition (decentralised)\n\nTABLE\n\n### sub\n\nX\n\n## Next\n\nY\n"
+    (tmp_path / "report.md").write_text(report)
+    text = study.radio_section(tmp_path, "cliffbot eval --radio clean")
+    assert "TABLE" in text and "### sub" in text and "X" in text
+    assert "Y" not in text and "## Next" not in text and "`cliffbot eval --radio clean`" in text
