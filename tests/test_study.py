@@ -37,7 +37,8 @@ def test_the_recommended_seed_is_chosen_on_validation_only() -> None:
 
 
 def test_the_radio_section_is_taken_whole_from_the_radio_report(tmp_path) -> None:
-    report = "# Report\n\n## Per radio condition (decentralised)\n\nTABLE\n\n### sub\n\nX\n\n## Next\n\nY\n"
+    report = "# Report\n\n## Per radio condition (decentralised)\n\nTABLE\n\n### sub\n\nX\n"
+    report += "\n## Next\n\nY\n"
     (tmp_path / "report.md").write_text(report)
     text = study.radio_section(tmp_path, "cliffbot eval --radio clean")
     assert "TABLE" in text and "### sub" in text and "X" in text
