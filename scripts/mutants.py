@@ -53,6 +53,7 @@ SNATCH = "tests/test_snatch.py"
 WRAP = "tests/test_wrapping.py"
 END = "tests/test_episode_end.py"
 WORLD = "cliffbot_env/sim/world.py"
+KERNEL = "cliffbot_env/sim/kernel.py"
 PRE = "tests/test_presets.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
@@ -284,17 +285,16 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "physics: friction box instead of the ellipse",
-        WORLD,
-        "            scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same "
-        "direction",
-        "            scale = min(1.0, 1.0 / abs(qa)) if qa else 1.0",
+        KERNEL,
+        "    scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same direction",
+        "    scale = min(1.0, 1.0 / abs(qa)) if qa else 1.0",
         (f"{ACT}::test_braked_slide_follows_the_friction_ellipse",),
     ),
     Mutation(
         "physics: the motor caps braking (no separate brake)",
-        WORLD,
-        "            cap = motor if drive > 0.0 and v_cmd else brake",
-        "            cap = motor if v_cmd else brake",
+        KERNEL,
+        "    cap = pr[P_MOTOR] if drive > 0.0 and v_cmd else pr[P_BRAKE]",
+        "    cap = pr[P_MOTOR] if v_cmd else pr[P_BRAKE]",
         (f"{ACT}::test_brake_holds_a_downhill_crawl_that_the_motor_cannot",),
     ),
     Mutation(
@@ -313,23 +313,23 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "physics: winches ignore their rated pull",
-        WORLD,
-        "                if w < 0.0 and f > pull:",
-        "                if False:",
+        KERNEL,
+        "    if w < 0.0 and f > pr[P_PULL]:",
+        "    if False:",
         (f"{ACT}::test_winch_cannot_reel_in_against_more_than_its_rated_pull",),
     ),
     Mutation(
         "physics: drum capacity not enforced",
-        WORLD,
-        "                if L > lmax and w > 0.0:",
-        "                if False:",
+        KERNEL,
+        "    if L > lmax and w > 0.0:",
+        "    if False:",
         (f"{ACT}::test_drum_capacity_stops_payout_exactly",),
     ),
     Mutation(
         "physics: braking work counted as motoring",
-        WORLD,
-        "                        braking += f * w * h",
-        "                        motoring += f * w * h",
+        KERNEL,
+        "            st[S_BRAKING] += f * w * h",
+        "            st[S_MOTORING] += f * w * h",
         (f"{ACT}::test_winch_work_of_a_lift_and_a_descent",),
     ),
     Mutation(

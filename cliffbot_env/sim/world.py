@@ -22,12 +22,14 @@ Model (paper section 5.1; docs/physics.md), with the paper's misprints corrected
   unless the tether pulls harder than the traction, and then they slide. Past the edge they fall.
   Anchors with ``max_speed = 0`` are fixed winches (the lab).
 
-Forces are ours, computed every substep in plain Python floats (the hot loop); pymunk
-integrates the rappeller and resolves its contacts with the rocks. In a control step where no
-rock is within reach, no contact can occur and the hot loop applies pymunk's own semi-implicit
-Euler update inline (the same floating-point operations, bit for bit; a test holds it to
-pymunk) on ``pos`` and ``vel``, and the body is brought up to date before pymunk next steps
-(:meth:`Sim.sync_body`): the solver is skipped only when it has nothing to solve. The anchors
+Forces are ours, computed every substep by the compiled kernel of
+:mod:`cliffbot_env.sim.kernel` (the hot loop; this class prepares each control step's
+constants, hands the kernel the state and reads it back); pymunk integrates the rappeller and
+resolves its contacts with the rocks. In a control step where no rock is within reach, no
+contact can occur and the kernel applies pymunk's own semi-implicit Euler update inline (the
+same floating-point operations, bit for bit; a test holds it to pymunk) on ``pos`` and ``vel``,
+and the body is brought up to date before pymunk next steps (:meth:`Sim.sync_body`): the solver
+is skipped only when it has nothing to solve. The anchors
 collide with nothing, so they are integrated here. Slope and bump forces are evaluated once per
 control step (the rappeller moves about 1 cm in one). A step runs ``substeps`` substeps, more
 where the stiffest line needs them to stay stable, and ``snatch_substeps`` where a slack line
@@ -38,9 +40,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
 
 from cliffbot_env.scenario import Scenario
+from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
 from cliffbot_env.sim.tether_path import TetherPath
 
@@ -213,7 +218,6 @@ class Sim:
         """
         n = self._substeps_for_step()
         h = CONTROL_DT / n
-        body = self.body
         m = self.scenario.rappeller.mass
         px, py = self.pos
         v_cmd, ux, uy = self._steer(drive_x, drive_y)
@@ -222,175 +226,65 @@ class Sim:
         cmd_a = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry, n)
         k, b = self._gains(h)
         live = (not self.broken[0], not self.broken[1])
-        ws, length = self.winch_speed, self.length
-        stalled = [False, False]  # winch stopped for the rest of the step (drum, floor, pull)
-        lmin, lmax, pull = self._lmin, self.scenario.tether.max_length, self._winch_force
-        apos, avel = self.anchor_pos, self.anchor_vel
-        old_anchors = [(a[0], a[1]) for a in apos]
-        paths = self.paths
-        tsum = [0.0, 0.0]
-        tpeak = [0.0, 0.0]
-        stretch_end = self._stretch
-        went_taut = False
-        motoring, braking = self._winch_work
-        rim = 0.0
-        slip_steps = 0
+        old_anchors = [(a[0], a[1]) for a in self.anchor_pos]
         traction = self._traction
-        am = self.scenario.anchor.mass
         fixed = self.fixed_anchors
-        traction2 = traction * traction
-
-        contact = self._contact_possible(px, py)
-        if contact and self._body_stale:
-            self.sync_body()
-        vx, vy = self.vel
-        inv_m = 1.0 / m
-        hm = h / m
         fprev, fbody = self._force_memory
-        space_step = self.space.step
-        for _ in range(n):
-            if contact:
-                px, py = body.position
-                vx, vy = body.velocity
-            fx, fy = ext_x, ext_y
-            fpx, fpy = fbody
-            for i in (0, 1):
-                f = 0.0
-                ax, ay = apos[i]
-                if live[i]:
-                    path = paths[i]
-                    if path.corners:
-                        sx, sy = path.corners[-1]
-                        cx, cy = path.corners[0]
-                        ex0, ey0 = cx - ax, cy - ay
-                        d0 = math.sqrt(ex0 * ex0 + ey0 * ey0)
-                        ex0 /= d0
-                        ey0 /= d0
-                    else:
-                        sx, sy = ax, ay
-                        d0 = 0.0
-                    ex, ey = sx - px, sy - py
-                    d = math.sqrt(ex * ex + ey * ey)
-                    ex /= d
-                    ey /= d
-                    if not d0:
-                        ex0, ey0 = -ex, -ey
-                    stretch = d + d0 + path.fixed_length - length[i]
-                    if stretch > 0.0:
-                        if stretch_end[i] <= 0.0:
-                            went_taut = True
-                        avx, avy = avel[i]
-                        if d0:
-                            rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - ws[i]
-                        else:
-                            rate = -((vx - avx) * ex + (vy - avy) * ey) - ws[i]
-                        rate -= hm * (fpx * ex + fpy * ey - fprev[i])  # predicted: r*
-                        f = k[i] * stretch + b[i] * rate
-                        if f < 0.0:
-                            f = 0.0
-                        else:
-                            fx += f * ex
-                            fy += f * ey
-                            if f > tpeak[i]:
-                                tpeak[i] = f
-                            tsum[i] += f
-                    stretch_end[i] = stretch
-                    fprev[i] = f
-                # anchor: rigid at its commanded velocity unless the pull beats its traction
-                if not fixed:
-                    c = cmd_a[i]
-                    c[0] += c[2]
-                    c[1] += c[3]
-                    cvx, cvy = c[0], c[1]
-                    ax_f, ay_f = (f * ex0, f * ey0) if f else (0.0, 0.0)
-                    avx, avy = avel[i]
-                    rx = am * (cvx - avx) / h - ax_f
-                    ry = am * (cvy - avy) / h - ay_f
-                    req2 = rx * rx + ry * ry
-                    if req2 > traction2:
-                        q = traction / math.sqrt(req2)
-                        avx += h * (ax_f + rx * q) / am
-                        avy += h * (ay_f + ry * q) / am
-                        self.anchor_slip[i] += h * math.hypot(avx - cvx, avy - cvy)
-                    else:
-                        avx, avy = cvx, cvy
-                    avel[i][0], avel[i][1] = avx, avy
-                    apos[i][0] += avx * h
-                    apos[i][1] += avy * h
-                # winch: ramps toward its command; stops at the drum's end, at the floor, and
-                # when reeling in against more than its rated pull (its brake then holds)
-                if stalled[i]:
-                    continue
-                w = ws[i] + dws[i]
-                if w < 0.0 and f > pull:
-                    stalled[i], ws[i] = True, 0.0
-                    continue
-                L = length[i] + w * h
-                if L > lmax and w > 0.0:
-                    L, w, stalled[i] = lmax, 0.0, True
-                elif L < lmin and w < 0.0:
-                    L, w, stalled[i] = (length[i] if length[i] < lmin else lmin), 0.0, True
-                if f:
-                    if w < 0.0:
-                        motoring -= f * w * h
-                    else:
-                        braking += f * w * h
-                ws[i], length[i] = w, L
-
-            # wheels: the force that reaches the command this substep, within the actuator
-            # (motor when driving, brake when holding or overspeeding) and the friction ellipse
-            vu = vx * ux + vy * uy
-            vt = vy * ux - vx * uy
-            fu = fx * ux + fy * uy + froll
-            ft = fy * ux - fx * uy
-            drive = m * (v_cmd - vu) / h - fu
-            side = -m * vt / h - ft
-            qa, qs = drive * inv_along, side * inv_across
-            q = qa * qa + qs * qs
-            scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same direction
-            cap = motor if drive > 0.0 and v_cmd else brake
-            limited = abs(drive * scale) > cap
-            if limited:  # the actuator, not the ground, limits: sideways grip gets the rest
-                drive = cap if drive > 0.0 else -cap
-                qa = drive * inv_along
-                room = 1.0 - qa * qa
-                grip = math.sqrt(room) / inv_across if room > 0.0 else 0.0
-                slipped = abs(side) > grip
-                if slipped:
-                    side = grip if side > 0.0 else -grip
-            else:
-                slipped = q > 1.0  # outside the ellipse: the wheels slip, along its boundary
-                drive *= scale
-                side *= scale
-            slip_steps += slipped or limited
-            fu += drive
-            fx = fu * ux - (ft + side) * uy
-            fy = fu * uy + (ft + side) * ux
-            # encoders: slipping wheels spin at the command; otherwise they roll with the body
-            rim += v_cmd if slipped else vu + h * fu / m
-            if contact:
-                body.force = (fx, fy)
-                space_step(h)
-            else:  # pymunk's own update (position first, then velocity), bit for bit
-                px = px + vx * h
-                py = py + vy * h
-                vx = vx + (fx * inv_m) * h
-                vy = vy + (fy * inv_m) * h
-            fbody = (fx, fy)
+        no_cmd = (0.0, 0.0, 0.0, 0.0)
+        state, params = [*self.pos, *self.vel, *fbody, *self._winch_work, 0.0, 0.0, 0.0], [
+            ext_x, ext_y, motor, brake, inv_along, inv_across, froll, v_cmd, ux, uy,
+            m, h, h / m, 1.0 / m, self._lmin, self.scenario.tether.max_length, self._winch_force,
+            traction, traction * traction, self.scenario.anchor.mass, fixed,
+        ]  # fmt: skip
+        for i in (0, 1):
+            state += [fprev[i], self._stretch[i], self.length[i], self.winch_speed[i],
+                      *self.anchor_pos[i], *self.anchor_vel[i], self.anchor_slip[i],
+                      0.0, 0.0, 0.0, *(cmd_a[i] if cmd_a else no_cmd)]  # fmt: skip
+            path = self.paths[i]
+            wrapped = bool(path.corners)
+            sx, sy = path.corners[-1] if wrapped else (0.0, 0.0)
+            cx, cy = path.corners[0] if wrapped else (0.0, 0.0)
+            params += [live[i], wrapped, sx, sy, cx, cy, path.fixed_length, k[i], b[i], dws[i]]
+        st = np.array([state])
+        pr = np.array([params])
+        contact = self._contact_possible(px, py)
         if contact:
-            px, py = body.position
-            vx, vy = body.velocity
+            if self._body_stale:
+                self.sync_body()
+            # pymunk's Body and Space methods wrap these chipmunk calls (their Python overhead
+            # was most of a substep): the same calls, so the same results
+            space, body = self.space._space, self.body._body
+            get_p, get_v, set_f = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity, _cp.cpBodySetForce
+            space_step, row = _cp.cpSpaceStep, st[0]
+            for _ in range(n):
+                p, v = get_p(body), get_v(body)
+                set_f(body, kn.contact_substep(row, pr[0], p.x, p.y, v.x, v.y))
+                space_step(space, h)
+            p, v = get_p(body), get_v(body)
+            row[kn.S_PX], row[kn.S_PY], row[kn.S_VX], row[kn.S_VY] = p.x, p.y, v.x, v.y
+        else:
+            kn.advance(st, pr, np.full(1, n, np.int64), True)
         self._body_stale = not contact
+        x = st[0].tolist()
         old = self.pos
-        self.pos, self.vel = (px, py), (vx, vy)
-        self._force_memory = (fprev, fbody)
-        self._winch_work = (motoring, braking)
-        self._ringing = self.RING_STEPS if went_taut else max(0, self._ringing - 1)
+        self.pos, self.vel = (x[kn.S_PX], x[kn.S_PY]), (x[kn.S_VX], x[kn.S_VY])
+        tsum, tpeak = [0.0, 0.0], [0.0, 0.0]
+        for i in (0, 1):
+            t = kn.S_TETHER + i * kn.T_STRIDE
+            fprev[i], self._stretch[i] = x[t + kn.T_FORCE], x[t + kn.T_STRETCH]
+            self.length[i], self.winch_speed[i] = x[t + kn.T_LENGTH], x[t + kn.T_SPEED]
+            self.anchor_pos[i][0], self.anchor_pos[i][1] = x[t + kn.T_AX], x[t + kn.T_AY]
+            self.anchor_vel[i][0], self.anchor_vel[i][1] = x[t + kn.T_AVX], x[t + kn.T_AVY]
+            self.anchor_slip[i] = x[t + kn.T_SLIP]
+            tsum[i], tpeak[i] = x[t + kn.T_SUM], x[t + kn.T_PEAK]
+        self._force_memory = (fprev, (x[kn.S_FX], x[kn.S_FY]))
+        self._winch_work = (x[kn.S_MOTORING], x[kn.S_BRAKING])
+        self._ringing = self.RING_STEPS if x[kn.S_TAUT] else max(0, self._ringing - 1)
         self.substeps_last = n
 
         self.time += CONTROL_DT
-        self.wheel_speed = rim / n
-        self.slipping = slip_steps > n // 2
+        self.wheel_speed = x[kn.S_RIM] / n
+        self.slipping = x[kn.S_SLIPS] > n // 2
         self._finish(live, tsum, tpeak, old, old_anchors, n)
 
     RING_STEPS = 1  # steps after a line goes taut that still run at ``snatch_substeps``

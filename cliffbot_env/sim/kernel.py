@@ -1,0 +1,207 @@
+"""The substep kernel: tether, anchor, winch and wheel forces of a control step, compiled by numba.
+
+One implementation of the hot loop, for any number of teams: row ``j`` of ``state`` is team
+``j``'s state (the :data:`S_*` columns, the tethers' ``T_*`` columns at ``S_TETHER + i *
+T_STRIDE``) and row ``j`` of ``params`` its constants for this step (the :data:`P_*` and,
+per tether, ``Q_*`` columns). :class:`cliffbot_env.sim.Sim` is the batch of one. Plain IEEE
+arithmetic in the order the equations are written (no fastmath, no fused multiply-add), so the
+compiled loop gives the same floating-point results as the same code run by the interpreter.
+
+``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
+rappeller is integrated here with pymunk's semi-implicit Euler update (position first, then
+velocity), bit for bit; without it each call runs one substep's forces and leaves the total
+force on the rappeller in ``S_FX, S_FY`` for pymunk to integrate (the teams near a rock, whose
+contacts pymunk resolves).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# ---- state columns (what the substeps change)
+S_PX, S_PY, S_VX, S_VY = 0, 1, 2, 3  # rappeller position, velocity
+S_FX, S_FY = 4, 5  # total force on the rappeller in the last substep (the implicit predictor)
+S_MOTORING, S_BRAKING = 6, 7  # J of winch work, motoring and braking
+S_RIM, S_SLIPS, S_TAUT = 8, 9, 10  # encoder sum, substeps slipping, a slack line went taut
+S_TETHER = 11  # first tether column
+T_FORCE, T_STRETCH, T_LENGTH, T_SPEED = 0, 1, 2, 3  # last force, stretch, paid out, winch speed
+T_AX, T_AY, T_AVX, T_AVY, T_SLIP = 4, 5, 6, 7, 8  # anchor position, velocity, metres slid
+T_STALLED, T_SUM, T_PEAK = 9, 10, 11  # winch stopped for the step, force sum and peak
+T_CVX, T_CVY, T_DCVX, T_DCVY = 12, 13, 14, 15  # anchor velocity command and its ramp
+T_STRIDE = 16
+N_STATE = S_TETHER + 2 * T_STRIDE
+
+# ---- parameter columns (constant over a control step)
+P_EXT_X, P_EXT_Y, P_MOTOR, P_BRAKE = 0, 1, 2, 3  # slope and bump force; actuator limits
+P_INV_ALONG, P_INV_ACROSS, P_ROLL = 4, 5, 6  # friction ellipse axes (inverse); rolling
+P_V_CMD, P_UX, P_UY = 7, 8, 9  # wheel speed command and heading
+P_MASS, P_H, P_HM, P_INV_M = 10, 11, 12, 13  # rappeller mass, substep, h / m, 1 / m
+P_LMIN, P_LMAX, P_PULL = 14, 15, 16  # tether floor and drum length, winch rated pull
+P_TRACTION, P_TRACTION2, P_ANCHOR_MASS, P_FIXED = 17, 18, 19, 20  # anchors
+P_TETHER = 21
+Q_LIVE, Q_WRAPPED, Q_SX, Q_SY, Q_CX, Q_CY = 0, 1, 2, 3, 4, 5  # support, first corner
+Q_FIXED_LENGTH, Q_K, Q_B, Q_DWS = 6, 7, 8, 9  # corner-to-corner length; gains; winch ramp
+Q_STRIDE = 10
+N_PARAMS = P_TETHER + 2 * Q_STRIDE
+
+
+@njit(cache=True)
+def _tether(st: np.ndarray, pr: np.ndarray, i: int, fx: float, fy: float) -> tuple:
+    """Tether ``i``'s pull this substep, then its anchor and winch; returns the new ``fx, fy``."""
+    t, q = S_TETHER + i * T_STRIDE, P_TETHER + i * Q_STRIDE
+    h = pr[P_H]
+    f = 0.0
+    ex0 = ey0 = 0.0
+    ax, ay = st[t + T_AX], st[t + T_AY]
+    if pr[q + Q_LIVE]:
+        px, py, vx, vy = st[S_PX], st[S_PY], st[S_VX], st[S_VY]
+        if pr[q + Q_WRAPPED]:
+            sx, sy = pr[q + Q_SX], pr[q + Q_SY]
+            ex0, ey0 = pr[q + Q_CX] - ax, pr[q + Q_CY] - ay
+            d0 = math.sqrt(ex0 * ex0 + ey0 * ey0)
+            ex0 /= d0
+            ey0 /= d0
+        else:
+            sx, sy = ax, ay
+            d0 = 0.0
+        ex, ey = sx - px, sy - py
+        d = math.sqrt(ex * ex + ey * ey)
+        ex /= d
+        ey /= d
+        if not d0:
+            ex0, ey0 = -ex, -ey
+        stretch = d + d0 + pr[q + Q_FIXED_LENGTH] - st[t + T_LENGTH]
+        if stretch > 0.0:
+            if st[t + T_STRETCH] <= 0.0:
+                st[S_TAUT] = 1.0
+            avx, avy = st[t + T_AVX], st[t + T_AVY]
+            if d0:
+                rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - st[t + T_SPEED]
+            else:
+                rate = -((vx - avx) * ex + (vy - avy) * ey) - st[t + T_SPEED]
+            rate -= pr[P_HM] * (st[S_FX] * ex + st[S_FY] * ey - st[t + T_FORCE])  # predicted: r*
+            f = pr[q + Q_K] * stretch + pr[q + Q_B] * rate
+            if f < 0.0:
+                f = 0.0
+            else:
+                fx += f * ex
+                fy += f * ey
+                if f > st[t + T_PEAK]:
+                    st[t + T_PEAK] = f
+                st[t + T_SUM] += f
+        st[t + T_STRETCH] = stretch
+        st[t + T_FORCE] = f
+    # anchor: rigid at its commanded velocity unless the pull beats its traction
+    if not pr[P_FIXED]:
+        st[t + T_CVX] += st[t + T_DCVX]
+        st[t + T_CVY] += st[t + T_DCVY]
+        cvx, cvy = st[t + T_CVX], st[t + T_CVY]
+        ax_f, ay_f = (f * ex0, f * ey0) if f else (0.0, 0.0)
+        avx, avy = st[t + T_AVX], st[t + T_AVY]
+        am, traction = pr[P_ANCHOR_MASS], pr[P_TRACTION]
+        rx = am * (cvx - avx) / h - ax_f
+        ry = am * (cvy - avy) / h - ay_f
+        req2 = rx * rx + ry * ry
+        if req2 > pr[P_TRACTION2]:
+            s = traction / math.sqrt(req2)
+            avx += h * (ax_f + rx * s) / am
+            avy += h * (ay_f + ry * s) / am
+            st[t + T_SLIP] += h * math.hypot(avx - cvx, avy - cvy)
+        else:
+            avx, avy = cvx, cvy
+        st[t + T_AVX], st[t + T_AVY] = avx, avy
+        st[t + T_AX] = ax + avx * h
+        st[t + T_AY] = ay + avy * h
+    # winch: ramps toward its command; stops at the drum's end, at the floor, and
+    # when reeling in against more than its rated pull (its brake then holds)
+    if st[t + T_STALLED]:
+        return fx, fy
+    length, lmin, lmax = st[t + T_LENGTH], pr[P_LMIN], pr[P_LMAX]
+    w = st[t + T_SPEED] + pr[q + Q_DWS]
+    if w < 0.0 and f > pr[P_PULL]:
+        st[t + T_STALLED], st[t + T_SPEED] = 1.0, 0.0
+        return fx, fy
+    L = length + w * h
+    if L > lmax and w > 0.0:
+        L, w, st[t + T_STALLED] = lmax, 0.0, 1.0
+    elif L < lmin and w < 0.0:
+        L, w, st[t + T_STALLED] = (length if length < lmin else lmin), 0.0, 1.0
+    if f:
+        if w < 0.0:
+            st[S_MOTORING] -= f * w * h
+        else:
+            st[S_BRAKING] += f * w * h
+    st[t + T_SPEED], st[t + T_LENGTH] = w, L
+    return fx, fy
+
+
+@njit(cache=True)
+def _wheels(st: np.ndarray, pr: np.ndarray, fx: float, fy: float) -> tuple:
+    """The wheels' force that reaches the command this substep, within the actuator (motor when
+    driving, brake when holding or overspeeding) and the friction ellipse; the total force."""
+    m, h, v_cmd, ux, uy = pr[P_MASS], pr[P_H], pr[P_V_CMD], pr[P_UX], pr[P_UY]
+    vx, vy = st[S_VX], st[S_VY]
+    vu = vx * ux + vy * uy
+    vt = vy * ux - vx * uy
+    fu = fx * ux + fy * uy + pr[P_ROLL]
+    ft = fy * ux - fx * uy
+    drive = m * (v_cmd - vu) / h - fu
+    side = -m * vt / h - ft
+    qa, qs = drive * pr[P_INV_ALONG], side * pr[P_INV_ACROSS]
+    q = qa * qa + qs * qs
+    scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same direction
+    cap = pr[P_MOTOR] if drive > 0.0 and v_cmd else pr[P_BRAKE]
+    limited = abs(drive * scale) > cap
+    if limited:  # the actuator, not the ground, limits: sideways grip gets the rest
+        drive = cap if drive > 0.0 else -cap
+        qa = drive * pr[P_INV_ALONG]
+        room = 1.0 - qa * qa
+        grip = math.sqrt(room) / pr[P_INV_ACROSS] if room > 0.0 else 0.0
+        slipped = abs(side) > grip
+        if slipped:
+            side = grip if side > 0.0 else -grip
+    else:
+        slipped = q > 1.0  # outside the ellipse: the wheels slip, along its boundary
+        drive *= scale
+        side *= scale
+    if slipped or limited:
+        st[S_SLIPS] += 1.0
+    fu += drive
+    fx = fu * ux - (ft + side) * uy
+    fy = fu * uy + (ft + side) * ux
+    # encoders: slipping wheels spin at the command; otherwise they roll with the body
+    st[S_RIM] += v_cmd if slipped else vu + h * fu / m
+    return fx, fy
+
+
+@njit(cache=True)
+def advance(state: np.ndarray, params: np.ndarray, n: np.ndarray, free: bool) -> None:
+    """Run ``n[j]`` substeps of every team ``j`` (rows of ``state`` and ``params``), in place."""
+    for j in range(state.shape[0]):
+        st, pr = state[j], params[j]
+        h, inv_m = pr[P_H], pr[P_INV_M]
+        for _ in range(n[j]):
+            fx, fy = _tether(st, pr, 0, pr[P_EXT_X], pr[P_EXT_Y])
+            fx, fy = _tether(st, pr, 1, fx, fy)
+            fx, fy = _wheels(st, pr, fx, fy)
+            if free:  # pymunk's own update (position first, then velocity), bit for bit
+                st[S_PX] = st[S_PX] + st[S_VX] * h
+                st[S_PY] = st[S_PY] + st[S_VY] * h
+                st[S_VX] = st[S_VX] + (fx * inv_m) * h
+                st[S_VY] = st[S_VY] + (fy * inv_m) * h
+            st[S_FX], st[S_FY] = fx, fy
+
+
+@njit(cache=True)
+def contact_substep(st: np.ndarray, pr: np.ndarray, px: float, py: float, vx: float, vy: float):
+    """One substep of one team (``st``, ``pr``: its rows) at pymunk's position and velocity: the
+    total force on the rappeller, for pymunk to integrate with the contacts."""
+    st[S_PX], st[S_PY], st[S_VX], st[S_VY] = px, py, vx, vy
+    fx, fy = _tether(st, pr, 0, pr[P_EXT_X], pr[P_EXT_Y])
+    fx, fy = _tether(st, pr, 1, fx, fy)
+    fx, fy = _wheels(st, pr, fx, fy)
+    st[S_FX], st[S_FY] = fx, fy
+    return fx, fy
