@@ -16,6 +16,9 @@ Use ``gym.make("CliffDescent-v0")`` after ``import cliffbot_env``, or
 ``gym.make("cliffbot_env:CliffDescent-v0")`` with no import (the form that survives a spawned
 subprocess, e.g. SB3's ``SubprocVecEnv``). ``max_episode_steps`` is each preset's own
 ``time_limit_s`` at 10 Hz, so the ``TimeLimit`` wrapper and the env's budget agree.
+
+Each id also has a native batched vector env: ``gym.make_vec("CliffDescent-v0", num_envs=N,
+vectorization_mode="vector_entry_point")`` (``cliffbot_env.envs.vector``; docs/speed.md).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ __all__ = [
 ]  # fmt: skip
 
 ENTRY = "cliffbot_env.envs.cliff_descent:CliffDescentEnv"
+VECTOR_ENTRY = "cliffbot_env.envs.vector:CliffDescentVectorEnv"
 from cliffbot_env.scenario import get_preset  # noqa: E402
 
 # id -> (scenario, max_episode_steps): the preset's own time budget at 10 Hz
@@ -53,7 +57,11 @@ def register_envs() -> None:
     for env_id, (scenario, steps) in VARIANTS.items():
         if env_id not in gym.registry:
             gym.register(
-                env_id, entry_point=ENTRY, max_episode_steps=steps, kwargs={"scenario": scenario}
+                env_id,
+                entry_point=ENTRY,
+                vector_entry_point=VECTOR_ENTRY,
+                max_episode_steps=steps,
+                kwargs={"scenario": scenario},
             )
 
 

@@ -217,12 +217,21 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
-        a = check_action(action, (N_ACTIONS,))  # Python floats: a fast hot loop
+        self.sim.step(*self.commands(check_action(action, (N_ACTIONS,))))
+        return self.after_physics()
+
+    def commands(self, a: list[float]) -> tuple[float, ...]:
+        """The physical commands (m/s) of a checked action (Python floats in [-1, 1])."""
         s = self.scenario
         v, w, u = s.rappeller.max_speed, s.tether.winch_speed, s.anchor.max_speed
-        self.sim.step(
-            v * a[0], v * a[1], w * a[2], w * a[3], u * a[4], u * a[5], u * a[6], u * a[7]
-        )
+        return v * a[0], v * a[1], w * a[2], w * a[3], u * a[4], u * a[5], u * a[6], u * a[7]
+
+    def after_physics(
+        self, with_info: bool = True
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """The rest of :meth:`step` once the simulation has stepped (the batched env steps the
+        physics of many teams at once, then calls this for each; ``with_info=False``: an empty
+        info, which it builds itself)."""
         self._steps += 1
         reward, terms = self.task.update()
         terminated = self.task.done or self.task.failure is not None
@@ -230,7 +239,8 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
-        return obs, reward, bool(terminated), bool(truncated), self._info(reward, terms)
+        info = self._info(reward, terms) if with_info else {}
+        return obs, reward, bool(terminated), bool(truncated), info
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

@@ -216,6 +216,24 @@ class Sim:
         instead of ``substeps``, as do the steps while the line rings after one, so that the
         peak tension (and whether the line parts) does not depend on the substep count.
         """
+        st, pr, n, contact, pending = self.begin_step(
+            drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry
+        )
+        state, params = np.array([st]), np.array([pr])  # the batch of one
+        if contact:
+            self.contact_substeps(state[0], params[0], n)
+        else:
+            kn.advance(state, params, np.full(1, n, np.int64), True)
+        self.end_step(state[0].tolist(), pending)
+
+    def begin_step(
+        self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
+        anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
+    ) -> tuple[list[float], list[float], int, bool, tuple]:  # fmt: skip
+        """The first part of :meth:`step`: the kernel's state and parameter rows for this step,
+        its substep count, whether pymunk must resolve contacts (then run
+        :meth:`contact_substeps`, else :func:`kernel.advance` with ``free``), and what
+        :meth:`end_step` needs back. A batched env runs many teams' rows in one kernel call."""
         n = self._substeps_for_step()
         h = CONTROL_DT / n
         m = self.scenario.rappeller.mass
@@ -228,13 +246,12 @@ class Sim:
         live = (not self.broken[0], not self.broken[1])
         old_anchors = [(a[0], a[1]) for a in self.anchor_pos]
         traction = self._traction
-        fixed = self.fixed_anchors
         fprev, fbody = self._force_memory
         no_cmd = (0.0, 0.0, 0.0, 0.0)
         state, params = [*self.pos, *self.vel, *fbody, *self._winch_work, 0.0, 0.0, 0.0], [
             ext_x, ext_y, motor, brake, inv_along, inv_across, froll, v_cmd, ux, uy,
             m, h, h / m, 1.0 / m, self._lmin, self.scenario.tether.max_length, self._winch_force,
-            traction, traction * traction, self.scenario.anchor.mass, fixed,
+            traction, traction * traction, self.scenario.anchor.mass, self.fixed_anchors,
         ]  # fmt: skip
         for i in (0, 1):
             state += [fprev[i], self._stretch[i], self.length[i], self.winch_speed[i],
@@ -245,27 +262,32 @@ class Sim:
             sx, sy = path.corners[-1] if wrapped else (0.0, 0.0)
             cx, cy = path.corners[0] if wrapped else (0.0, 0.0)
             params += [live[i], wrapped, sx, sy, cx, cy, path.fixed_length, k[i], b[i], dws[i]]
-        st = np.array([state])
-        pr = np.array([params])
         contact = self._contact_possible(px, py)
-        if contact:
-            if self._body_stale:
-                self.sync_body()
-            # pymunk's Body and Space methods wrap these chipmunk calls (their Python overhead
-            # was most of a substep): the same calls, so the same results
-            space, body = self.space._space, self.body._body
-            get_p, get_v, set_f = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity, _cp.cpBodySetForce
-            space_step, row = _cp.cpSpaceStep, st[0]
-            for _ in range(n):
-                p, v = get_p(body), get_v(body)
-                set_f(body, kn.contact_substep(row, pr[0], p.x, p.y, v.x, v.y))
-                space_step(space, h)
-            p, v = get_p(body), get_v(body)
-            row[kn.S_PX], row[kn.S_PY], row[kn.S_VX], row[kn.S_VY] = p.x, p.y, v.x, v.y
-        else:
-            kn.advance(st, pr, np.full(1, n, np.int64), True)
+        if contact and self._body_stale:
+            self.sync_body()
         self._body_stale = not contact
-        x = st[0].tolist()
+        return state, params, n, contact, (live, old_anchors, n)
+
+    def contact_substeps(self, row: np.ndarray, params: np.ndarray, n: int) -> None:
+        """Run ``n`` substeps of the kernel row ``row`` with pymunk integrating the rappeller and
+        resolving its contacts (``params``: the row's parameters)."""
+        # pymunk's Body and Space methods wrap these chipmunk calls (their Python overhead
+        # was most of a substep): the same calls, so the same results
+        space, body, h = self.space._space, self.body._body, params[kn.P_H]
+        get_p, get_v, set_f = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity, _cp.cpBodySetForce
+        space_step, substep = _cp.cpSpaceStep, kn.contact_substep
+        for _ in range(n):
+            p, v = get_p(body), get_v(body)
+            set_f(body, substep(row, params, p.x, p.y, v.x, v.y))
+            space_step(space, h)
+        p, v = get_p(body), get_v(body)
+        row[kn.S_PX], row[kn.S_PY], row[kn.S_VX], row[kn.S_VY] = p.x, p.y, v.x, v.y
+
+    def end_step(self, x: list[float], pending: tuple) -> None:
+        """The last part of :meth:`step`: read the kernel's state row ``x`` back, then load
+        cells, breaking, wraps and falls (``pending``: from :meth:`begin_step`)."""
+        live, old_anchors, n = pending
+        fprev = self._force_memory[0]
         old = self.pos
         self.pos, self.vel = (x[kn.S_PX], x[kn.S_PY]), (x[kn.S_VX], x[kn.S_VY])
         tsum, tpeak = [0.0, 0.0], [0.0, 0.0]

@@ -1,0 +1,114 @@
+"""The native batched vector env: each team follows the single env's trajectory exactly.
+
+The reference is ``gym.make(id)`` (with its ``TimeLimit``) reset with ``seed + j`` and stepped
+with team ``j``'s actions, reset by hand the way Gymnasium 1.x defines each autoreset mode.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import cliffbot_env  # noqa: F401  (registers the ids)
+from cliffbot_env.envs.vector import CliffDescentVectorEnv
+
+
+def _actions(steps: int, n: int, seed: int, driven: bool) -> np.ndarray:
+    acts = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 8)).astype(np.float32)
+    if driven:
+        acts[:, :, 0], acts[:, :, 1] = 1.0, 0.0  # full speed down the slope, into the rocks
+    return acts
+
+
+def _make_vec(n: int, mode: AutoresetMode, **kwargs) -> gym.vector.VectorEnv:
+    return gym.make_vec(
+        "CliffDescent-v0", num_envs=n, vectorization_mode="vector_entry_point",
+        autoreset_mode=mode, **kwargs,
+    )  # fmt: skip
+
+
+#: (scenario, seed, steps, driven into the rocks, time limit)
+CASES = {
+    "default": ("default", 3, 400, False, 120),
+    "rock-contact": ("rock_field", 1, 450, True, None),
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_teams_follow_the_single_env_with_next_step_autoreset(case: str) -> None:
+    scenario, seed, steps, driven, limit = CASES[case]
+    n = 3
+    extra = {} if limit is None else {"max_episode_steps": limit}
+    venv = _make_vec(n, AutoresetMode.NEXT_STEP, scenario=scenario, **extra)
+    singles = [gym.make("CliffDescent-v0", scenario=scenario, **extra) for _ in range(n)]
+    obs, _ = venv.reset(seed=seed)
+    for j, env in enumerate(singles):
+        assert np.array_equal(obs[j], env.reset(seed=seed + j)[0])
+    acts = _actions(steps, n, seed, driven)
+    ended = [False] * n
+    ends = contacts = 0
+    for t in range(steps):
+        obs, reward, terminated, truncated, info = venv.step(acts[t])
+        contacts += sum(not e.sim._body_stale for e in venv.unwrapped.envs)
+        for j, env in enumerate(singles):
+            if ended[j]:  # next step: reset, the action ignored
+                want = (env.reset()[0], 0.0, False, False, False)
+            else:
+                o, r, te, tr, i = env.step(acts[t, j])
+                want = (o, r, te, tr, i["is_success"])
+            got = (obs[j], reward[j], terminated[j], truncated[j], info["is_success"][j])
+            assert np.array_equal(got[0], want[0]) and got[1:] == want[1:], f"step {t} team {j}"
+            ended[j] = bool(terminated[j] or truncated[j])
+            ends += ended[j]
+    if driven:
+        assert contacts > 0  # pymunk resolved contacts for teams of the batch
+    else:
+        assert ends >= 2  # autoreset ran
+
+
+def test_same_step_autoreset_returns_the_last_observation_in_the_info() -> None:
+    n, limit = 2, 30
+    venv = _make_vec(n, AutoresetMode.SAME_STEP, max_episode_steps=limit)
+    singles = [gym.make("CliffDescent-v0", max_episode_steps=limit) for _ in range(n)]
+    venv.reset(seed=5)
+    for j, env in enumerate(singles):
+        env.reset(seed=5 + j)
+    acts = _actions(2 * limit + 5, n, 5, False)
+    finals = 0
+    for t in range(len(acts)):
+        obs, reward, terminated, truncated, info = venv.step(acts[t])
+        for j, env in enumerate(singles):
+            o, r, te, tr, _ = env.step(acts[t, j])
+            assert (reward[j], terminated[j], truncated[j]) == (r, te, tr)
+            if te or tr:
+                finals += 1
+                assert info["_final_obs"][j] and np.array_equal(info["final_obs"][j], o)
+                o = env.reset()[0]
+            else:
+                assert "final_obs" not in info or not info["_final_obs"][j]
+            assert np.array_equal(obs[j], o), f"step {t} team {j}"
+    assert finals >= n  # every team truncated at the limit at least once
+
+
+def test_make_vec_gives_the_native_env_with_its_autoreset_mode() -> None:
+    venv = gym.make_vec("CliffDescent-v0", num_envs=4, vectorization_mode="vector_entry_point")
+    assert isinstance(venv.unwrapped, CliffDescentVectorEnv)
+    assert venv.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    assert venv.observation_space.shape == (4, 25) and venv.action_space.shape == (4, 8)
+    obs, _ = venv.reset(seed=0)
+    assert obs.dtype == np.float32 and venv.single_observation_space.contains(obs[0])
+
+
+def test_bad_actions_name_the_team_and_index() -> None:
+    venv = CliffDescentVectorEnv(2)
+    venv.reset(seed=0)
+    bad = np.zeros((2, 8))
+    bad[1, 3] = np.nan
+    with pytest.raises(ValueError, match=r"actions\[1, 3\] is nan"):
+        venv.step(bad)
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((3, 8)))
+    with pytest.raises(ValueError, match="num_envs"):
+        CliffDescentVectorEnv(0)
