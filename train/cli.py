@@ -125,7 +125,9 @@ def build_parser() -> Parser:
     )
     p.add_argument("--seed", type=_count, help="random seed (default 0)")
     p.add_argument("--n-envs", type=_positive, help="parallel team copies (default: config)")
-    p.add_argument("--vec-env", choices=("dummy", "subproc"), help="VecEnv type (default dummy)")
+    p.add_argument(
+        "--vec-env", choices=("dummy", "subproc", "batched"), help="VecEnv type (default dummy)"
+    )
     p.add_argument(
         "--eval-freq",
         type=_count,

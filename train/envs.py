@@ -174,13 +174,17 @@ class LeanDummyVecEnv(DummyVecEnv):
 
 def make_vec_env(spec: EnvSpec, n_envs: int, vec_env: str = "dummy") -> VecEnv:
     """``n_envs`` team copies as the VecEnv PPO trains on (agent rows for multi-agent)."""
+    if vec_env == "batched":  # the native batched env (train/batched.py)
+        from train.batched import make_batched
+
+        return make_batched(n_envs, spec.multi_agent, *_scenario_kwargs(spec))
     fns = [functools.partial(make_env, spec) for _ in range(n_envs)]
     if vec_env == "subproc":
         venv: VecEnv = SubprocVecEnv(fns)
     elif vec_env == "dummy":
         venv = LeanDummyVecEnv(fns)
     else:
-        raise ConfigError(f"--vec-env must be dummy or subproc, got {vec_env!r}")
+        raise ConfigError(f"--vec-env must be dummy, subproc or batched, got {vec_env!r}")
     if spec.multi_agent:
         layout = venv.get_attr("layout", [0])[0]
         return RowsVecEnv(venv, layout)
