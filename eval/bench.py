@@ -3,7 +3,10 @@
 Steps per second of ``CliffDescent-v0`` (made with ``gym.make``, so with its wrappers, no
 rendering, one process) on the default scenario and on rocky ones (where pymunk resolves
 contacts every substep), the reset time, and LunarLander-v3 (Box2D) through the same loop when
-Box2D is installed. Actions are sampled before the timed loop (``Box.sample`` costs ~20 us).
+Box2D is installed; then the native batched env (``gym.make_vec(...,
+vectorization_mode="vector_entry_point")``) at N = 1, 16, 64, 256 teams on one core, in team
+steps per second, and the PettingZoo team env beside multiwalker. Actions are sampled before
+the timed loop (``Box.sample`` costs ~20 us). Ratios compare rates measured in the same run.
 """
 
 from __future__ import annotations
@@ -43,6 +46,30 @@ def steps_per_second(env: gym.Env, seconds: float, seed: int = 0) -> float:
             return n / (time.perf_counter() - t0)
 
 
+def batched_steps_per_second(num_envs: int, seconds: float, seed: int = 0) -> float:
+    """Team steps per second of the batched env of ``num_envs`` teams (pre-drawn actions)."""
+    venv = gym.make_vec(
+        "CliffDescent-v0", num_envs=num_envs, vectorization_mode="vector_entry_point"
+    )
+    rng = np.random.default_rng(seed)
+    actions = rng.uniform(-1.0, 1.0, (64, num_envs, 8)).astype(np.float32)
+    venv.reset(seed=seed)
+    step = venv.step
+    n, t0 = 0, time.perf_counter()
+    deadline = t0 + seconds
+    while True:
+        for _ in range(8):
+            step(actions[n & 63])
+            n += 1
+        if time.perf_counter() >= deadline:
+            rate = n * num_envs / (time.perf_counter() - t0)
+            venv.close()
+            return rate
+
+
+BATCH_SIZES = (1, 16, 64, 256)
+
+
 def reset_time_ms(env: gym.Env, count: int = 200) -> float:
     t0 = time.perf_counter()
     for i in range(count):
@@ -66,6 +93,13 @@ def run(seconds: float = 3.0) -> list[dict[str, Any]]:
         with gym.make(env_id, **kwargs) as env:
             sps = steps_per_second(env, seconds)
             row = {"env": env_id, "what": what, "steps_per_s": sps, "reset_ms": reset_time_ms(env)}
+        if peer:
+            row["vs_lunarlander"] = sps / peer
+        rows.append(row)
+    for num_envs in BATCH_SIZES:
+        sps = batched_steps_per_second(num_envs, seconds)
+        row = {"env": f"CliffDescent-v0 batched, N={num_envs}", "what": "team steps, one core",
+               "steps_per_s": sps}  # fmt: skip
         if peer:
             row["vs_lunarlander"] = sps / peer
         rows.append(row)
