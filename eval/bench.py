@@ -49,7 +49,10 @@ def steps_per_second(env: gym.Env, seconds: float, seed: int = 0) -> float:
 def batched_steps_per_second(num_envs: int, seconds: float, seed: int = 0) -> float:
     """Team steps per second of the batched env of ``num_envs`` teams (pre-drawn actions)."""
     venv = gym.make_vec(
-        "CliffDescent-v0", num_envs=num_envs, vectorization_mode="vector_entry_point"
+        "CliffDescent-v0",
+        num_envs=num_envs,
+        vectorization_mode="vector_entry_point",
+        full_info=False,  # LunarLander's info is empty; ours would be stacked per key
     )
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.0, 1.0, (64, num_envs, 8)).astype(np.float32)
@@ -98,8 +101,8 @@ def run(seconds: float = 3.0) -> list[dict[str, Any]]:
         rows.append(row)
     for num_envs in BATCH_SIZES:
         sps = batched_steps_per_second(num_envs, seconds)
-        row = {"env": f"CliffDescent-v0 batched, N={num_envs}", "what": "team steps, one core",
-               "steps_per_s": sps}  # fmt: skip
+        row = {"env": f"CliffDescent-v0 batched, N={num_envs}",
+               "what": "team steps, one core, lean info", "steps_per_s": sps}  # fmt: skip
         if peer:
             row["vs_lunarlander"] = sps / peer
         rows.append(row)

@@ -112,3 +112,38 @@ def test_bad_actions_name_the_team_and_index() -> None:
         venv.step(np.zeros((3, 8)))
     with pytest.raises(ValueError, match="num_envs"):
         CliffDescentVectorEnv(0)
+
+
+def _same(a, b, where: str) -> None:
+    """Equal infos: the same keys, and arrays (object arrays of arrays too) equal."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), f"{where}: {a.keys()} {b.keys()}"
+        for key in a:
+            _same(a[key], b[key], f"{where}/{key}")
+    elif isinstance(a, np.ndarray) and a.dtype == object:
+        assert b.dtype == object and len(a) == len(b), where
+        for x, y in zip(a, b):
+            _same(x, y, where)
+    else:
+        assert np.array_equal(np.asarray(a), np.asarray(b)), f"{where}: {a} != {b}"
+        assert np.asarray(a).dtype == np.asarray(b).dtype, where
+
+
+@pytest.mark.parametrize("info_format", ["dict", "tensor"])
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_infos_are_those_of_the_sync_vector_env(info_format: str, mode: AutoresetMode) -> None:
+    """Gymnasium's SyncVectorEnv over gym.make envs is the reference: every step's result."""
+    kwargs = {"num_envs": 3, "max_episode_steps": 25, "info_format": info_format}
+    native = gym.make_vec("CliffDescent-v0", vectorization_mode="vector_entry_point",
+                          autoreset_mode=mode, **kwargs)  # fmt: skip
+    sync = gym.make_vec("CliffDescent-v0", vectorization_mode="sync",
+                        vector_kwargs={"autoreset_mode": mode}, **kwargs)  # fmt: skip
+    for a, b in zip(native.reset(seed=8), sync.reset(seed=8)):
+        _same(a, b, "reset")
+    ends = 0
+    for t, act in enumerate(_actions(60, 3, 8, False)):
+        got, want = native.step(act), sync.step(act)
+        for part, (a, b) in enumerate(zip(got, want)):
+            _same(a, b, f"step {t} part {part}")
+        ends += int(np.sum(got[2] | got[3]))
+    assert ends >= 3

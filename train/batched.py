@@ -32,6 +32,7 @@ class BatchedVecEnv(VecEnv):
             n_envs,
             max_episode_steps=max_episode_steps,
             autoreset_mode=AutoresetMode.SAME_STEP,
+            full_info=False,  # success and failure code: what training reads
             **env_kwargs,
         )
         self._actions: np.ndarray | None = None

@@ -12,13 +12,14 @@ Autoreset as Gymnasium 1.x defines it (``metadata["autoreset_mode"]``): ``NEXT_S
 default) returns a team's last observation at the step its episode ends and resets it at its
 next step (that step's action is ignored; reward 0, not terminated, not truncated);
 ``SAME_STEP`` resets it at once and returns the last observation in ``info["final_obs"]`` and
-its info in ``info["final_info"]``. Infos are arrays over the teams: ``is_success`` and
-``failure_code`` (``cliffbot_env.task.failure_code``), each with its ``_key`` mask.
+its info in ``info["final_info"]``. Infos are what ``SyncVectorEnv`` makes of the teams' infos
+(in the env's ``info_format``: arrays over the teams, each key with its ``_key`` mask);
+``full_info=False`` keeps only ``is_success`` and ``failure_code``
+(``cliffbot_env.task.failure_code``), for loops that read no more (the bench, training).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from gymnasium.vector.utils import batch_space
 
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.layout import N_ACTIONS
+from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.task import failure_code
 
@@ -44,6 +46,7 @@ class CliffDescentVectorEnv(VectorEnv):
         *,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        full_info: bool = True,
         **overrides: Any,
     ) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
@@ -57,6 +60,7 @@ class CliffDescentVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.envs = [CliffDescentEnv(scenario, **overrides) for _ in range(num_envs)]
         self.max_episode_steps = max_episode_steps
+        self.full_info = full_info
         self.render_mode = None
         self.single_action_space = self.envs[0].action_space
         self.single_observation_space = self.envs[0].observation_space
@@ -69,17 +73,21 @@ class CliffDescentVectorEnv(VectorEnv):
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every team; ``seed`` an int seeds team ``j`` with ``seed + j``."""
+        seeds: list[int | None]
         if seed is None or isinstance(seed, list):
             seeds = [None] * self.num_envs if seed is None else list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"{len(seeds)} seeds for {self.num_envs} teams")
         else:
             seeds = [seed + j for j in range(self.num_envs)]
-        obs = [env.reset(seed=s, options=options)[0] for env, s in zip(self.envs, seeds)]
+        obs, infos = [], {}
+        for j, (env, s) in enumerate(zip(self.envs, seeds)):
+            o, info = env.reset(seed=s, options=options)
+            obs.append(o)
+            infos = self._add_info(infos, self._team_info(env, info), j)
         self._elapsed[:] = 0
         self._done[:] = False
-        n = self.num_envs
-        return np.stack(obs), _infos(np.zeros(n, np.bool_), np.zeros(n, np.int64))
+        return np.stack(obs), infos
 
     def step(
         self, actions: Any
@@ -94,7 +102,7 @@ class CliffDescentVectorEnv(VectorEnv):
         states, params, counts, begun = [], [], [], []
         for j in stepping:
             env = self.envs[j]
-            st, pr, n, contact, pending = env.sim.begin_step(*env.commands(rows[j]))
+            st, pr, n, contact, pending = _sim(env).begin_step(*env.commands(rows[j]))
             states.append(st)
             params.append(pr)
             counts.append(0 if contact else n)  # contact teams run through pymunk below
@@ -105,42 +113,53 @@ class CliffDescentVectorEnv(VectorEnv):
             for k, j in enumerate(stepping):
                 contact, n, _ = begun[k]
                 if contact:
-                    self.envs[j].sim.contact_substeps(state[k], param[k], n)
+                    _sim(self.envs[j]).contact_substeps(state[k], param[k], n)
             done_rows = state.tolist()
-        obs = [None] * n_env
+        else:
+            done_rows = []
+        obs: list[Any] = [None] * n_env
         reward = np.zeros(n_env, np.float64)
         terminated = np.zeros(n_env, np.bool_)
         truncated = np.zeros(n_env, np.bool_)
-        success = np.zeros(n_env, np.bool_)
-        code = np.zeros(n_env, np.int64)
-        for j in range(n_env):
-            if self._done[j]:  # next-step autoreset
-                obs[j] = self.envs[j].reset()[0]
+        infos: dict[str, Any] = {}
+        k = 0
+        for j, env in enumerate(self.envs):  # in team order, as SyncVectorEnv builds its infos
+            if self._done[j]:  # next-step autoreset: this step resets the team
+                obs[j], info = env.reset()
                 self._elapsed[j] = 0
-        final_obs, final_j = [], []
-        for k, j in enumerate(stepping):
-            env = self.envs[j]
-            env.sim.end_step(done_rows[k], begun[k][2])
-            o, r, te, tr, _ = env.after_physics(with_info=False)
+                infos = self._add_info(infos, self._team_info(env, info), j)
+                continue
+            _sim(env).end_step(done_rows[k], begun[k][2])
+            k += 1
+            o, r, te, tr, info = env.after_physics(with_info=self.full_info)
             self._elapsed[j] += 1
             if self.max_episode_steps is not None and self._elapsed[j] >= self.max_episode_steps:
                 tr = True  # TimeLimit's rule: truncated at the limit, terminated or not
             obs[j], reward[j], terminated[j], truncated[j] = o, r, te, tr
-            success[j], code[j] = env.task.success, failure_code(env.task.failure)
+            info = self._team_info(env, info)
             if same_step and (te or tr):
-                final_obs.append(o)
-                final_j.append(j)
-                obs[j] = env.reset()[0]
+                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, j)
+                obs[j], info = env.reset()
                 self._elapsed[j] = 0
-        info = _infos(success, code)
-        if final_j:
-            info.update(_finals(final_obs, final_j, success, code, n_env))
+                info = self._team_info(env, info)
+            infos = self._add_info(infos, info, j)
         self._done = (terminated | truncated) if not same_step else np.zeros(n_env, np.bool_)
-        return np.stack(obs), reward, terminated, truncated, info
+        return np.stack(obs), reward, terminated, truncated, infos
+
+    def _team_info(self, env: CliffDescentEnv, info: dict[str, Any]) -> dict[str, Any]:
+        """The team's own info, or with ``full_info=False`` its success and failure code."""
+        if self.full_info:
+            return info
+        return {"is_success": env.task.success, "failure_code": failure_code(env.task.failure)}
 
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
             env.close()
+
+
+def _sim(env: CliffDescentEnv) -> Sim:
+    assert env.sim is not None  # after reset()
+    return env.sim
 
 
 def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
@@ -156,23 +175,3 @@ def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
         j, i = map(int, np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
     return np.clip(a, -1.0, 1.0).tolist()
-
-
-def _infos(success: np.ndarray, code: np.ndarray) -> dict[str, Any]:
-    mask = np.ones(len(success), np.bool_)
-    return {"is_success": success, "_is_success": mask, "failure_code": code,
-            "_failure_code": mask}  # fmt: skip
-
-
-def _finals(
-    final_obs: list[np.ndarray], teams: list[int], success: np.ndarray, code: np.ndarray, n: int
-) -> Mapping[str, Any]:
-    """``final_obs`` and ``final_info`` of the teams that ended this step (same-step mode)."""
-    mask = np.zeros(n, np.bool_)
-    mask[teams] = True
-    obs = np.empty(n, dtype=object)
-    for o, j in zip(final_obs, teams):
-        obs[j] = o
-    final = {"is_success": np.where(mask, success, False), "_is_success": mask,
-             "failure_code": np.where(mask, code, 0), "_failure_code": mask}  # fmt: skip
-    return {"final_obs": obs, "_final_obs": mask, "final_info": final, "_final_info": mask}
