@@ -12,6 +12,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from tests.conftest import REPO, subprocess_env
@@ -62,3 +63,31 @@ def test_compiled_kernel_equals_the_interpreted_kernel_bit_for_bit(case: str) ->
     assert len(compiled["rows"]) == len(interpreted["rows"])
     for t, (a, b) in enumerate(zip(compiled["rows"], interpreted["rows"])):
         assert a == b, f"{case}: step {t} differs"
+
+
+REFERENCE = REPO / "tests" / "data" / "sliding_anchors_5488914.npy"
+
+
+def test_a_sliding_episode_agrees_with_the_python_loop_to_1e_9() -> None:
+    """The one change of floating-point order: the anchor's slip per substep is
+    ``sqrt(dx * dx + dy * dy)``, not ``math.hypot`` (libm's hypot, which numba calls, and
+    CPython's round differently in the last bit about once in 170 calls). The reference is the
+    pure-Python substep loop (commit 5488914) on an episode whose anchors slide all along:
+    per step reward, position, velocity, tensions, slip and winch work, recorded by::
+
+        env = CliffDescentEnv("default", anchor={"traction_mu": 0.2}); env.reset(seed=0)
+        for a in np.random.default_rng(0).uniform(-1, 1, (400, 8)).astype(np.float32): ...
+    """
+    from cliffbot_env.envs.cliff_descent import CliffDescentEnv
+
+    reference = np.load(REFERENCE)
+    env = CliffDescentEnv("default", anchor={"traction_mu": 0.2})
+    env.reset(seed=0)
+    rows = []
+    for a in np.random.default_rng(0).uniform(-1, 1, (400, 8)).astype(np.float32):
+        _, r, _, _, i = env.step(a)
+        rows.append([r, *i["position"], *i["velocity"], *i["tension_n"], i["anchor_slip_m"],
+                     i["winch_energy_j"], i["winch_braking_energy_j"]])  # fmt: skip
+    rows = np.array(rows)
+    assert reference[-1, 7] > 0.1  # metres slid: the slip branch ran all episode
+    np.testing.assert_allclose(rows, reference, rtol=0.0, atol=1e-9)

@@ -4,7 +4,9 @@ One implementation of the hot loop, for any number of teams: row ``j`` of ``stat
 ``j``'s state (the :data:`S_*` columns, the tethers' ``T_*`` columns at ``S_TETHER + i *
 T_STRIDE``) and row ``j`` of ``params`` its constants for this step (the :data:`P_*` and,
 per tether, ``Q_*`` columns). :class:`cliffbot_env.sim.Sim` is the batch of one. Plain IEEE
-arithmetic in the order the equations are written (no fastmath, no fused multiply-add), so the
+arithmetic in the order the equations are written (no fastmath, no fused multiply-add) and no
+libm call that CPython rounds differently (the anchor's slip is ``sqrt(dx * dx + dy * dy)``:
+libm's ``hypot`` and CPython's ``math.hypot`` disagree in the last bit now and then), so the
 compiled loop gives the same floating-point results as the same code run by the interpreter.
 
 ``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
@@ -109,7 +111,8 @@ def _tether(st: np.ndarray, pr: np.ndarray, i: int, fx: float, fy: float) -> tup
             s = traction / math.sqrt(req2)
             avx += h * (ax_f + rx * s) / am
             avy += h * (ay_f + ry * s) / am
-            st[t + T_SLIP] += h * math.hypot(avx - cvx, avy - cvy)
+            dvx, dvy = avx - cvx, avy - cvy
+            st[t + T_SLIP] += h * math.sqrt(dvx * dvx + dvy * dvy)  # hypot: libm != CPython
         else:
             avx, avy = cvx, cvy
         st[t + T_AVX], st[t + T_AVY] = avx, avy
