@@ -91,3 +91,36 @@ def test_a_sliding_episode_agrees_with_the_python_loop_to_1e_9() -> None:
     rows = np.array(rows)
     assert reference[-1, 7] > 0.1  # metres slid: the slip branch ran all episode
     np.testing.assert_allclose(rows, reference, rtol=0.0, atol=1e-9)
+
+
+def test_direct_chipmunk_substeps_equal_pymunk_api_substeps() -> None:
+    """The contact substeps read and write chipmunk's body in place and call ``cpSpaceStep``;
+    the reference drives the same forces through pymunk's public API (``Body.force``,
+    ``Space.step``, ``Body.position``): the same trajectory, bit for bit, against a rock."""
+    import copy
+
+    from cliffbot_env.envs.cliff_descent import CliffDescentEnv
+    from cliffbot_env.sim import kernel as kn
+
+    env = CliffDescentEnv("rock_field")
+    env.reset(seed=1)
+    acts = np.random.default_rng(1).uniform(-1, 1, (450, 8)).astype(np.float32)
+    acts[:, 0], acts[:, 1] = 1.0, 0.0  # into the rocks: contacts from about step 370
+    compared = 0
+    for a in acts:
+        sim = env.sim
+        cmd = env.commands(np.clip(a, -1, 1).astype(float).tolist())
+        ref = copy.deepcopy(sim)
+        st, pr, n, contact, pending = ref.begin_step(*cmd)
+        if contact:
+            row, par = np.array(st), np.array(pr)
+            body, space = ref.body, ref.space
+            for _ in range(n):
+                (px, py), (vx, vy) = body.position, body.velocity
+                body.force = kn.contact_substep(row, par, px, py, vx, vy)
+                space.step(par[kn.P_H])
+        env.step(a)
+        if contact:
+            compared += 1
+            assert (tuple(body.position), tuple(body.velocity)) == (sim.pos, sim.vel)
+    assert compared >= 3

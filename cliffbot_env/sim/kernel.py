@@ -208,3 +208,21 @@ def contact_substep(st: np.ndarray, pr: np.ndarray, px: float, py: float, vx: fl
     fx, fy = _wheels(st, pr, fx, fy)
     st[S_FX], st[S_FY] = fx, fy
     return fx, fy
+
+
+@njit(cache=True)
+def contact_advance(
+    st: np.ndarray, pr: np.ndarray, n: int, body: np.ndarray, offsets: np.ndarray, space: int,
+    space_step,
+) -> None:  # fmt: skip
+    """``n`` substeps of one team (``st``, ``pr``: its rows) with chipmunk integrating the
+    rappeller and resolving its contacts: ``body`` is the chipmunk body's memory
+    (:func:`cliffbot_env.sim.chipmunk.body_view`, position, velocity and force at ``offsets``),
+    ``space_step`` chipmunk's ``cpSpaceStep`` and ``space`` the space's address."""
+    p, v, f = offsets[0], offsets[1], offsets[2]
+    h = pr[P_H]
+    for _ in range(n):
+        fx, fy = contact_substep(st, pr, body[p], body[p + 1], body[v], body[v + 1])
+        body[f], body[f + 1] = fx, fy
+        space_step(space, h)
+    st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]

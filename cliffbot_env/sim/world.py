@@ -42,9 +42,9 @@ import math
 
 import numpy as np
 import pymunk
-from pymunk._chipmunk_cffi import lib as _cp
 
 from cliffbot_env.scenario import Scenario
+from cliffbot_env.sim import chipmunk
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
 from cliffbot_env.sim.tether_path import TetherPath
@@ -271,17 +271,10 @@ class Sim:
     def contact_substeps(self, row: np.ndarray, params: np.ndarray, n: int) -> None:
         """Run ``n`` substeps of the kernel row ``row`` with pymunk integrating the rappeller and
         resolving its contacts (``params``: the row's parameters)."""
-        # pymunk's Body and Space methods wrap these chipmunk calls (their Python overhead
-        # was most of a substep): the same calls, so the same results
-        space, body, h = self.space._space, self.body._body, params[kn.P_H]
-        get_p, get_v, set_f = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity, _cp.cpBodySetForce
-        space_step, substep = _cp.cpSpaceStep, kn.contact_substep
-        for _ in range(n):
-            p, v = get_p(body), get_v(body)
-            set_f(body, substep(row, params, p.x, p.y, v.x, v.y))
-            space_step(space, h)
-        p, v = get_p(body), get_v(body)
-        row[kn.S_PX], row[kn.S_PY], row[kn.S_VX], row[kn.S_VY] = p.x, p.y, v.x, v.y
+        # chipmunk's own body fields and step, in compiled code (cliffbot_env.sim.chipmunk)
+        view = chipmunk.body_view(self.body)
+        space = chipmunk.space_address(self.space)
+        kn.contact_advance(row, params, n, view, chipmunk.OFFSETS, space, chipmunk.SPACE_STEP)
 
     def end_step(self, x: list[float], pending: tuple) -> None:
         """The last part of :meth:`step`: read the kernel's state row ``x`` back, then load
