@@ -80,7 +80,8 @@ class CliffDescentVectorEnv(VectorEnv):
                 raise ValueError(f"{len(seeds)} seeds for {self.num_envs} teams")
         else:
             seeds = [seed + j for j in range(self.num_envs)]
-        obs, infos = [], {}
+        obs: list[np.ndarray] = []
+        infos: dict[str, Any] = {}
         for j, (env, s) in enumerate(zip(self.envs, seeds)):
             o, info = env.reset(seed=s, options=options)
             obs.append(o)
