@@ -164,7 +164,9 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       trajectories (friction ellipse, wheel brake, winch pull and drum limits, snatch substeps,
       anchor-end wrapping, signed load cells; success excludes failure): see the CHANGELOG.
       Added ``info_format="tensor"`` (infos TorchRL and vector envs can stack); the default
-      ``"dict"`` info is unchanged.
+      ``"dict"`` info is unchanged. Added a native batched vector env (``gym.make_vec(id,
+      num_envs=N)`` now builds it, ``cliffbot_env.envs.vector``); the substeps are compiled
+      (docs/speed.md): trajectories unchanged, the anchors' slip agrees to 1e-9.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
