@@ -133,17 +133,19 @@ def _same(a, b, where: str) -> None:
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_infos_are_those_of_the_sync_vector_env(info_format: str, mode: AutoresetMode) -> None:
     """Gymnasium's SyncVectorEnv over gym.make envs is the reference: every step's result."""
-    kwargs = {"num_envs": 3, "max_episode_steps": 25, "info_format": info_format}
+    kwargs = {"num_envs": 3, "max_episode_steps": 60, "info_format": info_format}
     native = gym.make_vec("CliffDescent-v0", vectorization_mode="vector_entry_point",
                           autoreset_mode=mode, **kwargs)  # fmt: skip
     sync = gym.make_vec("CliffDescent-v0", vectorization_mode="sync",
                         vector_kwargs={"autoreset_mode": mode}, **kwargs)  # fmt: skip
     for a, b in zip(native.reset(seed=8), sync.reset(seed=8)):
         _same(a, b, "reset")
-    ends = 0
-    for t, act in enumerate(_actions(60, 3, 8, False)):
+    acts = _actions(130, 3, 8, False)
+    acts[:, 0] = [-1, 0, -1, -1, 1, 0, 1, 0]  # team 0's anchors drive over the edge (step 51)
+    ends = []
+    for t, act in enumerate(acts):
         got, want = native.step(act), sync.step(act)
         for part, (a, b) in enumerate(zip(got, want)):
             _same(a, b, f"step {t} part {part}")
-        ends += int(np.sum(got[2] | got[3]))
-    assert ends >= 3
+        ends += [(t, j) for j in np.flatnonzero(got[2] | got[3])]
+    assert len({t for t, _ in ends}) >= 2  # teams ended at different steps: partial infos

@@ -81,14 +81,14 @@ class CliffDescentVectorEnv(VectorEnv):
         else:
             seeds = [seed + j for j in range(self.num_envs)]
         obs: list[np.ndarray] = []
-        infos: dict[str, Any] = {}
-        for j, (env, s) in enumerate(zip(self.envs, seeds)):
+        infos: list[dict[str, Any]] = []
+        for env, s in zip(self.envs, seeds):
             o, info = env.reset(seed=s, options=options)
             obs.append(o)
-            infos = self._add_info(infos, self._team_info(env, info), j)
+            infos.append(self._team_info(env, info))
         self._elapsed[:] = 0
         self._done[:] = False
-        return np.stack(obs), infos
+        return np.stack(obs), stack_infos(list(enumerate(infos)), self.num_envs)
 
     def step(
         self, actions: Any
@@ -122,13 +122,13 @@ class CliffDescentVectorEnv(VectorEnv):
         reward = np.zeros(n_env, np.float64)
         terminated = np.zeros(n_env, np.bool_)
         truncated = np.zeros(n_env, np.bool_)
-        infos: dict[str, Any] = {}
+        infos: list[dict[str, Any]] = []
         k = 0
         for j, env in enumerate(self.envs):  # in team order, as SyncVectorEnv builds its infos
             if self._done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
                 self._elapsed[j] = 0
-                infos = self._add_info(infos, self._team_info(env, info), j)
+                infos.append(self._team_info(env, info))
                 continue
             _sim(env).end_step(done_rows[k], begun[k][2])
             k += 1
@@ -139,13 +139,19 @@ class CliffDescentVectorEnv(VectorEnv):
             obs[j], reward[j], terminated[j], truncated[j] = o, r, te, tr
             info = self._team_info(env, info)
             if same_step and (te or tr):
-                infos = self._add_info(infos, {"final_obs": o, "final_info": info}, j)
+                final = {"final_obs": o, "final_info": info}
                 obs[j], info = env.reset()
                 self._elapsed[j] = 0
-                info = self._team_info(env, info)
-            infos = self._add_info(infos, info, j)
+                info = {**final, **self._team_info(env, info)}
+            infos.append(info)
         self._done = (terminated | truncated) if not same_step else np.zeros(n_env, np.bool_)
-        return np.stack(obs), reward, terminated, truncated, infos
+        return (
+            np.stack(obs),
+            reward,
+            terminated,
+            truncated,
+            stack_infos(list(enumerate(infos)), n_env),
+        )
 
     def _team_info(self, env: CliffDescentEnv, info: dict[str, Any]) -> dict[str, Any]:
         """The team's own info, or with ``full_info=False`` its success and failure code."""
@@ -156,6 +162,48 @@ class CliffDescentVectorEnv(VectorEnv):
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
             env.close()
+
+
+def stack_infos(infos: list[tuple[int, dict[str, Any]]], n: int) -> dict[str, Any]:
+    """The teams' infos (``(team, info)`` pairs) as Gymnasium's ``VectorEnv._add_info`` folds
+    them, team by team, into arrays with ``_key`` masks (the same arrays and dtypes: the first
+    team's value sets each key's type), built key by key instead of team by team."""
+    by_key: dict[str, list[tuple[int, Any]]] = {}
+    for j, info in infos:
+        for key, value in info.items():
+            by_key.setdefault(key, []).append((j, value))
+    out: dict[str, Any] = {}
+    for key, items in by_key.items():
+        first = items[0][1]
+        array: Any
+        if key == "final_obs":
+            array = np.full(n, None, dtype=object)
+            for j, value in items:
+                array[j] = value
+        elif isinstance(first, dict):
+            array = stack_infos(items, n)
+        else:
+            whole = len(items) == n
+            if type(first) in (int, float, bool) or issubclass(type(first), np.number):
+                if whole:
+                    array = np.array([v for _, v in items], dtype=type(first))
+                else:
+                    array = np.zeros(n, dtype=type(first))
+            elif isinstance(first, np.ndarray):
+                if whole:
+                    array = np.stack([v for _, v in items]).astype(first.dtype, copy=False)
+                else:
+                    array = np.zeros((n, *first.shape), dtype=first.dtype)
+            else:
+                array = np.full(n, None, dtype=object)
+                whole = False
+            if not whole:
+                for j, value in items:
+                    array[j] = value
+        mask = np.zeros(n, dtype=np.bool_)
+        mask[[j for j, _ in items]] = True
+        out[key], out[f"_{key}"] = array, mask
+    return out
 
 
 def _sim(env: CliffDescentEnv) -> Sim:
