@@ -269,9 +269,9 @@ class Sim:
         return state, params, n, contact, (live, old_anchors, n)
 
     def contact_substeps(self, row: np.ndarray, params: np.ndarray, n: int) -> None:
-        """Run ``n`` substeps of the kernel row ``row`` with pymunk integrating the rappeller and
-        resolving its contacts (``params``: the row's parameters)."""
-        # chipmunk's own body fields and step, in compiled code (cliffbot_env.sim.chipmunk)
+        """Run ``n`` substeps of the kernel row ``row`` with chipmunk (pymunk's C library)
+        integrating the rappeller and resolving its contacts (``params``: the row's parameters);
+        the kernel uses chipmunk's body fields and step directly (cliffbot_env.sim.chipmunk)."""
         view = chipmunk.body_view(self.body)
         space = chipmunk.space_address(self.space)
         kn.contact_advance(row, params, n, view, chipmunk.OFFSETS, space, chipmunk.SPACE_STEP)
