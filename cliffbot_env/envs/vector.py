@@ -4,7 +4,9 @@
 team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator), but the
 substeps of every team away from the rocks run in one call of the compiled kernel
 (:func:`cliffbot_env.sim.kernel.advance` over the batch: the same function the single env runs
-on its batch of one), and only the teams near a rock step through pymunk, substep by substep.
+on its batch of one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance`
+instead, chipmunk resolving its contacts. The rest of a step (constants, task, sensors) is
+each team's own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
