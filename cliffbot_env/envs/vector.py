@@ -1,0 +1,228 @@
+"""A native Gymnasium vector env: N cliff-descent teams whose physics steps in one kernel call.
+
+``gym.make_vec("CliffDescent-v0", num_envs=N, vectorization_mode="vector_entry_point")``. Each
+team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator), but the
+substeps of every team away from the rocks run in one call of the compiled kernel
+(:func:`cliffbot_env.sim.kernel.advance` over the batch: the same function the single env runs
+on its batch of one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance`
+instead, chipmunk resolving its contacts. The rest of a step (constants, task, sensors) is
+each team's own Python (docs/speed.md).
+Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
+trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
+
+Autoreset as Gymnasium 1.x defines it (``metadata["autoreset_mode"]``): ``NEXT_STEP`` (the
+default) returns a team's last observation at the step its episode ends and resets it at its
+next step (that step's action is ignored; reward 0, not terminated, not truncated);
+``SAME_STEP`` resets it at once and returns the last observation in ``info["final_obs"]`` and
+its info in ``info["final_info"]``. Infos are what ``SyncVectorEnv`` makes of the teams' infos
+(in the env's ``info_format``: arrays over the teams, each key with its ``_key`` mask);
+``full_info=False`` keeps only ``is_success`` and ``failure_code``
+(``cliffbot_env.task.failure_code``), for loops that read no more (the bench, training).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from cliffbot_env.envs.cliff_descent import CliffDescentEnv
+from cliffbot_env.layout import N_ACTIONS
+from cliffbot_env.sim import Sim
+from cliffbot_env.sim import kernel as kn
+from cliffbot_env.task import failure_code
+
+
+class CliffDescentVectorEnv(VectorEnv):
+    """``num_envs`` teams of ``CliffDescent-v0`` stepped together (see the module docstring)."""
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: Any = "default",
+        render_mode: str | None = None,
+        *,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        full_info: bool = True,
+        **overrides: Any,
+    ) -> None:
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        if render_mode is not None:
+            raise ValueError("the batched env does not render; use gym.make(id) for rendering")
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be next-step or same-step, got {mode.value}")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.num_envs = num_envs
+        self.envs = [CliffDescentEnv(scenario, **overrides) for _ in range(num_envs)]
+        self.max_episode_steps = max_episode_steps
+        self.full_info = full_info
+        self.render_mode = None
+        self.single_action_space = self.envs[0].action_space
+        self.single_observation_space = self.envs[0].observation_space
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self._elapsed = np.zeros(num_envs, np.int64)
+        self._done = np.zeros(num_envs, np.bool_)  # ended at the last step (next-step reset)
+
+    def reset(
+        self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every team; ``seed`` an int seeds team ``j`` with ``seed + j``."""
+        seeds: list[int | None]
+        if seed is None or isinstance(seed, list):
+            seeds = [None] * self.num_envs if seed is None else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"{len(seeds)} seeds for {self.num_envs} teams")
+        else:
+            seeds = [seed + j for j in range(self.num_envs)]
+        obs: list[np.ndarray] = []
+        infos: list[dict[str, Any]] = []
+        for env, s in zip(self.envs, seeds):
+            o, info = env.reset(seed=s, options=options)
+            obs.append(o)
+            infos.append(self._team_info(env, info))
+        self._elapsed[:] = 0
+        self._done[:] = False
+        return np.stack(obs), stack_infos(list(enumerate(infos)), self.num_envs)
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every team (a team that ended at the last step resets instead, next-step mode)."""
+        if self.envs[0].sim is None:
+            raise RuntimeError("call reset() before step()")
+        rows = _check_actions(actions, self.num_envs)
+        n_env = self.num_envs
+        same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+        stepping = [j for j in range(n_env) if not self._done[j]]
+        states, params, counts, begun = [], [], [], []
+        for j in stepping:
+            env = self.envs[j]
+            st, pr, n, contact, pending = _sim(env).begin_step(*env.commands(rows[j]))
+            states.append(st)
+            params.append(pr)
+            counts.append(0 if contact else n)  # contact teams run through pymunk below
+            begun.append((contact, n, pending))
+        if stepping:
+            state, param = np.array(states), np.array(params)
+            kn.advance(state, param, np.array(counts, np.int64), True)
+            for k, j in enumerate(stepping):
+                contact, n, _ = begun[k]
+                if contact:
+                    _sim(self.envs[j]).contact_substeps(state[k], param[k], n)
+            done_rows = state.tolist()
+        else:
+            done_rows = []
+        obs: list[Any] = [None] * n_env
+        reward = np.zeros(n_env, np.float64)
+        terminated = np.zeros(n_env, np.bool_)
+        truncated = np.zeros(n_env, np.bool_)
+        infos: list[dict[str, Any]] = []
+        k = 0
+        for j, env in enumerate(self.envs):  # in team order, as SyncVectorEnv builds its infos
+            if self._done[j]:  # next-step autoreset: this step resets the team
+                obs[j], info = env.reset()
+                self._elapsed[j] = 0
+                infos.append(self._team_info(env, info))
+                continue
+            _sim(env).end_step(done_rows[k], begun[k][2])
+            k += 1
+            o, r, te, tr, info = env.after_physics(with_info=self.full_info)
+            self._elapsed[j] += 1
+            if self.max_episode_steps is not None and self._elapsed[j] >= self.max_episode_steps:
+                tr = True  # TimeLimit's rule: truncated at the limit, terminated or not
+            obs[j], reward[j], terminated[j], truncated[j] = o, r, te, tr
+            info = self._team_info(env, info)
+            if same_step and (te or tr):
+                final = {"final_obs": o, "final_info": info}
+                obs[j], info = env.reset()
+                self._elapsed[j] = 0
+                info = {**final, **self._team_info(env, info)}
+            infos.append(info)
+        self._done = (terminated | truncated) if not same_step else np.zeros(n_env, np.bool_)
+        return (
+            np.stack(obs),
+            reward,
+            terminated,
+            truncated,
+            stack_infos(list(enumerate(infos)), n_env),
+        )
+
+    def _team_info(self, env: CliffDescentEnv, info: dict[str, Any]) -> dict[str, Any]:
+        """The team's own info, or with ``full_info=False`` its success and failure code."""
+        if self.full_info:
+            return info
+        return {"is_success": env.task.success, "failure_code": failure_code(env.task.failure)}
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for env in self.envs:
+            env.close()
+
+
+def stack_infos(infos: list[tuple[int, dict[str, Any]]], n: int) -> dict[str, Any]:
+    """The teams' infos (``(team, info)`` pairs) as Gymnasium's ``VectorEnv._add_info`` folds
+    them, team by team, into arrays with ``_key`` masks (the same arrays and dtypes: the first
+    team's value sets each key's type), built key by key instead of team by team."""
+    by_key: dict[str, list[tuple[int, Any]]] = {}
+    for j, info in infos:
+        for key, value in info.items():
+            by_key.setdefault(key, []).append((j, value))
+    out: dict[str, Any] = {}
+    for key, items in by_key.items():
+        first = items[0][1]
+        array: Any
+        if key == "final_obs":
+            array = np.full(n, None, dtype=object)
+            for j, value in items:
+                array[j] = value
+        elif isinstance(first, dict):
+            array = stack_infos(items, n)
+        else:
+            whole = len(items) == n
+            if type(first) in (int, float, bool) or issubclass(type(first), np.number):
+                if whole:
+                    array = np.array([v for _, v in items], dtype=type(first))
+                else:
+                    array = np.zeros(n, dtype=type(first))
+            elif isinstance(first, np.ndarray):
+                if whole:
+                    array = np.stack([v for _, v in items]).astype(first.dtype, copy=False)
+                else:
+                    array = np.zeros((n, *first.shape), dtype=first.dtype)
+            else:
+                array = np.full(n, None, dtype=object)
+                whole = False
+            if not whole:
+                for j, value in items:
+                    array[j] = value
+        mask = np.zeros(n, dtype=np.bool_)
+        mask[[j for j, _ in items]] = True
+        out[key], out[f"_{key}"] = array, mask
+    return out
+
+
+def _sim(env: CliffDescentEnv) -> Sim:
+    assert env.sim is not None  # after reset()
+    return env.sim
+
+
+def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
+    """The actions as rows of Python floats clipped to [-1, 1]; ``ValueError`` on a wrong shape,
+    a non-numeric array or a NaN or infinity (naming the team and the index)."""
+    try:
+        a = np.asarray(actions, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"actions must be numeric, got {type(actions).__name__}") from None
+    if a.shape != (n_env, N_ACTIONS):
+        raise ValueError(f"actions have shape {a.shape}, expected {(n_env, N_ACTIONS)}")
+    if not np.isfinite(a).all():
+        j, i = map(int, np.argwhere(~np.isfinite(a))[0])
+        raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
+    return np.clip(a, -1.0, 1.0).tolist()
