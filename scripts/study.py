@@ -105,6 +105,7 @@ def family_table(ev: Path) -> tuple[list[str], dict[str, dict[str, dict[str, Any
                 "error_iqm": cell["final_error_m"]["iqm"],
                 "p_return": (imp.get("return") or {}).get("p"),
                 "p_error": (imp.get("final_error_m") or {}).get("p"),
+                "p_error_ci": (imp.get("final_error_m") or {}).get("ci95"),
             }
     return summary["scenarios"], table
 
@@ -244,11 +245,12 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> st
         "(below) the controller's; P(...) is the probability of improvement on paired episodes",
         "(1 better, 1/2 tie, 0 worse, averaged).",
         "",
-        "| route | family | verdict | P(return > behavior) | P(error < behavior) |",
+        "| route | family | success verdict | P(return > behavior) | P(error < behavior) [95%] |",
         "|---|---|---|---|---|",
     ]
     wins: dict[str, list[str]] = defaultdict(list)
     losses: dict[str, list[str]] = defaultdict(list)
+    closer: dict[str, list[str]] = defaultdict(list)  # P(error < behavior) interval above 1/2
     for route in routes:
         for fam in families:
             c = table[route][fam]
@@ -257,12 +259,20 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> st
                 (wins if v == "wins" else losses)[route].append(fam)
             p_r = "–" if c["p_return"] is None else f"{c['p_return']:.2f}"
             p_e = "–" if c["p_error"] is None else f"{c['p_error']:.2f}"
+            if c["p_error_ci"]:
+                p_e += f" [{c['p_error_ci'][0]:.2f}, {c['p_error_ci'][1]:.2f}]"
+                if c["p_error_ci"][0] > 0.5:
+                    closer[route].append(fam)
             out.append(f"| `{route}` | {fam} | {v} | {p_r} | {p_e} |")
     out += ["", "In words (computed):", ""]
     for route in routes:
-        w = ", ".join(wins[route]) or "none"
-        lo = ", ".join(losses[route]) or "none"
-        out.append(f"* `{route}` wins on {w}; loses on {lo}; ties elsewhere.")
+        ties = [f for f in families if f not in wins[route] and f not in losses[route]]
+        w, lo, t = (", ".join(x) or "none" for x in (wins[route], losses[route], ties))
+        c = ", ".join(closer[route]) or "none"
+        out.append(
+            f"* `{route}`: success wins on {w}, loses on {lo}, ties on {t}; final error closer "
+            f"to the goal than the controller's on paired episodes (P interval above 1/2) on {c}."
+        )
     weak = [f for f in families if ref[f]["success"] < WEAK]
     rec = recommended(runs)
     out += ["", "## The study's targets (computed)", ""]

@@ -68,7 +68,7 @@ def test_plain_strips_roles_and_literals() -> None:
 
 # ----------------------------------------------------------------------------- play
 @pytest.mark.slow
-@pytest.mark.parametrize(("route", "folder"), [("ppo", "ppo_default"), ("mappo", "mappo_default")])
+@pytest.mark.parametrize(("route", "folder"), [("ppo", "ppo_train"), ("mappo", "mappo_train")])
 def test_play_a_trained_policy_to_a_gif(tmp_path, route: str, folder: str) -> None:
     import imageio.v3 as iio
 
@@ -92,7 +92,7 @@ def test_play_a_trained_policy_to_a_gif(tmp_path, route: str, folder: str) -> No
 
 
 def test_play_refuses_a_route_that_does_not_match_the_run(tmp_path, capsys) -> None:
-    spec = f"ppo:{PRETRAINED / 'mappo_default'}"
+    spec = f"ppo:{PRETRAINED / 'mappo_train'}"
     code = main(["play", "--policy", spec, "--max-steps", "2", "--out", str(tmp_path / "x.gif")])
     assert code == 2
     assert "trained with route 'mappo'" in capsys.readouterr().err

@@ -20,7 +20,7 @@ from eval.benchmark import main  # noqa: E402
 from eval.episodes import ROW_KEYS, Unit, run_unit  # noqa: E402
 from eval.policies import PolicyGroup  # noqa: E402
 
-MAPPO = "mappo:train/pretrained/mappo_default"
+MAPPO = "mappo:train/pretrained/mappo_train"
 
 
 def episodes(unit: Unit) -> list[dict]:

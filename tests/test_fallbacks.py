@@ -37,16 +37,16 @@ def test_broken_pretrained_folder_fails_in_one_line(
     monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture,
 ) -> None:
-    """Beside a working shipped policy (a copy of ``ppo_default``), a broken one; or none."""
+    """Beside a working shipped policy (a copy of ``ppo_train``), a broken one; or none."""
     shipped = tmp_path / "pretrained"
     shipped.mkdir()
     if broken != "empty":
-        shutil.copytree(train.PRETRAINED / "ppo_default", shipped / "ppo_default")
-        (shipped / "mappo_default").mkdir()
+        shutil.copytree(train.PRETRAINED / "ppo_train", shipped / "ppo_train")
+        (shipped / "mappo_train").mkdir()
         if broken == "bad_yaml":
-            (shipped / "mappo_default" / "config.yaml").write_text("algo: [unclosed\n")
+            (shipped / "mappo_train" / "config.yaml").write_text("algo: [unclosed\n")
         else:
-            (shipped / "mappo_default" / "model.pt").write_bytes(b"")
+            (shipped / "mappo_train" / "model.pt").write_bytes(b"")
     monkeypatch.setattr(train, "PRETRAINED", shipped)
     with pytest.raises(ValueError, match=message):
         parse_policies(default_policies())

@@ -34,7 +34,7 @@ def _check_against_team(policy_dir: Path, out: Path) -> None:
 
 
 def test_a_shared_actor_exports_per_type(tmp_path: Path) -> None:
-    _check_against_team(REPO / "train" / "pretrained" / "mappo_default", tmp_path / "roles")
+    _check_against_team(REPO / "train" / "pretrained" / "mappo_train", tmp_path / "roles")
 
 
 @pytest.mark.slow
@@ -49,9 +49,9 @@ def test_separate_role_actors_export_apart(tmp_path: Path) -> None:
 
 def test_bad_inputs_are_one_line(tmp_path: Path) -> None:
     with pytest.raises(LoadError, match="one team, no roles"):
-        export_roles(REPO / "train" / "pretrained" / "ppo_default", tmp_path / "x")
+        export_roles(REPO / "train" / "pretrained" / "ppo_train", tmp_path / "x")
     out = tmp_path / "roles"
-    export_roles(REPO / "train" / "pretrained" / "mappo_default", out)
+    export_roles(REPO / "train" / "pretrained" / "mappo_train", out)
     with (out / "anchor" / "actor.pt").open("ab") as fh:
         fh.write(b"tampered")
     with pytest.raises(LoadError, match="actor.pt"):

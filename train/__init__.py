@@ -15,7 +15,7 @@
 Pretrained policies live in ``train/pretrained/`` (see its README)::
 
     from train import load_policy
-    policy = load_policy("train/pretrained/ppo_default")
+    policy = load_policy("train/pretrained/ppo_train")
     action, _ = policy.predict(obs)          # CliffDescent-v0 observation -> joint action
 """
 

@@ -1,6 +1,6 @@
 """Convert policy folders from SB3's pickle formats to :mod:`train.modelfiles`' (no pickles).
 
-    python -m train.convert train/pretrained/ppo_default train/pretrained/mappo_default
+    python -m train.convert train/pretrained/ppo_train train/pretrained/mappo_train
     python -m train.convert runs/ppo/CliffDescent-v0_s0_1     # final/, best/, checkpoints
 
 Each policy folder holding ``model.zip`` (and ``vecnormalize.pkl``) gets ``model.pt``,
