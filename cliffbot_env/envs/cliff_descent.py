@@ -166,7 +166,8 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       Added ``info_format="tensor"`` (infos TorchRL and vector envs can stack); the default
       ``"dict"`` info is unchanged. Added a native batched vector env (``gym.make_vec(id,
       num_envs=N)`` now builds it, ``cliffbot_env.envs.vector``); the substeps are compiled
-      (docs/speed.md): trajectories unchanged, the anchors' slip agrees to 1e-9.
+      (docs/speed.md): trajectories unchanged, the anchors' slip agrees to 1e-9. ``scenario``
+      also takes a family name (``scenario="train"``, :mod:`cliffbot_env.families`).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
