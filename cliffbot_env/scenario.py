@@ -550,6 +550,9 @@ def make_scenario(spec: str | Mapping[str, Any] | Scenario | os.PathLike | None 
 
     if path not in PRESETS and path in families.names():
         return families.family(path)
+    if path not in PRESETS:
+        known = [*PRESETS, *families.names()]
+        raise ScenarioError(f"unknown scenario {path!r}{_suggest(path, known)}")
     return get_preset(path)
 
 

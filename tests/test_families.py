@@ -432,3 +432,19 @@ def test_families_load_from_an_installed_wheel(tmp_path: Path) -> None:
     where, names, loaded = json.loads(proc.stdout)
     assert Path(where).is_relative_to(target)
     assert names == families.names() and loaded == names
+
+
+def test_a_family_name_is_a_scenario_name_everywhere() -> None:
+    import gymnasium as gym
+
+    from cliffbot_env.families import family
+    from cliffbot_env.scenario import ScenarioError, make_scenario
+    from train.cli import build_parser, resolve
+
+    assert make_scenario("rock_corners") == family("rock_corners")
+    env = gym.make("CliffDescent-v0", scenario="train")
+    assert env.unwrapped.base_scenario == family("train")
+    cfg = resolve(build_parser().parse_args(["--scenario", "train"]))
+    assert cfg["scenario"] == "train"  # kept as a name, not turned into a path
+    with pytest.raises(ScenarioError, match="did you mean 'train'"):
+        make_scenario("trian")
