@@ -27,6 +27,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
 from train.stats import seed_bootstrap_rate  # noqa: E402
 
@@ -88,17 +89,17 @@ def family_table(ev: Path) -> tuple[list[str], dict[str, dict[str, dict[str, Any
     for r in rows:
         g = member_group[r["policy"]]
         outcomes[(g, r["scenario"])][r["policy"]].append(float(r["success"]))
-    table: dict[str, dict[str, dict[str, Any]]] = {}
+    out: dict[str, dict[str, dict[str, Any]]] = {}
     for group, per_family in summary["per_scenario"].items():
         name = label_of[group]
-        table[name] = {}
+        out[name] = {}
         for fam, cell in per_family.items():
             per_member = list(outcomes[(group, fam)].values())
             learned = len(summary["members"][group]) > 1
             ci = seed_bootstrap_rate(per_member) if learned else tuple(cell["success_ci95"])
             seed_rates = [sum(m) / len(m) for m in per_member]
             imp = cell.get("improvement_over_behavior") or {}
-            table[name][fam] = {
+            out[name][fam] = {
                 "success": cell["success_rate"],
                 "ci": ci,
                 "seed_rates": seed_rates if learned else None,
@@ -107,7 +108,7 @@ def family_table(ev: Path) -> tuple[list[str], dict[str, dict[str, dict[str, Any
                 "p_error": (imp.get("final_error_m") or {}).get("p"),
                 "p_error_ci": (imp.get("final_error_m") or {}).get("ci95"),
             }
-    return summary["scenarios"], table
+    return summary["scenarios"], out
 
 
 def verdict(cell: dict[str, Any], ref: dict[str, Any]) -> str:
@@ -177,10 +178,10 @@ def _fmt_minutes(seconds: float) -> str:
 
 def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> str:
     """The Markdown of docs/results.md."""
-    families, table = family_table(sweep / "eval")
+    families, table_ = family_table(sweep / "eval")
     routes = sorted(runs)
-    scripted = [p for p in table if p not in runs]
-    ref = table[CONTROLLER]
+    scripted = [p for p in table_ if p not in runs]
+    ref = table_[CONTROLLER]
     any_run = next(iter(runs.values()))[0]
     budget = any_run["summary"]["team_steps"]
     n_eval = any_run["curve"][-1]["episodes"]
@@ -214,29 +215,21 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> st
         "",
         "## Success per test family",
         "",
-        "| family | " + " | ".join(f"`{p}`" for p in [*scripted, *routes]) + " |",
-        "|---" * (1 + len(scripted) + len(routes)) + "|",
     ]
-    for fam in families:
-        cells = []
-        for p in [*scripted, *routes]:
-            c = table[p][fam]
-            text = _pct(c["success"], c["ci"])
-            if c["seed_rates"]:
-                lo, hi = min(c["seed_rates"]), max(c["seed_rates"])
-                text += f" (seeds {100 * lo:.0f}-{100 * hi:.0f}%)"
-            cells.append(text)
-        out.append(f"| {fam} | " + " | ".join(cells) + " |")
-    out += [
-        "",
-        "## Final error (IQM over episodes, m)",
-        "",
-        "| family | " + " | ".join(f"`{p}`" for p in [*scripted, *routes]) + " |",
-        "|---" * (1 + len(scripted) + len(routes)) + "|",
-    ]
-    for fam in families:
-        cells = [f"{table[p][fam]['error_iqm']:.3f}" for p in [*scripted, *routes]]
-        out.append(f"| {fam} | " + " | ".join(cells) + " |")
+    policies = [*scripted, *routes]
+    head = ["family", *[f"`{p}`" for p in policies]]
+
+    def success(c: dict[str, Any]) -> str:
+        text = _pct(c["success"], c["ci"])
+        if c["seed_rates"]:
+            lo, hi = min(c["seed_rates"]), max(c["seed_rates"])
+            text += f" (seeds {100 * lo:.0f}-{100 * hi:.0f}%)"
+        return text
+
+    out.append(table(head, [[f, *[success(table_[p][f]) for p in policies]] for f in families]))
+    out += ["", "## Final error (IQM over episodes, m)", ""]
+    errors = [[f, *[f"{table_[p][f]['error_iqm']:.3f}" for p in policies]] for f in families]
+    out.append(table(head, errors))
     out += [
         "",
         "## Each route against the controller (`behavior`)",
@@ -253,7 +246,7 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> st
     closer: dict[str, list[str]] = defaultdict(list)  # P(error < behavior) interval above 1/2
     for route in routes:
         for fam in families:
-            c = table[route][fam]
+            c = table_[route][fam]
             v = verdict(c, ref[fam])
             if v != "ties":
                 (wins if v == "wins" else losses)[route].append(fam)
@@ -294,7 +287,7 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path) -> st
         )
     if "nominal" in families:
         for route in routes:
-            v = verdict(table[route]["nominal"], ref["nominal"])
+            v = verdict(table_[route]["nominal"], ref["nominal"])
             worse = "worse" if v == "loses" else "not worse"
             out.append(f"* nominal, `{route}`: {worse} than the controller beyond the intervals.")
     out += [
