@@ -47,8 +47,9 @@ def test_batched_vec_env_matches_the_dummy_vec_env() -> None:
 
 
 def test_batched_is_for_the_ppo_route_only() -> None:
-    with pytest.raises(ConfigError, match="ppo route only"):
-        make_vec_env(EnvSpec("mappo", "CliffDescent-v0"), 2, "batched")
+    for route in ("mappo", "residual"):  # residual needs the controller's view of each team
+        with pytest.raises(ConfigError, match="ppo route only"):
+            make_vec_env(EnvSpec(route, "CliffDescent-v0"), 2, "batched")
 
 
 def test_ppo_trains_through_the_batched_env(

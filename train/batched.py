@@ -100,9 +100,11 @@ class BatchedVecEnv(VecEnv):
         return [False for _ in self._teams(indices)]
 
 
-def make_batched(n_envs: int, multi_agent: bool, kwargs: dict[str, Any], limit: int) -> VecEnv:
+def make_batched(n_envs: int, route: str, kwargs: dict[str, Any], limit: int) -> VecEnv:
     """The ``--vec-env batched`` VecEnv: :class:`BatchedVecEnv` under ``VecMonitor``."""
-    if multi_agent:
-        raise ConfigError("--vec-env batched steps the Gymnasium env: the ppo route only")
+    if route != "ppo":
+        raise ConfigError(
+            f"--vec-env batched steps the plain Gymnasium env: the ppo route only, not {route}"
+        )
     kwargs = {k: v for k, v in kwargs.items() if k != "radio"}  # as make_single drops it
     return VecMonitor(BatchedVecEnv(n_envs, limit, **kwargs))

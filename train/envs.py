@@ -188,7 +188,7 @@ def make_vec_env(spec: EnvSpec, n_envs: int, vec_env: str = "dummy") -> VecEnv:
     if vec_env == "batched":  # the native batched env (train/batched.py)
         from train.batched import make_batched
 
-        return make_batched(n_envs, spec.multi_agent, *_scenario_kwargs(spec))
+        return make_batched(n_envs, spec.route, *_scenario_kwargs(spec))
     fns = [functools.partial(make_env, spec) for _ in range(n_envs)]
     if vec_env == "subproc":
         venv: VecEnv = SubprocVecEnv(fns)
