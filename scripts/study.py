@@ -367,7 +367,32 @@ def radio_section(radio: Path, command: str) -> str:
         "the spread between seeds: see the two-level intervals above for the central runs).",
         "",
     ]
-    return "\n".join(head + lines[start + 1 : end]).rstrip() + "\n"
+    return "\n".join(head + lines[start + 1 : end] + radio_families(radio)).rstrip() + "\n"
+
+
+def radio_families(radio: Path) -> list[str]:
+    """Success per family and radio condition (successes of the pooled episodes), per policy."""
+    summary = json.loads((radio / "summary.json").read_text())
+    conditions = summary["radio"]["conditions"]
+    out = [
+        "",
+        "Per family (success over the pooled episodes, `clean` / "
+        + " / ".join(f"`{c}`" for c in conditions[1:])
+        + "):",
+        "",
+    ]
+    per = summary["per_scenario"]
+    policies = list(per)
+    families = list(dict.fromkeys(k.split("@", 1)[0] for k in per[policies[0]]))
+    rows = []
+    for fam in families:
+        cells = []
+        for p in policies:
+            rates = [per[p][f"{fam}@{c}"]["success_rate"] for c in conditions]
+            cells.append(" / ".join(f"{100 * r:.0f}%" for r in rates))
+        rows.append([fam, *cells])
+    out.append(table(["family", *[f"`{p}`" for p in policies]], rows))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:

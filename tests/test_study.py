@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import sys
 
 from conftest import REPO
@@ -40,6 +41,10 @@ def test_the_radio_section_is_taken_whole_from_the_radio_report(tmp_path) -> Non
     report = "# Report\n\n## Per radio condition (decentralised)\n\nTABLE\n\n### sub\n\nX\n"
     report += "\n## Next\n\nY\n"
     (tmp_path / "report.md").write_text(report)
+    cell = {"nominal@clean": {"success_rate": 0.5}, "nominal@dropout=0.3": {"success_rate": 0.25}}
+    summary = {"radio": {"conditions": ["clean", "dropout=0.3"]}, "per_scenario": {"mappo": cell}}
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
     text = study.radio_section(tmp_path, "cliffbot eval --radio clean")
     assert "TABLE" in text and "### sub" in text and "X" in text
     assert "Y" not in text and "## Next" not in text and "`cliffbot eval --radio clean`" in text
+    assert "| nominal | 50% / 25% |" in text  # the family row, conditions in order
