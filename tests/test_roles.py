@@ -15,11 +15,11 @@ from train.modelfiles import LoadError
 from train.roles import export_roles, load_role
 
 
-def _check_against_team(policy_dir: Path, out: Path) -> None:
+def _check_against_team(policy_dir: Path, out: Path, team: object = None) -> None:
     from cliffbot_env import cliff_descent_v0
 
     export_roles(policy_dir, out)
-    team = load_policy(policy_dir)
+    team = team or load_policy(policy_dir)
     roles = {t: load_role(out / t) for t in ("anchor", "rappeller")}
     env = cliff_descent_v0.parallel_env(radio={"latency_s": 0.2, "dropout": 0.3})
     observations, _ = env.reset(seed=4)
@@ -45,6 +45,17 @@ def test_separate_role_actors_export_apart(tmp_path: Path) -> None:
     r = subprocess.run([sys.executable, "-m", "train", *args], cwd=REPO, capture_output=True)
     assert r.returncode == 0, r.stderr
     _check_against_team(run, tmp_path / "roles")
+
+
+def test_a_policy_trained_on_raw_observations_exports_without_normalising(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import train.load
+
+    team = load_policy(REPO / "train" / "pretrained" / "mappo_train")
+    team.stats.norm_obs = False  # as a run with normalize: {norm_obs: false} stores it
+    monkeypatch.setattr(train.load, "load_policy", lambda path: team)
+    _check_against_team(REPO / "train" / "pretrained" / "mappo_train", tmp_path / "roles", team)
 
 
 def test_bad_inputs_are_one_line(tmp_path: Path) -> None:

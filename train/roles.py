@@ -50,7 +50,12 @@ def export_roles(policy_path: str | Path, out: str | Path) -> list[Path]:
         net = t if policy.separate_roles else 0
         row = np.zeros((1, layout.row_dim), np.float32)
         row[0, : layout.n_indicator] = layout.indicator_row(agent)
-        mean, var = learned.stats.obs_rms.moments(row)
+        stats = learned.stats
+        if stats is not None and stats.norm_obs:
+            mean, var = stats.obs_rms.moments(row)
+            epsilon, clip = float(stats.epsilon), float(stats.clip_obs)
+        else:  # trained on raw observations: the identity
+            mean, var, epsilon, clip = np.zeros_like(row), np.ones_like(row), 0.0, 1e30
         folder = Path(out) / robot_type
         folder.mkdir(parents=True, exist_ok=True)
         state = {f"actor.{n}": v for n, v in policy.actors[net].state_dict().items()}
@@ -67,8 +72,8 @@ def export_roles(policy_path: str | Path, out: str | Path) -> list[Path]:
             "activation_fn": hp.get("activation_fn", "tanh"),
             "obs_mean": mean[0, : layout.actor_dim].tolist(),
             "obs_var": var[0, : layout.actor_dim].tolist(),
-            "epsilon": float(learned.stats.epsilon),
-            "clip_obs": float(learned.stats.clip_obs),
+            "epsilon": epsilon,
+            "clip_obs": clip,
         }
         (folder / ROLE).write_text(json.dumps(role, indent=1))
         write_checksums(folder)
