@@ -48,7 +48,8 @@ from eval.episodes import BACKENDS, BLOCK, Episode, Unit, make_executor, slug, v
 from eval.html import to_html
 from eval.output import Output, append_to, atomic_write, dumps, read_jsonl, row_key
 from eval.policies import PolicyGroup, parse_policies, step_cost
-from eval.radio import Condition
+from eval.policies import usage as policy_usage
+from eval.radio import DECENTRALISED, Condition
 from train.folder_lock import hold
 
 PROG = "cliffbot eval"
@@ -280,12 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Benchmark policies against the behavior controller on paired episodes.",
         formatter_class=HelpFormatter,
-        epilog="policies: behavior[:key=value,...], behavior-paper[:key=value,...], random, "
-        "velocity-sync, ppo:PATH, "
-        "ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run folder, policy folder or "
-        "model.zip; RUN1,RUN2 or a glob: training seeds pooled), "
-        "sb3:MODEL.zip[,VECNORMALIZE.pkl] (plain SB3 PPO on CliffDescent-v0), pretrained\n"
-        "suites: " + ", ".join(f"{k} ({' '.join(v)})" for k, v in SUITES.items()),
+        epilog=f"policies: {policy_usage()}\nsuites: "
+        + ", ".join(f"{k} ({' '.join(v)})" for k, v in SUITES.items()),
     )
     p.add_argument(
         "--policies",
@@ -323,8 +320,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="evaluate decentralised through the PettingZoo env, each robot on its own "
         "observation and the radio's team state, once per radio condition: clean, "
         "key=value,... (rate_hz, latency_s, dropout; e.g. latency_s=0.2,dropout=0.1) or "
-        "scenario (the scenario's own radio); policies: behavior, behavior-paper, random, "
-        "ppo-shared, mappo, ppo-roles (default: those, with the multi-agent pretrained ones)",
+        "scenario (the scenario's own radio); policies: " + ", ".join(DECENTRALISED)
+        + " (default: the controllers, random and the multi-agent pretrained ones)",
     )  # fmt: skip
     p.add_argument("--no-plots", action="store_true", help="tables only: no PNGs")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

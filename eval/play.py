@@ -208,8 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
         description=plain(__doc__.split("\n")[0]),
         formatter_class=HelpFormatter,
         epilog="policies: scripted, random, or any cliffbot eval spec: behavior[:key=value,...], "
-        "velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run "
-        "folder, policy folder or model.zip)",
+        "velocity-sync, ppo:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH, residual:PATH, "
+        "residual-roles:PATH (PATH: run folder, policy folder or model.zip)",
     )
     p.add_argument("--scenario", default="lab_triangle_60", help="preset name or YAML path")
     p.add_argument("--out", default="runs/play.gif", help="output video (.gif or .mp4)")

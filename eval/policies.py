@@ -18,6 +18,8 @@ spec                                   policy
                                        (:class:`train.residual.ResidualPolicy`)
 ``ppo-shared:PATH``, ``mappo:PATH``,   the multi-agent routes (the same ``PATH`` forms)
 ``ppo-roles:PATH``
+``residual-roles:PATH``                each robot's controller plus its trained correction
+                                       (:class:`train.residual.ResidualRolesPolicy`)
 ``ppo:RUN1,RUN2,...`` or ``ppo:runs/*``  several training seeds evaluated as one policy
 ``pretrained``                         every policy shipped in ``train/pretrained/``
 ``sb3:MODEL.zip[,VECNORMALIZE.pkl]``   a plain SB3 ``PPO`` trained on ``CliffDescent-v0`` (no
@@ -53,7 +55,7 @@ from cliffbot_env.scenario import Scenario
 
 CONTROLLERS = ("behavior", "behavior-paper")  # the controller's presets (baselines.params)
 SCRIPTED = (*CONTROLLERS, "random", "velocity-sync")
-LEARNED = ("ppo", "residual", "ppo-shared", "mappo", "ppo-roles")
+LEARNED = ("ppo", "residual", "ppo-shared", "mappo", "ppo-roles", "residual-roles")
 SB3 = "sb3"  # a plain SB3 model zip and its VecNormalize, no run folder
 KINDS = (*SCRIPTED, *LEARNED, SB3, "pretrained")
 GLOB_CHARS = frozenset("*?[")
@@ -74,10 +76,12 @@ class PolicyGroup:
     fingerprints: tuple[str, ...] = ()
 
 
-def _usage() -> str:
+def usage() -> str:
+    """The policy specs, in one line (errors and help texts)."""
     return (
         "behavior[:key=value,...], behavior-paper[:key=value,...], random, velocity-sync, "
-        "ppo:PATH, residual:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH (PATH: run "
+        "ppo:PATH, residual:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH, "
+        "residual-roles:PATH (PATH: run "
         "folder, policy folder, model.zip; RUN1,RUN2 or a glob for training seeds), "
         "sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
     )
@@ -90,7 +94,7 @@ def split_spec(spec: str) -> tuple[str, str]:
     if kind not in KINDS:
         close = difflib.get_close_matches(kind, KINDS, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ValueError(f"unknown policy {spec!r}{hint}; policies are {_usage()}")
+        raise ValueError(f"unknown policy {spec!r}{hint}; policies are {usage()}")
     return kind, arg.strip()
 
 
@@ -362,13 +366,17 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
             from train.residual import ResidualPolicy
 
             return ResidualPolicy(lambda x: learned.predict(x)[0], scenario)
+        if kind == "residual-roles":
+            from train.residual import ResidualRolesPolicy
+
+            return ResidualRolesPolicy(learned, scenario)
         return LearnedBatchPolicy(learned)
-    raise ValueError(f"policy {member!r} cannot be run directly; policies are {_usage()}")
+    raise ValueError(f"policy {member!r} cannot be run directly; policies are {usage()}")
 
 
 def step_cost(member: str) -> float:
     """A rough relative cost of a member's step, to start the slow work first."""
     kind, _ = split_spec(member)
     costs = {"behavior": 2.0, "behavior-paper": 2.0, "random": 0.7, "velocity-sync": 1.0}
-    costs["residual"] = 2.2
+    costs["residual"] = costs["residual-roles"] = 2.2
     return costs.get(kind, 1.2)

@@ -24,7 +24,9 @@ condition and a computed sentence on how each policy degrades against ``clean``.
 The decentralised policies: the controller run by each robot
 (:class:`baselines.decentralised.DecentralisedController`, ``behavior`` and ``behavior-paper``
 with their options), ``random``, and the multi-agent routes (``ppo-shared``, ``mappo``,
-``ppo-roles``: each robot's actor on its own observation, :class:`LearnedTeam`). The episodes
+``ppo-roles``: each robot's actor on its own observation, :class:`LearnedTeam`;
+``residual-roles``: each robot's controller plus its actor's correction,
+:class:`ResidualRolesTeam`). The episodes
 run through :func:`cliffbot_env.runner.run_episodes` on :class:`FlatTeam`, in the central
 form's batches, so on the clean radio every policy meets its central episodes bit for bit. A
 central
@@ -50,7 +52,7 @@ from eval.policies import CONTROLLERS, PolicyGroup, parse_options, split_spec
 from train import stats
 
 CLEAN, SCENARIO = "clean", "scenario"
-DECENTRALISED = (*CONTROLLERS, "random", "ppo-shared", "mappo", "ppo-roles")
+DECENTRALISED = (*CONTROLLERS, "random", "ppo-shared", "mappo", "ppo-roles", "residual-roles")
 SEP = "@"  # SCENARIO@CONDITION
 
 
@@ -245,14 +247,41 @@ class LearnedTeam:
     def begin(self, slot: int, seed: int) -> None:
         """Feed-forward actors keep no per-episode state."""
 
-    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        per_agent = np.asarray(obs, np.float32).reshape(len(slots), len(AGENTS), -1)
+    def rows(self, obs: np.ndarray) -> np.ndarray:
+        """The agent rows ``(slots, agents, row_dim)`` of a batch of :class:`FlatTeam`
+        observations."""
+        per_agent = np.asarray(obs, np.float32).reshape(len(obs), len(AGENTS), -1)
         order = [AGENTS.index(a) for a in self._agents]
-        rows = np.zeros((len(slots), len(self._agents), self._dim), np.float32)
+        rows = np.zeros((len(obs), len(self._agents), self._dim), np.float32)
         rows[:, :, : self._n] = self._indicator
         rows[:, :, self._n : self._n + per_agent.shape[-1]] = per_agent[:, order]
+        return rows
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
         learned = self._learned
-        return learned.joint_from_rows(learned.predict_rows(rows, deterministic=True))
+        return learned.joint_from_rows(learned.predict_rows(self.rows(obs), deterministic=True))
+
+
+class ResidualRolesTeam(LearnedTeam):
+    """``residual-roles``: each robot's own controller (a fresh one per episode) plus its
+    actor's correction of its part, both on the robot's own observation."""
+
+    def __init__(self, learned: Any, scenario: Scenario) -> None:
+        from train.residual import PRESET
+
+        super().__init__(learned)
+        self._controllers = ControllerTeam(scenario, {"preset": PRESET})
+
+    def begin(self, slot: int, seed: int) -> None:
+        self._controllers.begin(slot, seed)
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        from train.residual import compose, place_controller
+
+        learned = self._learned
+        ctrl = self._controllers.act(obs, slots)
+        rows = place_controller(self.rows(obs), learned.layout, ctrl)
+        return compose(ctrl, learned.joint_from_rows(learned.predict_rows(rows)))
 
 
 def make_team_policy(member: str, scenario: Scenario) -> BatchPolicy:
@@ -268,6 +297,8 @@ def make_team_policy(member: str, scenario: Scenario) -> BatchPolicy:
     if kind in DECENTRALISED:
         from eval.policies import loaded
 
+        if kind == "residual-roles":
+            return ResidualRolesTeam(loaded(member), scenario)
         return LearnedTeam(loaded(member))
     raise ValueError(f"policy {member!r} is not decentralised; --radio runs {DECENTRALISED}")
 

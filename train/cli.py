@@ -11,7 +11,9 @@ Examples::
 Routes (``--algo``): ``ppo`` (one policy commands the whole team through the Gymnasium env),
 ``ppo-shared`` (one policy shared by the three robots, PettingZoo env through our adapter),
 ``mappo`` (shared decentralised actor, centralised critic on ``state()``), ``ppo-roles`` (one
-policy per robot type). Budgets (``-n``, ``--eval-freq``, ``--save-freq``) are in team steps.
+policy per robot type), ``residual`` (a correction to the behavior controller's team action)
+and ``residual-roles`` (per robot type, a correction to each robot's own controller's part:
+:mod:`train.residual`). Budgets (``-n``, ``--eval-freq``, ``--save-freq``) are in team steps.
 The run folder's layout is described in :mod:`train.run`.
 """
 

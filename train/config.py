@@ -30,8 +30,9 @@ from typing import Any
 from cliffbot_env import safe_yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-ROUTES = ("ppo", "residual", "ppo-shared", "mappo", "ppo-roles")
-MULTI_AGENT = ("ppo-shared", "mappo", "ppo-roles")
+ROUTES = ("ppo", "residual", "ppo-shared", "mappo", "ppo-roles", "residual-roles")
+MULTI_AGENT = ("ppo-shared", "mappo", "ppo-roles", "residual-roles")
+RESIDUAL = ("residual", "residual-roles")  # routes that correct the behavior controller
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu")
 
 

@@ -128,8 +128,14 @@ def make_parallel(spec: EnvSpec, render_mode: str | None = None) -> Any:
 
 
 def make_team(spec: EnvSpec, render_mode: str | None = None) -> TeamRowsEnv:
-    """The PettingZoo env of ``spec`` as a :class:`TeamRowsEnv`."""
-    return TeamRowsEnv(make_parallel(spec, render_mode), spec.indicator, spec.with_state)
+    """The PettingZoo env of ``spec`` as a :class:`TeamRowsEnv` (for ``residual-roles``, the
+    per-robot residual view of it)."""
+    par = make_parallel(spec, render_mode)
+    if spec.route == "residual-roles":
+        from train.residual import ResidualTeamEnv
+
+        par = ResidualTeamEnv(par)
+    return TeamRowsEnv(par, spec.indicator, spec.with_state)
 
 
 def make_learner(spec: EnvSpec) -> gym.Env:

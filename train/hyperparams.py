@@ -60,7 +60,7 @@ def ppo_arguments(cfg: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
             indicator_types=layout["indicator_types"],
             type_act_dims=layout["type_act_dims"],
             actor_dim=layout["actor_dim"],
-            separate_roles=cfg["algo"] == "ppo-roles",
+            separate_roles=cfg["algo"] in ("ppo-roles", "residual-roles"),
             critic="state" if cfg["algo"] == "mappo" else "own",
             value_norm=bool(hp.get("value_norm", cfg["algo"] == "mappo")),
         )

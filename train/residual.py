@@ -7,16 +7,22 @@ followed by ``a_ctrl`` (``N_OBS + N_ACTIONS`` floats) and its actor's output lay
 zero (:func:`zero_output`), so the untrained deterministic policy *is* the controller, episode
 for episode. The controller keeps its own memory (calibration, catch state) per episode.
 
-One composition, two carriers:
+One composition, two forms, each with a training view and a benchmark policy:
 
-* :class:`ResidualEnv` wraps ``CliffDescent-v0`` for training: the learner's observation is
-  the augmented one and its action the correction;
-* :class:`ResidualPolicy` runs a trained correction beside a controller on the plain env
-  (the benchmark's ``residual:PATH``), so the comparison with the controller stays on the same
-  observations, actions and seeds.
+* central (``--algo residual``): :class:`ResidualEnv` wraps ``CliffDescent-v0`` for training
+  (observation + controller action in, correction out); :class:`ResidualPolicy` runs a
+  trained correction beside a controller on the plain env (the benchmark's ``residual:PATH``).
+* per robot (``--algo residual-roles``): every robot runs its own controller on its own view
+  (:class:`baselines.DecentralisedController`) and a per-type actor corrects that robot's part
+  of the action, seeing its own PettingZoo observation followed by its part of the controller's
+  action. :class:`ResidualTeamEnv` wraps the PettingZoo env for training;
+  :class:`ResidualRolesPolicy` runs it on ``CliffDescent-v0`` (the clean radio, where every
+  robot's view is the joint observation) and :func:`place_controller` puts the controller's
+  parts into the agent rows for the decentralised benchmark over the radio.
 
-Both build the controller from the env's a priori scenario (``base_scenario``: for a
-randomised family, the unsampled one), as the benchmark builds its ``behavior`` policy.
+All build the controller from the env's a priori scenario (``base_scenario``: for a
+randomised family, the unsampled one), as the benchmark builds its ``behavior`` policy, so the
+comparison with the controller stays on the same observations, actions and seeds.
 """
 
 from __future__ import annotations
@@ -29,7 +35,8 @@ import numpy as np
 from gymnasium import spaces
 
 from baselines import ControllerPolicy
-from cliffbot_env.layout import N_ACTIONS
+from baselines.decentralised import DecentralisedController
+from cliffbot_env.layout import AGENT_ACTION_COLS, N_ACTIONS, observation_names
 
 PRESET = "behavior"  # the controller preset the correction is learned on
 
@@ -102,11 +109,95 @@ class ResidualPolicy:
         return compose(ctrl, correction.reshape(ctrl.shape))
 
 
+class ResidualTeamEnv:
+    """The PettingZoo team env as the per-robot residual learners see it.
+
+    Robot ``a`` observes its own observation followed by its part of its own controller's
+    action (``AGENT_ACTION_COLS[a]``) and acts the correction of that part; the env steps
+    ``clip(part + correction)``. Everything else (spaces of actions, ``state()``, the radio,
+    rendering) is the wrapped env's.
+    """
+
+    def __init__(self, par_env: Any, preset: str = PRESET) -> None:
+        self.par = par_env
+        self.controller = DecentralisedController(par_env.base_scenario, preset=preset)
+        self._spaces = {}
+        for a in par_env.possible_agents:
+            box, ones = par_env.observation_space(a), np.ones(len(AGENT_ACTION_COLS[a]))
+            low, high = np.concatenate([box.low, -ones]), np.concatenate([box.high, ones])
+            self._spaces[a] = spaces.Box(low.astype(np.float32), high.astype(np.float32))
+        self._ctrl: dict[str, np.ndarray] = {}
+
+    def __getattr__(self, name: str) -> Any:  # possible_agents, state, np_random, render, ...
+        return getattr(self.__dict__["par"], name)
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The robot's observation followed by its part of the controller's action."""
+        return self._spaces[agent]
+
+    def _observe(self, observations: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        self._ctrl = self.controller.act(observations)
+        return {a: augment(o, self._ctrl[a]) for a, o in observations.items()}
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple:
+        """Reset the env and every robot's controller."""
+        observations, infos = self.par.reset(seed=seed, options=options)
+        self.controller.reset()
+        return self._observe(observations), infos
+
+    def step(self, actions: dict[str, np.ndarray]) -> tuple:
+        """Each robot's correction applied to its controller's part of the action."""
+        composed = {a: compose(self._ctrl[a], c) for a, c in actions.items()}
+        observations, *rest = self.par.step(composed)
+        return (self._observe(observations), *rest)
+
+
+def place_controller(rows: np.ndarray, layout: Any, ctrl: np.ndarray) -> np.ndarray:
+    """Agent rows ``(..., n_agents, row_dim)`` with each robot's part of the joint controller
+    actions ``ctrl`` ``(..., 8)`` after its observation, where :class:`ResidualTeamEnv` puts it."""
+    rows = np.array(rows, np.float32)
+    for k, agent in enumerate(layout.agents):
+        cols = list(AGENT_ACTION_COLS[agent])
+        start = layout.n_indicator + len(observation_names(agent))
+        rows[..., k, start : start + len(cols)] = np.asarray(ctrl)[..., cols]
+    return rows
+
+
+class ResidualRolesPolicy:
+    """A trained per-robot correction on ``CliffDescent-v0`` (the clean radio), as a
+    :class:`cliffbot_env.runner.BatchPolicy`: the central controller commands what each robot's
+    own controller would (on the clean radio every robot's view is the joint observation).
+
+    Args:
+        learned: the run's :class:`train.load.LearnedPolicy` (``residual-roles``).
+        scenario: the a priori scenario the controller is built for.
+    """
+
+    def __init__(self, learned: Any, scenario: Any, preset: str = PRESET) -> None:
+        self.learned = learned
+        self.controller = ControllerPolicy(scenario, preset=preset)
+
+    def begin(self, slot: int, seed: int) -> None:
+        """A fresh controller for the episode in ``slot``."""
+        self.controller.begin(slot, seed)
+
+    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
+        """The composed joint actions of the batch."""
+        ctrl = self.controller.act(obs, slots)
+        rows = place_controller(self.learned.rows_from_joint(obs), self.learned.layout, ctrl)
+        correction = self.learned.joint_from_rows(self.learned.predict_rows(rows))
+        return compose(ctrl, correction)
+
+
 def zero_output(model: Any) -> None:
-    """Zero the actor's output layer of an SB3 PPO model: its deterministic action is then 0,
-    the residual policy the controller itself."""
+    """Zero the actor's output layer(s) of an SB3 PPO model (every role's head of a
+    :class:`train.policies.TeamPolicy`): its deterministic action is then 0, the residual
+    policy the controller itself."""
     import torch as th
 
+    policy = model.policy
+    heads = getattr(policy, "action_heads", None) or [policy.action_net]
     with th.no_grad():
-        model.policy.action_net.weight.zero_()
-        model.policy.action_net.bias.zero_()
+        for head in heads:
+            head.weight.zero_()
+            head.bias.zero_()

@@ -59,7 +59,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from train import evaluate as ev
 from train.adapter import RowNormalize
 from train.checkpoints import rng_state, save_folder, set_rng_state
-from train.config import ConfigError
+from train.config import RESIDUAL, ConfigError
 from train.envs import TimedVecEnv, make_learner, make_single, make_vec_env
 from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
 from train.modelfiles import Bundle, apply_to_model, build_stats, bundle_of
@@ -221,7 +221,7 @@ class Trainer:
         if self.resume:
             apply_to_model(self.model, bundle)
             self._restore(self.checkpoint_loaded[2])
-        elif cfg["algo"] == "residual":
+        elif cfg["algo"] in RESIDUAL:
             zero_output(self.model)  # the untrained policy is the controller
         self.model.set_logger(self._make_logger())
 
