@@ -190,12 +190,12 @@ class ResidualRolesPolicy:
 
 
 def zero_output(model: Any) -> None:
-    """Zero the actor's output layer(s) of an SB3 PPO model (every role's head of a
+    """Zero the actor's output layer(s) of an SB3 PPO model or policy (every role's head of a
     :class:`train.policies.TeamPolicy`): its deterministic action is then 0, the residual
     policy the controller itself."""
     import torch as th
 
-    policy = model.policy
+    policy = getattr(model, "policy", model)
     heads = getattr(policy, "action_heads", None) or [policy.action_net]
     with th.no_grad():
         for head in heads:

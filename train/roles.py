@@ -15,6 +15,11 @@ can load alone, with nothing of the other robots' networks or of the critic::
 ``weights_only=True``); ``role.json`` the observation layout (the agent row: indicator,
 own observation, zero padding), that row's normalisation moments and the network's shape. The
 result equals the team policy's action for that robot (``tests/test_roles.py``).
+
+A ``residual-roles`` role is a correction to the robot's own controller: ``act(obs, part)``
+takes the robot's observation and its part of its controller's action (the robot runs
+:class:`baselines.DecentralisedController`'s hierarchy on its own view) and returns
+``clip(part + correction)``.
 """
 
 from __future__ import annotations
@@ -63,6 +68,7 @@ def export_roles(policy_path: str | Path, out: str | Path) -> list[Path]:
         th.save(state, folder / ACTOR)
         role = {
             "algo": learned.algo,
+            "residual": learned.algo == "residual-roles",
             "robot_type": robot_type,
             "indicator": layout.indicator_row(agent).tolist(),
             "obs_dim": layout.obs_dims[k],
@@ -103,11 +109,18 @@ class RolePolicy:
         self.mean = np.asarray(role["obs_mean"], np.float64)
         self.scale = np.sqrt(np.asarray(role["obs_var"], np.float64) + role["epsilon"])
 
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """The robot's action (``act_dim`` floats in [-1, 1]) for its observation."""
+    def act(self, obs: np.ndarray, controller_part: np.ndarray | None = None) -> np.ndarray:
+        """The robot's action (``act_dim`` floats in [-1, 1]) for its observation; a residual
+        role also takes its part of its controller's action and corrects it."""
         import torch as th
 
         obs = np.asarray(obs, np.float32)
+        residual = bool(self.role.get("residual"))
+        if residual != (controller_part is not None):
+            need = "needs" if residual else "takes no"
+            raise ValueError(f"a {self.role['algo']} role {need} the controller's action part")
+        part = np.asarray(controller_part if residual else [], np.float32)
+        obs = np.concatenate([obs, part])
         if obs.shape != (self.obs_dim,):
             raise ValueError(f"expected an observation of shape ({self.obs_dim},), got {obs.shape}")
         row = self.row.copy()
@@ -117,7 +130,8 @@ class RolePolicy:
         x[: self.n_indicator] = row[: self.n_indicator]
         with th.no_grad():
             out = self.head(self.actor(th.as_tensor(x[None]))).numpy()[0]
-        return np.clip(out[: self.act_dim], -1.0, 1.0)
+        action = np.clip(out[: self.act_dim], -1.0, 1.0)  # as the team policy's predict clips
+        return np.clip(part + action, -1.0, 1.0) if residual else action
 
 
 def load_role(folder: str | Path) -> RolePolicy:
