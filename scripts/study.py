@@ -58,10 +58,29 @@ def load_runs(sweep: Path) -> dict[str, list[dict[str, Any]]]:
                 "controller": controller["success_rate"],
                 "summary": summary,
                 "commit": versions.get("git_commit"),
+                "radio": radio_ranges(cfg),
                 "best": json.loads((d / "best" / "eval.json").read_text()),
             }
         )
     return dict(runs)
+
+
+def radio_ranges(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The radio faults a run drew per episode (``randomize.radio_*`` of its env kwargs)."""
+    randomize = (cfg.get("env_kwargs") or {}).get("randomize") or {}
+    return {k: v for k, v in randomize.items() if k.startswith("radio_")}
+
+
+def _radio_trained(runs: dict[str, list[dict[str, Any]]]) -> dict[str, str]:
+    """Per route whose runs drew radio faults: the ranges, in words."""
+    out = {}
+    for route, rs in runs.items():
+        ranges = rs[0]["radio"]
+        if ranges:
+            out[route] = ", ".join(
+                f"{k.removeprefix('radio_')} {v[0]}-{v[1]}" for k, v in ranges.items()
+            )
+    return out
 
 
 def reach(run: dict[str, Any]) -> dict[str, Any] | None:
@@ -186,6 +205,7 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
     budget = any_run["summary"]["team_steps"]
     n_eval = any_run["curve"][-1]["episodes"]
     commits = sorted({r["commit"] or "?" for rs in runs.values() for r in rs})
+    radio_trained = _radio_trained(runs)
     episodes = json.loads((sweep / "eval" / "summary.json").read_text())["aggregate"]
     per_family_n = episodes[CONTROLLER]["episodes"] // len(families)
     out = [
@@ -212,6 +232,12 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
         "range of the seeds' own success rates.",
         f"* Code: commit(s) {', '.join(c[:10] for c in commits)}; 2-core machine, one core a "
         "run, shared with other work (wall times are upper bounds).",
+        *[
+            f"* `{route}` trains and validates with radio faults drawn per episode ({ranges}; "
+            "the PettingZoo env's radio); the test benchmark below runs it on the clean radio, "
+            "the radio section at the end under each condition."
+            for route, ranges in radio_trained.items()
+        ],
         "",
         "## Success per test family",
         "",
@@ -301,6 +327,18 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
         "",
         "## Time to the controller's validation success",
         "",
+        *(
+            [
+                "The controller's level is its success on the validation seeds over the clean "
+                "radio; "
+                + ", ".join(f"`{r}`" for r in radio_trained)
+                + " validates under its drawn radio faults, a harder test than the "
+                "controller's.",
+                "",
+            ]
+            if radio_trained
+            else []
+        ),
         "| route | seeds reaching it | team steps (median of those) | wall time (median) |",
         "|---|---|---|---|",
     ]
@@ -363,7 +401,7 @@ def radio_section(radio: Path, command: str) -> str:
         "",
         f"From `{command}` (its report's section, verdicts computed there). Each robot acts on",
         "its own observation and the team state received over the radio; learned routes pool",
-        "their five training seeds (Wilson intervals over the pooled episodes, which understate",
+        "their training seeds (Wilson intervals over the pooled episodes, which understate",
         "the spread between seeds: see the two-level intervals above for the central runs).",
         "",
     ]

@@ -48,3 +48,11 @@ def test_the_radio_section_is_taken_whole_from_the_radio_report(tmp_path) -> Non
     assert "TABLE" in text and "### sub" in text and "X" in text
     assert "Y" not in text and "## Next" not in text and "`cliffbot eval --radio clean`" in text
     assert "| nominal | 50% / 25% |" in text  # the family row, conditions in order
+
+
+def test_routes_trained_with_radio_faults_are_named_with_their_ranges() -> None:
+    faulty = {"env_kwargs": {"randomize": {"radio_latency_s": [0.0, 0.3], "slope_deg": [1, 2]}}}
+    assert study.radio_ranges(faulty) == {"radio_latency_s": [0.0, 0.3]}
+    assert study.radio_ranges({"env_kwargs": {}}) == {}
+    runs = {"a": [{"radio": study.radio_ranges(faulty)}], "b": [{"radio": {}}]}
+    assert study._radio_trained(runs) == {"a": "latency_s 0.0-0.3"}

@@ -118,7 +118,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
 
 # ----------------------------------------------------------------------------- reproducibility
 @pytest.mark.slow
-@pytest.mark.parametrize("algo", ["ppo", "residual", "mappo"])
+@pytest.mark.parametrize("algo", ["ppo", "residual", "mappo", "residual-roles"])
 def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     args = ["--algo", algo, "-n", "192", *TINY, "--eval-episodes", "0", "--save-freq", "0"]
     a, b = tmp_path / "a", tmp_path / "b"
