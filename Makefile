@@ -39,8 +39,8 @@ test: lint typecheck  ## lint, type check, then the whole test suite (doctests i
 mutants: $(STAMP)  ## targeted bugs (scripts/mutants.py): each must fail its named tests; not in `make test`
 	$(PY) scripts/mutants.py
 
-test-fast: $(STAMP)  ## the suite without the tests marked slow (under a minute)
-	$(PY) -m pytest -q -m "not slow"
+test-fast: $(STAMP)  ## the suite without the tests marked slow, on both cores (under a minute)
+	$(PY) -m pytest -q -m "not slow" -n 2
 
 bench: $(STAMP)  ## steps per second against LunarLander-v3 (and multiwalker)
 	$(VENV)/bin/cliffbot bench

@@ -383,8 +383,20 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
     return "\n".join(out) + "\n"
 
 
+RADIO_HEAD = [
+    "## Decentralised over the radio: learned roles against the decentralised controller",
+    "",
+    "Each robot acts on its own observation and the team state received over the radio;",
+    "learned routes pool their training seeds (Wilson intervals over the pooled episodes, which",
+    "understate the spread between seeds: see the two-level intervals above for the central",
+    "runs). Every benchmark below runs the decentralised controller on the same paired episodes.",
+    "",
+]
+
+
 def radio_section(radio: Path, command: str) -> str:
-    """The decentralised evaluation's section, as ``cliffbot eval --radio`` computed it."""
+    """One decentralised evaluation's part of the section, as ``cliffbot eval --radio``
+    computed it."""
     lines = (radio / "report.md").read_text().splitlines()
     start = next(i for i, x in enumerate(lines) if x.startswith("#") and "radio condition" in x)
     level = len(lines[start]) - len(lines[start].lstrip("#"))
@@ -396,15 +408,7 @@ def radio_section(radio: Path, command: str) -> str:
         ),
         len(lines),
     )
-    head = [
-        "## Decentralised over the radio: learned roles against the decentralised controller",
-        "",
-        f"From `{command}` (its report's section, verdicts computed there). Each robot acts on",
-        "its own observation and the team state received over the radio; learned routes pool",
-        "their training seeds (Wilson intervals over the pooled episodes, which understate",
-        "the spread between seeds: see the two-level intervals above for the central runs).",
-        "",
-    ]
+    head = [f"### From `{command}`", "", "(its report's section, verdicts computed there)", ""]
     return "\n".join(head + lines[start + 1 : end] + radio_families(radio)).rstrip() + "\n"
 
 
@@ -438,7 +442,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("sweep", type=Path, help="the study's sweep folder (with eval/)")
     p.add_argument("--out", type=Path, default=REPO / "docs" / "results.md")
     p.add_argument("--ship", type=Path, help="export each route's recommended policy here")
-    p.add_argument("--radio", type=Path, help="a `cliffbot eval --radio` folder to include")
+    p.add_argument(
+        "--radio",
+        type=Path,
+        nargs="+",
+        default=[],
+        help="`cliffbot eval --radio` folders to include",
+    )
     args = p.parse_args(argv)
     runs = load_runs(args.sweep)
     if not runs or not (args.sweep / "eval" / "summary.json").exists():
@@ -449,8 +459,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     text = page(args.sweep, runs, figure, " ".join(["python scripts/study.py", *argv]))
     if args.radio:
-        command = json.loads((args.radio / "run.json").read_text())["command"]
-        text += "\n" + radio_section(args.radio, command)
+        text += "\n" + "\n".join(RADIO_HEAD)
+    for radio in args.radio:
+        command = json.loads((radio / "run.json").read_text())["command"]
+        text += "\n" + radio_section(radio, command)
     tmp = args.out.with_suffix(".tmp")
     tmp.write_text(text)
     tmp.replace(args.out)
