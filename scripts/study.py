@@ -32,6 +32,7 @@ from train.config import read_yaml  # noqa: E402
 from train.stats import seed_bootstrap_rate  # noqa: E402
 
 CONTROLLER = "behavior"
+ROLE_ACTORS = ("ppo-roles", "residual-roles")  # routes with one actor per robot type
 WEAK = 0.8  # a family where the controller succeeds less often than this is "weak" for it
 
 
@@ -437,6 +438,23 @@ def radio_families(radio: Path) -> list[str]:
     return out
 
 
+def ship(sweep: Path, runs: dict[str, list[dict[str, Any]]], out: Path) -> None:
+    """Export each route's recommended seed to ``out/<route>_train``; for the routes with an
+    actor per robot type, each type's actor alone in its ``roles/`` (:mod:`train.roles`)."""
+    import shutil
+
+    from train.provenance import export_policy
+    from train.roles import export_roles
+
+    for route, run in recommended(runs).items():
+        dest = out / f"{route}_train"
+        shutil.rmtree(dest / "roles", ignore_errors=True)  # made below, from the new policy
+        export_policy(sweep / run["folder"], dest, policy="best")
+        if route in ROLE_ACTORS:
+            export_roles(dest, dest / "roles")
+        print(f"shipped {route} seed {run['seed']} -> {dest}")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("sweep", type=Path, help="the study's sweep folder (with eval/)")
@@ -468,12 +486,7 @@ def main(argv: list[str] | None = None) -> int:
     tmp.replace(args.out)
     print(f"wrote {args.out} and {figure}")
     if args.ship:
-        from train.provenance import export_policy
-
-        for route, run in recommended(runs).items():
-            dest = args.ship / f"{route}_train"
-            export_policy(args.sweep / run["folder"], dest, policy="best")
-            print(f"shipped {route} seed {run['seed']} -> {dest}")
+        ship(args.sweep, runs, args.ship)
     return 0
 
 
