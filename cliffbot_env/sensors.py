@@ -29,6 +29,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from cliffbot_env.scenario import SENSOR_NAMES, Scenario
 from cliffbot_env.sim import Sim
@@ -37,27 +38,33 @@ from cliffbot_env.sim import Sim
 def true_readings(sim: Sim) -> list[float]:
     """Noise-free sensor values in :data:`SENSOR_NAMES` order."""
     px, py = sim.pos
+    atan2, hypot = math.atan2, math.hypot
     out: list[float] = []
     for i, sign in ((0, 1.0), (1, -1.0)):
         ax, ay = sim.anchor_pos[i]
         path = sim.paths[i]
-        fx, fy = path.first(px, py)
-        sx, sy = path.support(ax, ay)
-        phi_a = math.atan2(sign * (fy - ay), fx - ax)
-        phi_r = math.atan2(sign * (py - sy), px - sx)
+        corners = path.corners
+        if corners:  # the path's first point after the anchor, its last before the rappeller
+            (fx, fy), (sx, sy) = corners[0], corners[-1]
+        else:
+            fx, fy, sx, sy = px, py, ax, ay
+        phi_a = atan2(sign * (fy - ay), fx - ax)
+        phi_r = atan2(sign * (py - sy), px - sx)
         if sim.broken[i]:
             out += [phi_a, -math.pi / 2, phi_r, -math.pi / 2, 0.0, 0.0, 0.0]
             continue
         beta = 0.0
-        d = math.hypot(px - sx, py - sy)
-        if path.corners:
-            d += path.fixed_length + math.hypot(fx - ax, fy - ay)
-        extra = sim.length[i] - d
+        d = hypot(px - sx, py - sy)
+        if corners:
+            d += path.fixed_length + hypot(fx - ax, fy - ay)
+        length = sim.length[i]
+        extra = length - d
         if extra > 0.0 and d > 0.0:
             beta = -math.atan(4.0 * math.sqrt(3.0 * d * extra / 8.0) / d)
-        out += [phi_a, beta, phi_r, beta, sim.length[i], sim.winch_speed[i], sim.tension[i]]
+        out += [phi_a, beta, phi_r, beta, length, sim.winch_speed[i], sim.tension[i]]
     sin_a, cos_a = sim.slope_at(px)
-    out += [sim.wheel_speed, math.cos(sim.steer), math.sin(sim.steer), math.atan2(sin_a, cos_a)]
+    steer = sim.steer
+    out += [sim.wheel_speed, math.cos(steer), math.sin(steer), atan2(sin_a, cos_a)]
     out += sim.anchor_pos[0]
     out += sim.anchor_pos[1]
     return out
@@ -117,32 +124,62 @@ class SensorSuite:
         self._unit: Any = None
         self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
 
-    def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:
-        n = len(SENSOR_NAMES)
-        clipped = x[: len(self.low)]
-        x = x[:n]
-        x += self.offset
+    def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
+        """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
+        x = np.array(true_readings(sim) + task)
+        normal, unit = _NONE, _NONE2
         if self._gauss or self._uniform or self._drops:
             if self._row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
+                n = len(SENSOR_NAMES)
                 self._normal = rng.standard_normal((BLOCK, n)) * self.std if self._gauss else None
                 self._unit = rng.random((BLOCK, 2, n)) if self._uniform or self._drops else None
                 self._row = 0
             row, self._row = self._row, self._row + 1
             if self._gauss:
-                x += self._normal[row]
-            if self._uniform:
-                x += self.span * self._unit[row, 0]
-            if self._drops:
-                lost = self._unit[row, 1] < self.dropout
-                if self._last is not None:
-                    x[lost] = self._last[lost]
-        np.minimum(clipped, self.high, out=clipped)
-        np.maximum(clipped, self.low, out=clipped)
+                normal = self._normal[row]
+            if self._uniform or self._drops:
+                unit = self._unit[row]
+        last = _NONE if self._last is None else self._last
+        out = _noisy(x, self.offset, normal, unit, self.span if self._uniform else _NONE,
+                     self.dropout if self._drops else _NONE, last, self.low, self.high)  # fmt: skip
         if self._drops:
-            self._last = x.copy()
+            self._last = x[: len(SENSOR_NAMES)].copy()
+        return out
 
-    def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
-        """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
-        x = np.array(true_readings(sim) + task)
-        self._apply(x, rng)
-        return x.astype(np.float32)
+
+_NONE, _NONE2 = np.empty(0), np.empty((0, 0))  # an absent noise term
+
+
+@njit(cache=True)
+def _noisy(
+    x: np.ndarray, offset: np.ndarray, normal: np.ndarray, unit: np.ndarray, span: np.ndarray,
+    dropout: np.ndarray, last: np.ndarray, low: np.ndarray, high: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """The readings ``x`` (the sensors' channels, then other values) with their noise, in place:
+    bias and uniform low end (``offset``), gaussian (``normal``, scaled), uniform (``span`` times
+    ``unit[0]``), dropout (``unit[1] < dropout`` repeats ``last``); every value then clipped to
+    ``[low, high]``. Returns them as float32. An empty array is an absent term."""
+    n = offset.size
+    for i in range(n):
+        v = x[i] + offset[i]
+        if normal.size:
+            v += normal[i]
+        if span.size:
+            v += span[i] * unit[0, i]
+        x[i] = v
+    if dropout.size and last.size:
+        for i in range(n):
+            if unit[1, i] < dropout[i]:
+                x[i] = last[i]
+    out = np.empty(x.size, np.float32)
+    for i in range(low.size):
+        v = x[i]
+        if v > high[i]:
+            v = high[i]
+        if v < low[i]:
+            v = low[i]
+        x[i] = v
+        out[i] = v
+    for i in range(low.size, x.size):
+        out[i] = x[i]
+    return out

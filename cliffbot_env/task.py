@@ -63,10 +63,9 @@ class Weights:
     failure: float = 20.0
 
 
-def _seg_distance(p, a, b) -> float:
-    (px, py), (ax, ay), (bx, by) = p, a, b
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
+def _seg_distance(px, py, ax, ay, dx, dy, L2) -> float:
+    """Distance of ``(px, py)`` from the segment from ``(ax, ay)`` along ``(dx, dy)``
+    (``L2 = dx * dx + dy * dy``)."""
     t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
     return math.hypot(px - ax - t * dx, py - ay - t * dy)
 
@@ -144,6 +143,9 @@ class Task:
         self.waypoint = self.s.waypoints[i]
         self._segment = (self.path[i], self.path[i + 1])
         self._leg = max(math.dist(*self._segment), 0.1)
+        (ax, ay), (bx, by) = self._segment
+        dx, dy = bx - ax, by - ay
+        self._line = (ax, ay, dx, dy, dx * dx + dy * dy)  # for _seg_distance
 
     def _distance(self) -> float:
         return math.dist(self.sim.pos, self.waypoint)
@@ -154,9 +156,9 @@ class Task:
         pos = sim.pos
         self.travelled += math.dist(pos, self._pos)
         self._pos = pos
-        d = self._distance()
+        d = math.dist(pos, self.waypoint)
         progress = w.progress * (self._d - d) / self._leg
-        deviation = _seg_distance(pos, *self._segment)
+        deviation = _seg_distance(*pos, *self._line)
         if deviation > self.max_deviation:
             self.max_deviation = deviation
         reach = 0.0
@@ -177,7 +179,8 @@ class Task:
             slack = (t0 < SLACK_TENSION and not b0) + (t1 < SLACK_TENSION and not b1)
             if slack:
                 self.slack_time += 0.1
-        slip = sim.anchor_slip[0] + sim.anchor_slip[1]
+        s0, s1 = sim.anchor_slip
+        slip = s0 + s1
         self.failure = self._failure()
         terms = {
             "progress": progress,
@@ -195,7 +198,7 @@ class Task:
         sim = self.sim
         if not sim.is_finite():
             return "unstable"
-        if self.s.tethered and any(sim.broken):
+        if self.s.tethered and (sim.broken[0] or sim.broken[1]):
             return "tether_broken"
         if sim.anchor_fell:
             return "anchor_fell"
@@ -210,22 +213,25 @@ class Task:
         sim = self.sim
         px, py = sim.pos
         vx, vy = sim.vel
+        (a0x, a0y), (a1x, a1y) = sim.anchor_pos
+        s0, s1 = sim.anchor_slip
+        p0, p1 = sim.paths
         final = math.dist((px, py), self.s.waypoints[-1])
         return {
             "position": (px, py),
             "velocity": (vx, vy),
             "tension_n": tuple(sim.tension),
             "peak_tension_ratio": self.peak_ratio,
-            "anchor_positions": tuple(tuple(a) for a in sim.anchor_pos),
-            "anchor_slip_m": sum(sim.anchor_slip),
+            "anchor_positions": ((a0x, a0y), (a1x, a1y)),
+            "anchor_slip_m": 0.0 + s0 + s1,
             "waypoint_index": self.index,
             "distance_to_waypoint_m": self._d,
             "final_error_m": final,
             "final_error_pct": 100.0 * final / max(self.planned, 1e-9),
             "max_deviation_m": self.max_deviation,
             "slack_time_s": self.slack_time,
-            "tether_catches": sum(p.catches for p in sim.paths),
-            "catches_freed": sum(p.frees for p in sim.paths),
+            "tether_catches": p0.catches + p1.catches,
+            "catches_freed": p0.frees + p1.frees,
             "winch_energy_j": sim.winch_energy,
             "winch_braking_energy_j": sim.winch_braking_energy,
             "wheel_slip": sim.slipping,

@@ -36,11 +36,10 @@ T_CVX, T_CVY, T_DCVX, T_DCVY = 12, 13, 14, 15  # anchor velocity command and its
 T_STRIDE = 16
 N_STATE = S_TETHER + 2 * T_STRIDE
 
-# ---- parameter columns (constant over a control step)
-P_EXT_X, P_EXT_Y, P_MOTOR, P_BRAKE = 0, 1, 2, 3  # slope and bump force; actuator limits
-P_INV_ALONG, P_INV_ACROSS, P_ROLL = 4, 5, 6  # friction ellipse axes (inverse); rolling
-P_V_CMD, P_UX, P_UY = 7, 8, 9  # wheel speed command and heading
-P_MASS, P_H, P_HM, P_INV_M = 10, 11, 12, 13  # rappeller mass, substep, h / m, 1 / m
+# ---- parameter columns (constant over a control step; from P_MOTOR on, over the episode)
+P_EXT_X, P_EXT_Y, P_INV_ALONG, P_INV_ACROSS = 0, 1, 2, 3  # slope and bump force; 1 / grip
+P_ROLL, P_V_CMD, P_UX, P_UY, P_H, P_HM = 4, 5, 6, 7, 8, 9  # rolling; command, heading; h, h / m
+P_MOTOR, P_BRAKE, P_MASS, P_INV_M = 10, 11, 12, 13  # actuator limits; rappeller mass, 1 / m
 P_LMIN, P_LMAX, P_PULL = 14, 15, 16  # tether floor and drum length, winch rated pull
 P_TRACTION, P_TRACTION2, P_ANCHOR_MASS, P_FIXED = 17, 18, 19, 20  # anchors
 P_TETHER = 21

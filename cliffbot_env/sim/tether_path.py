@@ -44,6 +44,14 @@ class TetherPath:
         """The point the anchor's end of the tether pulls toward."""
         return self.corners[0] if self.corners else (px, py)
 
+    def pull_geometry(self) -> tuple[float, ...]:
+        """``(wrapped, support x, y, first corner x, y, fixed length)`` for the substep kernel
+        (zeros where the line runs straight)."""
+        c = self.corners
+        if c:
+            return (True, *c[-1], *c[0], self.fixed_length)
+        return (False, 0.0, 0.0, 0.0, 0.0, self.fixed_length)
+
     def points(self, ax: float, ay: float, px: float, py: float) -> list[Point]:
         """The whole polyline, winch first."""
         return [(ax, ay), *self.corners, (px, py)]

@@ -55,6 +55,8 @@ SLACK_TENSION = 0.5  # N, below this a tether counts as slack
 # update returns no energy to a pushed rappeller (measured: 0% up to 0.73, 19% at 0.79).
 STABLE_OMEGA_H = 0.75
 _NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
+_NO_COMMAND = (0.0, 0.0, 0.0, 0.0)  # the anchor command columns of fixed winches
+_END_TETHER1 = kn.S_TETHER + kn.T_STRIDE + kn.T_PEAK + 1  # the state columns end_step reads
 
 
 class Sim:
@@ -119,6 +121,8 @@ class Sim:
         self._force_memory: tuple[list[float], tuple[float, float]] = (list(self.tension), (0, 0))
 
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
+        self._count = np.zeros(1, np.int64)  # the substep count of the batch of one
+        self._consts_of: Scenario | None = None  # the scenario _set_constants read
         self.wheel_speed = 0.0  # m/s, encoder rim speed averaged over the last step
         self.slipping = False
         self.anchor_fell = False
@@ -219,12 +223,14 @@ class Sim:
         st, pr, n, contact, pending = self.begin_step(
             drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry
         )
-        state, params = np.array([st]), np.array([pr])  # the batch of one
+        state, params = np.array((st,)), np.array((pr,))  # the batch of one
         if contact:
             self.contact_substeps(state[0], params[0], n)
         else:
-            kn.advance(state, params, np.full(1, n, np.int64), True)
-        self.end_step(state[0].tolist(), pending)
+            counts = self._count
+            counts[0] = n
+            kn.advance(state, params, counts, True)
+        self.end_step(state.tolist()[0], pending)
 
     def begin_step(
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
@@ -234,39 +240,38 @@ class Sim:
         its substep count, whether pymunk must resolve contacts (then run
         :meth:`contact_substeps`, else :func:`kernel.advance` with ``free``), and what
         :meth:`end_step` needs back. A batched env runs many teams' rows in one kernel call."""
+        if self.scenario is not self._consts_of:
+            self._set_constants()
         n = self._substeps_for_step()
         h = CONTROL_DT / n
-        m = self.scenario.rappeller.mass
-        px, py = self.pos
         v_cmd, ux, uy = self._steer(drive_x, drive_y)
-        ext_x, ext_y, motor, brake, inv_along, inv_across, froll = self._wheel_forces(v_cmd)
-        dws = self._winch_ramps(winch_l, winch_r, n)
-        cmd_a = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry, n)
-        k, b = self._gains(h)
-        live = (not self.broken[0], not self.broken[1])
-        old_anchors = [(a[0], a[1]) for a in self.anchor_pos]
-        traction = self._traction
-        fprev, fbody = self._force_memory
-        no_cmd = (0.0, 0.0, 0.0, 0.0)
-        state, params = [*self.pos, *self.vel, *fbody, *self._winch_work, 0.0, 0.0, 0.0], [
-            ext_x, ext_y, motor, brake, inv_along, inv_across, froll, v_cmd, ux, uy,
-            m, h, h / m, 1.0 / m, self._lmin, self.scenario.tether.max_length, self._winch_force,
-            traction, traction * traction, self.scenario.anchor.mass, self.fixed_anchors,
-        ]  # fmt: skip
-        for i in (0, 1):
-            state += [fprev[i], self._stretch[i], self.length[i], self.winch_speed[i],
-                      *self.anchor_pos[i], *self.anchor_vel[i], self.anchor_slip[i],
-                      0.0, 0.0, 0.0, *(cmd_a[i] if cmd_a else no_cmd)]  # fmt: skip
-            path = self.paths[i]
-            wrapped = bool(path.corners)
-            sx, sy = path.corners[-1] if wrapped else (0.0, 0.0)
-            cx, cy = path.corners[0] if wrapped else (0.0, 0.0)
-            params += [live[i], wrapped, sx, sy, cx, cy, path.fixed_length, k[i], b[i], dws[i]]
+        dw0, dw1 = self._winch_ramps(winch_l, winch_r, n)
+        (k0, k1), (b0, b1) = self._gains(h)
+        live0, live1 = not self.broken[0], not self.broken[1]
+        (a0x, a0y), (a1x, a1y) = self.anchor_pos
+        (v0x, v0y), (v1x, v1y) = self.anchor_vel
+        (f0, f1), (fbx, fby) = self._force_memory
+        (s0, s1), (l0, l1), (w0, w1) = self._stretch, self.length, self.winch_speed
+        slip0, slip1 = self.anchor_slip
+        px, py = pos = self.pos
+        vx, vy = self.vel
+        if self.fixed_anchors:
+            c0 = c1 = _NO_COMMAND
+        else:
+            c0, c1 = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry, n)
+        motoring, braking = self._winch_work
+        state = [px, py, vx, vy, fbx, fby, motoring, braking, 0.0, 0.0, 0.0,
+                 f0, s0, l0, w0, a0x, a0y, v0x, v0y, slip0, 0.0, 0.0, 0.0, *c0,
+                 f1, s1, l1, w1, a1x, a1y, v1x, v1y, slip1, 0.0, 0.0, 0.0, *c1]  # fmt: skip
+        p0, p1 = self.paths
+        params = [*self._wheel_forces(v_cmd), v_cmd, ux, uy, h, h / self._mass,
+                  *self._constants, live0, *p0.pull_geometry(), k0, b0, dw0,
+                  live1, *p1.pull_geometry(), k1, b1, dw1]  # fmt: skip
         contact = self._contact_possible(px, py)
         if contact and self._body_stale:
             self.sync_body()
         self._body_stale = not contact
-        return state, params, n, contact, (live, old_anchors, n)
+        return state, params, n, contact, ((live0, live1), ((a0x, a0y), (a1x, a1y)), n, pos)
 
     def contact_substeps(self, row: np.ndarray, params: np.ndarray, n: int) -> None:
         """Run ``n`` substeps of the kernel row ``row`` with chipmunk (pymunk's C library)
@@ -279,28 +284,36 @@ class Sim:
     def end_step(self, x: list[float], pending: tuple) -> None:
         """The last part of :meth:`step`: read the kernel's state row ``x`` back, then load
         cells, breaking, wraps and falls (``pending``: from :meth:`begin_step`)."""
-        live, old_anchors, n = pending
-        fprev = self._force_memory[0]
-        old = self.pos
-        self.pos, self.vel = (x[kn.S_PX], x[kn.S_PY]), (x[kn.S_VX], x[kn.S_VY])
-        tsum, tpeak = [0.0, 0.0], [0.0, 0.0]
-        for i in (0, 1):
-            t = kn.S_TETHER + i * kn.T_STRIDE
-            fprev[i], self._stretch[i] = x[t + kn.T_FORCE], x[t + kn.T_STRETCH]
-            self.length[i], self.winch_speed[i] = x[t + kn.T_LENGTH], x[t + kn.T_SPEED]
-            self.anchor_pos[i][0], self.anchor_pos[i][1] = x[t + kn.T_AX], x[t + kn.T_AY]
-            self.anchor_vel[i][0], self.anchor_vel[i][1] = x[t + kn.T_AVX], x[t + kn.T_AVY]
-            self.anchor_slip[i] = x[t + kn.T_SLIP]
-            tsum[i], tpeak[i] = x[t + kn.T_SUM], x[t + kn.T_PEAK]
-        self._force_memory = (fprev, (x[kn.S_FX], x[kn.S_FY]))
-        self._winch_work = (x[kn.S_MOTORING], x[kn.S_BRAKING])
-        self._ringing = self.RING_STEPS if x[kn.S_TAUT] else max(0, self._ringing - 1)
+        live, old_anchors, n, old = pending
+        (px, py, vx, vy, fx, fy, motoring, braking, rim, slips, taut,
+         f0, s0, l0, w0, a0x, a0y, v0x, v0y, slip0, _, sum0, peak0, *_,
+         f1, s1, l1, w1, a1x, a1y, v1x, v1y, slip1, _, sum1, peak1) = x[:_END_TETHER1]  # fmt: skip
+        self.pos, self.vel = (px, py), (vx, vy)
+        self._stretch, self.length, self.winch_speed = [s0, s1], [l0, l1], [w0, w1]
+        self.anchor_pos, self.anchor_vel = [[a0x, a0y], [a1x, a1y]], [[v0x, v0y], [v1x, v1y]]
+        self.anchor_slip = [slip0, slip1]
+        self._force_memory = ([f0, f1], (fx, fy))
+        self._winch_work = (motoring, braking)
+        self._ringing = self.RING_STEPS if taut else (self._ringing - 1 if self._ringing else 0)
         self.substeps_last = n
 
         self.time += CONTROL_DT
-        self.wheel_speed = x[kn.S_RIM] / n
-        self.slipping = x[kn.S_SLIPS] > n // 2
-        self._finish(live, tsum, tpeak, old, old_anchors, n)
+        self.wheel_speed = rim / n
+        self.slipping = slips > n // 2
+        self._finish(live, (sum0, sum1), (peak0, peak1), old, old_anchors, n)
+
+    def _set_constants(self) -> None:
+        """Cache what the scenario fixes for the episode (again if ``scenario`` is replaced)."""
+        s = self._consts_of = self.scenario
+        r, t, a = s.rappeller, s.tether, s.anchor
+        self._mass, self._gravity, self._fine = r.mass, s.gravity, s.snatch_substeps
+        self._top_speed, self._has_bumps = r.max_speed, bool(s.bumps)
+        self._ends_accel = t.winch_accel + a.accel
+        self._winch_limits = (t.winch_speed, t.winch_accel * CONTROL_DT, t.min_length, t.max_length)
+        traction = self._traction
+        self._constants = (r.motor_force, r.brake_force, r.mass, 1.0 / r.mass, self._lmin,
+                           t.max_length, self._winch_force, traction, traction * traction,
+                           a.mass, self.fixed_anchors)  # fmt: skip
 
     RING_STEPS = 1  # steps after a line goes taut that still run at ``snatch_substeps``
     SNATCH_HORIZON = 2 * CONTROL_DT  # s ahead that a slack line is watched for going taut
@@ -323,11 +336,15 @@ class Sim:
         Two steps: the free fall before a snatch must be integrated finely too, or the line
         catches a rappeller that fell a little too fast (first order in the substep).
         """
-        s = self.scenario
-        n, fine = self.n_sub, s.snatch_substeps
-        live = [L for L, b in zip(self.length, self.broken) if not b]
-        stiff = self._ea / max(min(live, default=math.inf), self._lmin)  # the stiffest line's k
-        stable = math.ceil(CONTROL_DT * math.sqrt(stiff / s.rappeller.mass) / STABLE_OMEGA_H)
+        n, fine = self.n_sub, self._fine
+        (l0, l1), (b0, b1) = self.length, self.broken
+        if b0:
+            shortest = math.inf if b1 else l1
+        else:
+            shortest = l0 if b1 or not l1 < l0 else l1
+        lmin = self._lmin
+        stiff = self._ea / (lmin if lmin > shortest else shortest)  # the stiffest line's k
+        stable = math.ceil(CONTROL_DT * math.sqrt(stiff / self._mass) / STABLE_OMEGA_H)
         if stable > n:
             n = stable
         if fine <= n:
@@ -337,16 +354,18 @@ class Sim:
         vx, vy = self.vel
         speed = math.hypot(vx, vy)
         # a bound on the line ends' relative acceleration (the wheels only brake a fall)
-        acc = s.gravity + sum(self.tension) / s.rappeller.mass
-        acc += s.tether.winch_accel + s.anchor.accel
+        t0, t1 = self.tension
+        acc = self._gravity + (t0 + t1) / self._mass
+        acc += self._ends_accel
         horizon = self.SNATCH_HORIZON
+        reach = 0.5 * acc * horizon * horizon
         for i in (0, 1):
             st = self._stretch[i]
             if self.broken[i] or st > 0.0:
                 continue
             ax, ay = self.anchor_vel[i]
             rel = speed + math.hypot(ax, ay) + abs(self.winch_speed[i])
-            if -st < rel * horizon + 0.5 * acc * horizon * horizon:
+            if -st < rel * horizon + reach:
                 return fine
         return n
 
@@ -371,54 +390,55 @@ class Sim:
         The wheels turn at most ``steer_rate`` per step and drive at the commanded speed
         times the cosine of the remaining steering error (0 while more than 90 deg off).
         """
-        rp = self.scenario.rappeller
         speed = math.hypot(drive_x, drive_y)
-        if speed > rp.max_speed:
-            speed = rp.max_speed
-        v_cmd = 0.0
+        top = self._top_speed
+        if speed > top:
+            speed = top
+        steer = self.steer
         if speed > 1e-9:
-            err = math.remainder(math.atan2(drive_y, drive_x) - self.steer, math.tau)
+            err = math.remainder(math.atan2(drive_y, drive_x) - steer, math.tau)
             turn = self._turn
             turn = err if -turn <= err <= turn else (turn if err > 0.0 else -turn)
-            self.steer = math.remainder(self.steer + turn, math.tau)
-            v_cmd = speed * max(0.0, math.cos(err - turn))
-        return v_cmd, math.cos(self.steer), math.sin(self.steer)
+            self.steer = steer = math.remainder(steer + turn, math.tau)
+            cos_e = math.cos(err - turn)
+            return (speed * cos_e if cos_e > 0.0 else 0.0), math.cos(steer), math.sin(steer)
+        return 0.0, math.cos(steer), math.sin(steer)
 
     def _wheel_forces(self, v_cmd: float) -> tuple[float, ...]:
         """Slope and bump forces on the rappeller and its wheels' limits for this step.
 
-        Returns ``(ext_x, ext_y, motor, brake, 1 / traction, 1 / lateral, rolling)``: the
-        actuator limits along the heading (motor when driving forward, brake when holding or
-        overspeeding), the inverse axes of the friction ellipse
-        ``(F_along / mu_t N)^2 + (F_across / mu_l N)^2 <= 1`` and the rolling resistance.
+        Returns ``(ext_x, ext_y, 1 / traction, 1 / lateral, rolling)``: the inverse axes of
+        the friction ellipse ``(F_along / mu_t N)^2 + (F_across / mu_l N)^2 <= 1`` and the
+        rolling resistance (the actuator limits are constants of the episode).
         """
-        s = self.scenario
-        rp = s.rappeller
-        px, py = self.pos
+        rp = self.scenario.rappeller
+        px = self.pos[0]
         sin_a, cos_a = self.slope_at(px)
         load = self._mg * cos_a
         ext_x, ext_y = self._mg * sin_a, 0.0
-        if s.bumps:
-            bx, by = self._bumps.force_per_load(px, py)
+        if self._has_bumps:
+            bx, by = self._bumps.force_per_load(px, self.pos[1])
             ext_x, ext_y = ext_x + load * bx, load * by
         along, across = rp.traction_mu * load, rp.lateral_mu * load
         inv_along = 1.0 / along if along > 0.0 else _NO_GRIP
         inv_across = 1.0 / across if across > 0.0 else _NO_GRIP
         froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
-        return ext_x, ext_y, rp.motor_force, rp.brake_force, inv_along, inv_across, froll
+        return ext_x, ext_y, inv_along, inv_across, froll
 
     def _winch_ramps(self, winch_l: float, winch_r: float, n: int) -> tuple[float, float]:
         """Per-substep speed increments of the winches toward their limited commands."""
-        tp = self.scenario.tether
-        top, dv = tp.winch_speed, tp.winch_accel * CONTROL_DT
-        out = []
-        for cmd, speed, length in zip((winch_l, winch_r), self.winch_speed, self.length):
-            cmd = top if cmd > top else (-top if cmd < -top else cmd)
-            if (length <= tp.min_length and cmd < 0.0) or (length >= tp.max_length and cmd > 0.0):
-                cmd = 0.0  # the drum stops short of the gimbal, and at its end
-            d = cmd - speed
-            out.append((dv if d > dv else (-dv if d < -dv else d)) / n)
-        return out[0], out[1]
+        top, dv, lo, hi = self._winch_limits
+        (w0, w1), (l0, l1) = self.winch_speed, self.length
+        c0 = top if winch_l > top else (-top if winch_l < -top else winch_l)
+        if (l0 <= lo and c0 < 0.0) or (l0 >= hi and c0 > 0.0):
+            c0 = 0.0  # the drum stops short of the gimbal, and at its end
+        c1 = top if winch_r > top else (-top if winch_r < -top else winch_r)
+        if (l1 <= lo and c1 < 0.0) or (l1 >= hi and c1 > 0.0):
+            c1 = 0.0
+        d0, d1 = c0 - w0, c1 - w1
+        return (dv if d0 > dv else (-dv if d0 < -dv else d0)) / n, (
+            dv if d1 > dv else (-dv if d1 < -dv else d1)
+        ) / n
 
     def set_tether_lengths(self, left: float, right: float) -> None:
         """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch
@@ -447,10 +467,8 @@ class Sim:
             for x0, y0, x1, y1, _, _ in self._boxes
         )
 
-    def _anchor_command_ramps(self, lx, ly, rx, ry, n: int) -> list[list[float]]:
-        """Per anchor ``[vx, vy, dvx, dvy]``: last command and its per-substep ramp."""
-        if self.fixed_anchors:
-            return []
+    def _anchor_command_ramps(self, lx, ly, rx, ry, n: int) -> tuple[tuple[float, ...], ...]:
+        """Per anchor ``(vx, vy, dvx, dvy)``: last command and its per-substep ramp."""
         ap = self.scenario.anchor
         top, dv = ap.max_speed, ap.accel * CONTROL_DT
         out = []
@@ -464,8 +482,8 @@ class Sim:
             if dd > dv:
                 ddx, ddy = ddx * dv / dd, ddy * dv / dd
             self._anchor_cmd[i] = (vx + ddx, vy + ddy)
-            out.append([vx, vy, ddx / n, ddy / n])
-        return out
+            out.append((vx, vy, ddx / n, ddy / n))
+        return out[0], out[1]
 
     def _update_wraps(self, old: tuple[float, float], old_anchors: list) -> None:
         if not self._vertices:
@@ -477,6 +495,8 @@ class Sim:
 
     # ----------------------------------------------------------------- state queries
     def in_unsafe_region(self) -> bool:
+        if not self._unsafe:
+            return False
         px, py = self.pos
         return any(point_in_polygon(px, py, poly) for poly in self._unsafe)
 
