@@ -75,6 +75,10 @@ class TetherPath:
 
         The anchor's end is the rappeller's mirror: the path is walked reversed for it.
         """
+        if not self.corners and not (
+            _box_near(boxes, old, old_anchor, anchor) or _box_near(boxes, anchor, old, new)
+        ):
+            return  # a straight line whose sweeps meet no rock's box catches nothing
         if old_anchor != anchor:
             self._reverse()
             self._follow_end(old, old_anchor, anchor, vertices, boxes)
@@ -166,6 +170,20 @@ class TetherPath:
     def _refresh_fixed(self) -> None:
         c = self.corners
         self.fixed_length = sum(math.dist(c[i], c[i + 1]) for i in range(len(c) - 1))
+
+
+def _box_near(boxes, a: Point, b: Point, c: Point) -> bool:
+    """Whether the bounding box of the triangle ``a b c`` meets a rock's box (the test by which
+    :meth:`TetherPath._first_swept` skips a rock)."""
+    (ax, ay), (bx, by), (cx, cy) = a, b, c
+    lo_x, hi_x = (ax, bx) if ax < bx else (bx, ax)
+    lo_y, hi_y = (ay, by) if ay < by else (by, ay)
+    lo_x, hi_x = (cx if cx < lo_x else lo_x), (cx if cx > hi_x else hi_x)
+    lo_y, hi_y = (cy if cy < lo_y else lo_y), (cy if cy > hi_y else hi_y)
+    for bx0, by0, bx1, by1, _, _ in boxes:
+        if not (bx1 < lo_x or bx0 > hi_x or by1 < lo_y or by0 > hi_y):
+            return True
+    return False
 
 
 def segment_crosses_polygon(a: Point, b: Point, hull: list[Point]) -> bool:
