@@ -68,7 +68,7 @@ class CliffDescentVectorEnv(VectorEnv):
         self.single_observation_space = self.envs[0].observation_space
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self._elapsed = np.zeros(num_envs, np.int64)
+        self._elapsed = [0] * num_envs  # steps of each team's episode
         self._done = np.zeros(num_envs, np.bool_)  # ended at the last step (next-step reset)
 
     def reset(
@@ -88,7 +88,7 @@ class CliffDescentVectorEnv(VectorEnv):
             o, info = env.reset(seed=s, options=options)
             obs.append(o)
             infos.append(self._team_info(env, info))
-        self._elapsed[:] = 0
+        self._elapsed = [0] * self.num_envs
         self._done[:] = False
         return np.stack(obs), stack_infos(list(enumerate(infos)), self.num_envs)
 
@@ -99,13 +99,14 @@ class CliffDescentVectorEnv(VectorEnv):
         if self.envs[0].sim is None:
             raise RuntimeError("call reset() before step()")
         rows = _check_actions(actions, self.num_envs)
-        n_env = self.num_envs
+        n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
-        stepping = [j for j in range(n_env) if not self._done[j]]
-        states, params, counts, begun = [], [], [], []
+        done = self._done.tolist()
+        sims = [_sim(env) for env in envs]
+        stepping = [j for j in range(n_env) if not done[j]]
+        states, params, counts, begun, done_rows = [], [], [], [], []
         for j in stepping:
-            env = self.envs[j]
-            st, pr, n, contact, pending = _sim(env).begin_step(*env.commands(rows[j]))
+            st, pr, n, contact, pending = sims[j].begin_step(*envs[j].commands(rows[j]))
             states.append(st)
             params.append(pr)
             counts.append(0 if contact else n)  # contact teams run through pymunk below
@@ -116,42 +117,42 @@ class CliffDescentVectorEnv(VectorEnv):
             for k, j in enumerate(stepping):
                 contact, n, _ = begun[k]
                 if contact:
-                    _sim(self.envs[j]).contact_substeps(state[k], param[k], n)
+                    sims[j].contact_substeps(state[k], param[k], n)
             done_rows = state.tolist()
-        else:
-            done_rows = []
         obs: list[Any] = [None] * n_env
-        reward = np.zeros(n_env, np.float64)
-        terminated = np.zeros(n_env, np.bool_)
-        truncated = np.zeros(n_env, np.bool_)
+        reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
         infos: list[dict[str, Any]] = []
+        elapsed = self._elapsed
+        limit = self.max_episode_steps
+        full_info = self.full_info
         k = 0
-        for j, env in enumerate(self.envs):  # in team order, as SyncVectorEnv builds its infos
-            if self._done[j]:  # next-step autoreset: this step resets the team
+        for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
+            if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
-                self._elapsed[j] = 0
+                elapsed[j] = 0
                 infos.append(self._team_info(env, info))
                 continue
-            _sim(env).end_step(done_rows[k], begun[k][2])
+            sims[j].end_step(done_rows[k], begun[k][2])
             k += 1
-            o, r, te, tr, info = env.after_physics(with_info=self.full_info)
-            self._elapsed[j] += 1
-            if self.max_episode_steps is not None and self._elapsed[j] >= self.max_episode_steps:
+            o, r, te, tr, info = env.after_physics(with_info=full_info)
+            elapsed[j] += 1
+            if limit is not None and elapsed[j] >= limit:
                 tr = True  # TimeLimit's rule: truncated at the limit, terminated or not
             obs[j], reward[j], terminated[j], truncated[j] = o, r, te, tr
             info = self._team_info(env, info)
             if same_step and (te or tr):
                 final = {"final_obs": o, "final_info": info}
                 obs[j], info = env.reset()
-                self._elapsed[j] = 0
+                elapsed[j] = 0
                 info = {**final, **self._team_info(env, info)}
             infos.append(info)
-        self._done = (terminated | truncated) if not same_step else np.zeros(n_env, np.bool_)
+        te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
+        self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
         return (
             np.stack(obs),
-            reward,
-            terminated,
-            truncated,
+            np.array(reward, np.float64),
+            te_a,
+            tr_a,
             stack_infos(list(enumerate(infos)), n_env),
         )
 

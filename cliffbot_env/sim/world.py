@@ -55,7 +55,7 @@ SLACK_TENSION = 0.5  # N, below this a tether counts as slack
 # update returns no energy to a pushed rappeller (measured: 0% up to 0.73, 19% at 0.79).
 STABLE_OMEGA_H = 0.75
 _NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
-_NO_COMMAND = (0.0, 0.0, 0.0, 0.0)  # the anchor command columns of fixed winches
+_NO_COMMAND: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)  # the anchor command columns of fixed winches
 _END_TETHER1 = kn.S_TETHER + kn.T_STRIDE + kn.T_PEAK + 1  # the state columns end_step reads
 
 
