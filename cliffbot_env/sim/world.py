@@ -121,7 +121,11 @@ class Sim:
         self._force_memory: tuple[list[float], tuple[float, float]] = (list(self.tension), (0, 0))
 
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
-        self._count = np.zeros(1, np.int64)  # the substep count of the batch of one
+        self._batch_of_one = (
+            np.zeros((1, kn.N_STATE)),
+            np.zeros((1, kn.N_PARAMS)),
+            np.zeros(1, np.int64),
+        )  # state, parameters, substeps: step's rows
         self._consts_of: Scenario | None = None  # the scenario _set_constants read
         self.wheel_speed = 0.0  # m/s, encoder rim speed averaged over the last step
         self.slipping = False
@@ -223,11 +227,11 @@ class Sim:
         st, pr, n, contact, pending = self.begin_step(
             drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry
         )
-        state, params = np.array((st,)), np.array((pr,))  # the batch of one
+        state, params, counts = self._batch_of_one
+        state[0], params[0] = st, pr
         if contact:
             self.contact_substeps(state[0], params[0], n)
         else:
-            counts = self._count
             counts[0] = n
             kn.advance(state, params, counts, True)
         self.end_step(state.tolist()[0], pending)
