@@ -149,3 +149,44 @@ def test_infos_are_those_of_the_sync_vector_env(info_format: str, mode: Autorese
             _same(a, b, f"step {t} part {part}")
         ends += [(t, j) for j in np.flatnonzero(got[2] | got[3])]
     assert len({t for t, _ in ends}) >= 2  # teams ended at different steps: partial infos
+
+
+def _sorted(info: dict) -> dict:
+    return {k: _sorted(v) if isinstance(v, dict) else v for k, v in sorted(info.items())}
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_lean_infos_are_the_sync_vector_envs_success_and_failure_code(mode: AutoresetMode) -> None:
+    """``full_info=False``: only success and failure code, as Gymnasium's SyncVectorEnv stacks
+    them (success from the dict infos, a bool array; the code from the tensor infos, int64;
+    every team marked), and in same-step mode the last observation of each team that ended."""
+    kwargs = {"num_envs": 3, "max_episode_steps": 60}
+    lean = gym.make_vec("CliffDescent-v0", vectorization_mode="vector_entry_point",
+                        autoreset_mode=mode, full_info=False, **kwargs)  # fmt: skip
+    syncs = [gym.make_vec("CliffDescent-v0", vectorization_mode="sync", info_format=f,
+                          vector_kwargs={"autoreset_mode": mode}, **kwargs)
+             for f in ("dict", "tensor")]  # fmt: skip
+
+    def reference(dict_info: dict, tensor_info: dict) -> dict:
+        keys = ("is_success", "_is_success", "final_obs", "_final_obs", "_final_info")
+        want = {k: dict_info[k] for k in keys if k in dict_info}
+        if "final_info" in dict_info:
+            want["final_info"] = reference(dict_info["final_info"], tensor_info["final_info"])
+        return {**want, "failure_code": tensor_info["failure_code"],
+                "_failure_code": tensor_info["_failure_code"]}  # fmt: skip
+
+    got = lean.reset(seed=8)[1]
+    _same(got, reference(*(env.reset(seed=8)[1] for env in syncs)), "reset")
+    acts = _actions(130, 3, 8, False)
+    acts[:, 0] = [-1, 0, -1, -1, 1, 0, 1, 0]  # team 0's anchors drive over the edge (step 51)
+    failures = finals = 0
+    for t, act in enumerate(acts):
+        got = lean.step(act)[4]
+        want = reference(*(env.step(act)[4] for env in syncs))
+        _same(_sorted(got), _sorted(want), f"step {t}")
+        final = got.get("final_info", {"failure_code": np.zeros(1)})
+        failures += int((got["failure_code"] > 0).sum() + (final["failure_code"] > 0).sum())
+        finals += "final_obs" in got
+    assert failures >= 1  # a failure code other than 0 was compared
+    if mode == AutoresetMode.SAME_STEP:
+        assert finals >= 2

@@ -90,7 +90,7 @@ class CliffDescentVectorEnv(VectorEnv):
             infos.append(self._team_info(env, info))
         self._elapsed = [0] * self.num_envs
         self._done[:] = False
-        return np.stack(obs), stack_infos(list(enumerate(infos)), self.num_envs)
+        return np.stack(obs), self._stack(infos)
 
     def step(
         self, actions: Any
@@ -148,13 +148,21 @@ class CliffDescentVectorEnv(VectorEnv):
             infos.append(info)
         te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
-        return (
-            np.stack(obs),
-            np.array(reward, np.float64),
-            te_a,
-            tr_a,
-            stack_infos(list(enumerate(infos)), n_env),
-        )
+        return np.stack(obs), np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+
+    def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
+        """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without
+        a same-step reset (the same two keys in every team) directly."""
+        n = self.num_envs
+        if self.full_info or any(len(info) != 2 for info in infos):
+            return stack_infos(list(enumerate(infos)), n)
+        every = np.ones(n, np.bool_)
+        return {
+            "is_success": np.array([i["is_success"] for i in infos], np.bool_),
+            "_is_success": every,
+            "failure_code": np.array([i["failure_code"] for i in infos], np.int64),
+            "_failure_code": every.copy(),
+        }
 
     def _team_info(self, env: CliffDescentEnv, info: dict[str, Any]) -> dict[str, Any]:
         """The team's own info, or with ``full_info=False`` its success and failure code."""
