@@ -92,3 +92,18 @@ def test_start_through_a_rock_starts_wrapped() -> None:
 def test_segment_crosses_polygon(a, b, crosses) -> None:
     square = [(1.0, 1.0), (2.0, 1.0), (2.0, 2.0), (1.0, 2.0)]
     assert segment_crosses_polygon(a, b, square) is crosses
+
+
+def test_one_anchor_sweep_catches_a_corner_below_the_line_it_ends_on() -> None:
+    """The anchor jumps from (0, 0) to (0, 0.5) in one update, the rappeller held at
+    (1.5, 0.5): the line sweeps from y = 1/6 at x = 0.5 to y = 0.5, across the corner
+    (0.5, 0.3). The rappeller's end sweeps nothing and its sweep's box (y = 0.5 only) misses
+    the rock's, so only the anchor's sweep (whose box spans y 0 to 0.5) catches it."""
+    from cliffbot_env.sim.tether_path import TetherPath
+
+    hull = [(0.5, 0.3), (0.55, 0.4), (0.45, 0.4)]
+    boxes = [(0.45, 0.3, 0.55, 0.4, 0, 3)]
+    path = TetherPath()
+    path.update((0.0, 0.0), (0.0, 0.5), (1.5, 0.5), (1.5, 0.5), hull, boxes)
+    assert path.corners == [(0.5, 0.3)] and path.catches == 1
+    assert path.fixed_length == 0.0  # one corner: nothing between corners
