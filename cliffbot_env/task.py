@@ -123,9 +123,7 @@ class Task:
         self.max_deviation = 0.0
         self.peak_ratio = 0.0
         self.slack_time = 0.0
-        self.travelled = 0.0
         self.failure: str | None = None
-        self._pos = tuple(s.start)
         self._slip = 0.0
 
     @property
@@ -154,8 +152,6 @@ class Task:
         """Score the step just simulated; returns the reward and its terms."""
         sim, s, w = self.sim, self.s, self.w
         pos = sim.pos
-        self.travelled += math.dist(pos, self._pos)
-        self._pos = pos
         d = math.dist(pos, self.waypoint)
         progress = w.progress * (self._d - d) / self._leg
         deviation = _seg_distance(*pos, *self._line)
