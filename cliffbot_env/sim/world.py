@@ -94,6 +94,14 @@ class Sim:
             self._vertices.extend(hull)
             self._boxes.append((min(xs), min(ys), max(xs), max(ys), start, len(self._vertices)))
 
+        boxes = self._boxes
+        self._rock_bounds = (  # the box around all rocks (an empty one without rocks)
+            min([b[0] for b in boxes], default=math.inf),
+            min([b[1] for b in boxes], default=math.inf),
+            max([b[2] for b in boxes], default=-math.inf),
+            max([b[3] for b in boxes], default=-math.inf),
+        )
+
         # anchors (index 0 left at y = 0, 1 right at y = w) and winches
         self.anchor_pos = [[s.anchor_x, 0.0], [s.anchor_x, s.width]]
         self.anchor_vel = [[0.0, 0.0], [0.0, 0.0]]
@@ -466,6 +474,9 @@ class Sim:
             return False
         vx, vy = self.vel
         reach = self.scenario.rappeller.radius + 0.05 + 2.0 * math.hypot(vx, vy) * CONTROL_DT
+        x0, y0, x1, y1 = self._rock_bounds  # out of reach of them all: of each
+        if not (x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach):
+            return False
         return any(
             x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach
             for x0, y0, x1, y1, _, _ in self._boxes
@@ -493,9 +504,16 @@ class Sim:
         if not self._vertices:
             return
         new = self.pos
-        for i in (0, 1):
-            ax, ay = self.anchor_pos[i]
-            self.paths[i].update(old_anchors[i], (ax, ay), old, new, self._vertices, self._boxes)
+        (a0x, a0y), (a1x, a1y) = self.anchor_pos
+        p0, p1 = self.paths
+        if not (p0.corners or p1.corners):  # straight lines: is the whole step clear of rocks?
+            (o0x, o0y), (o1x, o1y) = old_anchors
+            xs, ys = (old[0], new[0], o0x, o1x, a0x, a1x), (old[1], new[1], o0y, o1y, a0y, a1y)
+            x0, y0, x1, y1 = self._rock_bounds
+            if x1 < min(xs) or x0 > max(xs) or y1 < min(ys) or y0 > max(ys):
+                return  # every sweep's box misses every rock's box: the sweeps would skip them
+        p0.update(old_anchors[0], (a0x, a0y), old, new, self._vertices, self._boxes)
+        p1.update(old_anchors[1], (a1x, a1y), old, new, self._vertices, self._boxes)
 
     # ----------------------------------------------------------------- state queries
     def in_unsafe_region(self) -> bool:
