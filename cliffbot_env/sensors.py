@@ -26,7 +26,6 @@ paper's slack signature (section 3.1).
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -117,69 +116,71 @@ class SensorSuite:
         self.dropout = np.array([m.dropout for m in models])
         self.offset = self.bias + self.lo
         self.low, self.high = sensor_bounds(s) if bounds is None else bounds
-        self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
-        self._drops = bool(self.dropout.any())
+        gauss, uniform, drops = (bool(a.any()) for a in (self.std, self.span, self.dropout))
+        self._flags = _GAUSS * gauss | _UNIFORM * uniform | _DROPS * drops  # the terms present
+        self._terms = np.array([self.offset, self.span, self.dropout])  # rows of _noisy
+        self._clip = np.array([self.low, self.high])
         self._last: np.ndarray | None = None
-        self._normal: Any = None  # pre-drawn noise blocks (arrays once drawn)
-        self._unit: Any = None
+        self._normal = _NO_BLOCK  # pre-drawn noise blocks, once drawn
+        self._unit = _NO_BLOCKS
         self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
 
     def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
         """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
         x = np.array(true_readings(sim) + task)
-        normal, unit = _NONE, _NONE2
-        if self._gauss or self._uniform or self._drops:
-            if self._row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
+        flags, row, last = self._flags, self._row, self._last
+        if flags:
+            if row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
                 n = len(SENSOR_NAMES)
-                self._normal = rng.standard_normal((BLOCK, n)) * self.std if self._gauss else None
-                self._unit = rng.random((BLOCK, 2, n)) if self._uniform or self._drops else None
-                self._row = 0
-            row, self._row = self._row, self._row + 1
-            if self._gauss:
-                normal = self._normal[row]
-            if self._uniform or self._drops:
-                unit = self._unit[row]
-        last = _NONE if self._last is None else self._last
-        out = _noisy(x, self.offset, normal, unit, self.span if self._uniform else _NONE,
-                     self.dropout if self._drops else _NONE, last, self.low, self.high)  # fmt: skip
-        if self._drops:
+                if flags & _GAUSS:
+                    self._normal = rng.standard_normal((BLOCK, n)) * self.std
+                if flags & (_UNIFORM | _DROPS):
+                    self._unit = rng.random((BLOCK, 2, n))
+                row = 0
+            self._row = row + 1
+        out = _noisy(x, self._terms, self._clip, self._normal, self._unit, row, flags,
+                     _NO_LAST if last is None else last)  # fmt: skip
+        if flags & _DROPS:
             self._last = x[: len(SENSOR_NAMES)].copy()
         return out
 
 
-_NONE, _NONE2 = np.empty(0), np.empty((0, 0))  # an absent noise term
+_GAUSS, _UNIFORM, _DROPS = 1, 2, 4  # the noise terms, as _noisy's flags
+_NO_LAST, _NO_BLOCK, _NO_BLOCKS = np.empty(0), np.empty((0, 0)), np.empty((0, 0, 0))
 
 
 @njit(cache=True)
 def _noisy(
-    x: np.ndarray, offset: np.ndarray, normal: np.ndarray, unit: np.ndarray, span: np.ndarray,
-    dropout: np.ndarray, last: np.ndarray, low: np.ndarray, high: np.ndarray,
+    x: np.ndarray, terms: np.ndarray, clip: np.ndarray, normal: np.ndarray, unit: np.ndarray,
+    row: int, flags: int, last: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
-    """The readings ``x`` (the sensors' channels, then other values) with their noise, in place:
-    bias and uniform low end (``offset``), gaussian (``normal``, scaled), uniform (``span`` times
-    ``unit[0]``), dropout (``unit[1] < dropout`` repeats ``last``); every value then clipped to
-    ``[low, high]``. Returns them as float32. An empty array is an absent term."""
-    n = offset.size
+    """The readings ``x`` (the sensors' channels, then other values) with their noise, in place,
+    as ``flags`` says which terms are present: bias and uniform low end (``terms[0]``), gaussian
+    (``normal[row]``, scaled), uniform (``terms[1]``, the span, times ``unit[row, 0]``), dropout
+    (``unit[row, 1] < terms[2]`` repeats ``last``, if any); every value then clipped to
+    ``[clip[0], clip[1]]``. Returns them as float32."""
+    n = terms.shape[1]
     for i in range(n):
-        v = x[i] + offset[i]
-        if normal.size:
-            v += normal[i]
-        if span.size:
-            v += span[i] * unit[0, i]
+        v = x[i] + terms[0, i]
+        if flags & _GAUSS:
+            v += normal[row, i]
+        if flags & _UNIFORM:
+            v += terms[1, i] * unit[row, 0, i]
         x[i] = v
-    if dropout.size and last.size:
+    if flags & _DROPS and last.size:
         for i in range(n):
-            if unit[1, i] < dropout[i]:
+            if unit[row, 1, i] < terms[2, i]:
                 x[i] = last[i]
     out = np.empty(x.size, np.float32)
-    for i in range(low.size):
+    m = clip.shape[1]
+    for i in range(m):
         v = x[i]
-        if v > high[i]:
-            v = high[i]
-        if v < low[i]:
-            v = low[i]
+        if v > clip[1, i]:
+            v = clip[1, i]
+        if v < clip[0, i]:
+            v = clip[0, i]
         x[i] = v
         out[i] = v
-    for i in range(low.size, x.size):
+    for i in range(m, x.size):
         out[i] = x[i]
     return out
