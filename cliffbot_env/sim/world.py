@@ -448,9 +448,9 @@ class Sim:
         if (l1 <= lo and c1 < 0.0) or (l1 >= hi and c1 > 0.0):
             c1 = 0.0
         d0, d1 = c0 - w0, c1 - w1
-        return (dv if d0 > dv else (-dv if d0 < -dv else d0)) / n, (
-            dv if d1 > dv else (-dv if d1 < -dv else d1)
-        ) / n
+        d0 = dv if d0 > dv else (-dv if d0 < -dv else d0)
+        d1 = dv if d1 > dv else (-dv if d1 < -dv else d1)
+        return d0 / n, d1 / n
 
     def set_tether_lengths(self, left: float, right: float) -> None:
         """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch
@@ -474,9 +474,9 @@ class Sim:
             return False
         vx, vy = self.vel
         reach = self.scenario.rappeller.radius + 0.05 + 2.0 * math.hypot(vx, vy) * CONTROL_DT
-        x0, y0, x1, y1 = self._rock_bounds  # out of reach of them all: of each
-        if not (x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach):
-            return False
+        bx0, by0, bx1, by1 = self._rock_bounds  # out of reach of the box around all rocks:
+        if not (bx0 - reach <= px <= bx1 + reach and by0 - reach <= py <= by1 + reach):
+            return False  # out of reach of each
         return any(
             x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach
             for x0, y0, x1, y1, _, _ in self._boxes
