@@ -219,7 +219,7 @@ class Task:
             "tension_n": tuple(sim.tension),
             "peak_tension_ratio": self.peak_ratio,
             "anchor_positions": ((a0x, a0y), (a1x, a1y)),
-            "anchor_slip_m": 0.0 + s0 + s1,
+            "anchor_slip_m": s0 + s1,
             "waypoint_index": self.index,
             "distance_to_waypoint_m": self._d,
             "final_error_m": final,
