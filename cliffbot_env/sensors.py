@@ -26,9 +26,9 @@ paper's slack signature (section 3.1).
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
+from numba import njit
 
 from cliffbot_env.scenario import SENSOR_NAMES, Scenario
 from cliffbot_env.sim import Sim
@@ -37,27 +37,33 @@ from cliffbot_env.sim import Sim
 def true_readings(sim: Sim) -> list[float]:
     """Noise-free sensor values in :data:`SENSOR_NAMES` order."""
     px, py = sim.pos
+    atan2, hypot = math.atan2, math.hypot
     out: list[float] = []
     for i, sign in ((0, 1.0), (1, -1.0)):
         ax, ay = sim.anchor_pos[i]
         path = sim.paths[i]
-        fx, fy = path.first(px, py)
-        sx, sy = path.support(ax, ay)
-        phi_a = math.atan2(sign * (fy - ay), fx - ax)
-        phi_r = math.atan2(sign * (py - sy), px - sx)
+        corners = path.corners
+        if corners:  # the path's first point after the anchor, its last before the rappeller
+            (fx, fy), (sx, sy) = corners[0], corners[-1]
+        else:
+            fx, fy, sx, sy = px, py, ax, ay
+        phi_a = atan2(sign * (fy - ay), fx - ax)
+        phi_r = atan2(sign * (py - sy), px - sx)
         if sim.broken[i]:
             out += [phi_a, -math.pi / 2, phi_r, -math.pi / 2, 0.0, 0.0, 0.0]
             continue
         beta = 0.0
-        d = math.hypot(px - sx, py - sy)
-        if path.corners:
-            d += path.fixed_length + math.hypot(fx - ax, fy - ay)
-        extra = sim.length[i] - d
+        d = hypot(px - sx, py - sy)
+        if corners:
+            d += path.fixed_length + hypot(fx - ax, fy - ay)
+        length = sim.length[i]
+        extra = length - d
         if extra > 0.0 and d > 0.0:
             beta = -math.atan(4.0 * math.sqrt(3.0 * d * extra / 8.0) / d)
-        out += [phi_a, beta, phi_r, beta, sim.length[i], sim.winch_speed[i], sim.tension[i]]
+        out += [phi_a, beta, phi_r, beta, length, sim.winch_speed[i], sim.tension[i]]
     sin_a, cos_a = sim.slope_at(px)
-    out += [sim.wheel_speed, math.cos(sim.steer), math.sin(sim.steer), math.atan2(sin_a, cos_a)]
+    steer = sim.steer
+    out += [sim.wheel_speed, math.cos(steer), math.sin(steer), atan2(sin_a, cos_a)]
     out += sim.anchor_pos[0]
     out += sim.anchor_pos[1]
     return out
@@ -110,39 +116,71 @@ class SensorSuite:
         self.dropout = np.array([m.dropout for m in models])
         self.offset = self.bias + self.lo
         self.low, self.high = sensor_bounds(s) if bounds is None else bounds
-        self._gauss, self._uniform = bool(self.std.any()), bool(self.span.any())
-        self._drops = bool(self.dropout.any())
+        gauss, uniform, drops = (bool(a.any()) for a in (self.std, self.span, self.dropout))
+        self._flags = _GAUSS * gauss | _UNIFORM * uniform | _DROPS * drops  # the terms present
+        self._terms = np.array([self.offset, self.span, self.dropout])  # rows of _noisy
+        self._clip = np.array([self.low, self.high])
         self._last: np.ndarray | None = None
-        self._normal: Any = None  # pre-drawn noise blocks (arrays once drawn)
-        self._unit: Any = None
+        self._normal = _NO_BLOCK  # pre-drawn noise blocks, once drawn
+        self._unit = _NO_BLOCKS
         self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
-
-    def _apply(self, x: np.ndarray, rng: np.random.Generator) -> None:
-        n = len(SENSOR_NAMES)
-        clipped = x[: len(self.low)]
-        x = x[:n]
-        x += self.offset
-        if self._gauss or self._uniform or self._drops:
-            if self._row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
-                self._normal = rng.standard_normal((BLOCK, n)) * self.std if self._gauss else None
-                self._unit = rng.random((BLOCK, 2, n)) if self._uniform or self._drops else None
-                self._row = 0
-            row, self._row = self._row, self._row + 1
-            if self._gauss:
-                x += self._normal[row]
-            if self._uniform:
-                x += self.span * self._unit[row, 0]
-            if self._drops:
-                lost = self._unit[row, 1] < self.dropout
-                if self._last is not None:
-                    x[lost] = self._last[lost]
-        np.minimum(clipped, self.high, out=clipped)
-        np.maximum(clipped, self.low, out=clipped)
-        if self._drops:
-            self._last = x.copy()
 
     def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
         """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
         x = np.array(true_readings(sim) + task)
-        self._apply(x, rng)
-        return x.astype(np.float32)
+        flags, row, last = self._flags, self._row, self._last
+        if flags:
+            if row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
+                n = len(SENSOR_NAMES)
+                if flags & _GAUSS:
+                    self._normal = rng.standard_normal((BLOCK, n)) * self.std
+                if flags & (_UNIFORM | _DROPS):
+                    self._unit = rng.random((BLOCK, 2, n))
+                row = 0
+            self._row = row + 1
+        out = _noisy(x, self._terms, self._clip, self._normal, self._unit, row, flags,
+                     _NO_LAST if last is None else last)  # fmt: skip
+        if flags & _DROPS:
+            self._last = x[: len(SENSOR_NAMES)].copy()
+        return out
+
+
+_GAUSS, _UNIFORM, _DROPS = 1, 2, 4  # the noise terms, as _noisy's flags
+_NO_LAST, _NO_BLOCK, _NO_BLOCKS = np.empty(0), np.empty((0, 0)), np.empty((0, 0, 0))
+
+
+@njit(cache=True)
+def _noisy(
+    x: np.ndarray, terms: np.ndarray, clip: np.ndarray, normal: np.ndarray, unit: np.ndarray,
+    row: int, flags: int, last: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """The readings ``x`` (the sensors' channels, then other values) with their noise, in place,
+    as ``flags`` says which terms are present: bias and uniform low end (``terms[0]``), gaussian
+    (``normal[row]``, scaled), uniform (``terms[1]``, the span, times ``unit[row, 0]``), dropout
+    (``unit[row, 1] < terms[2]`` repeats ``last``, if any); every value then clipped to
+    ``[clip[0], clip[1]]``. Returns them as float32."""
+    n = terms.shape[1]
+    for i in range(n):
+        v = x[i] + terms[0, i]
+        if flags & _GAUSS:
+            v += normal[row, i]
+        if flags & _UNIFORM:
+            v += terms[1, i] * unit[row, 0, i]
+        x[i] = v
+    if flags & _DROPS and last.size:
+        for i in range(n):
+            if unit[row, 1, i] < terms[2, i]:
+                x[i] = last[i]
+    out = np.empty(x.size, np.float32)
+    m = clip.shape[1]
+    for i in range(m):
+        v = x[i]
+        if v > clip[1, i]:
+            v = clip[1, i]
+        if v < clip[0, i]:
+            v = clip[0, i]
+        x[i] = v
+        out[i] = v
+    for i in range(m, x.size):
+        out[i] = x[i]
+    return out
