@@ -52,6 +52,7 @@ def test_batched_is_for_the_ppo_route_only() -> None:
             make_vec_env(EnvSpec(route, "CliffDescent-v0"), 2, "batched")
 
 
+@pytest.mark.slow
 def test_ppo_trains_through_the_batched_env(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
