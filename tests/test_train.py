@@ -419,3 +419,32 @@ def test_padded_action_is_masked_out_of_log_prob_and_entropy() -> None:
         assert lp1[1] == lp2[1]  # the rappeller's third entry is padding
         assert lp1[0] != lp2[0]  # the anchor's is not
         assert ent[0] > ent[1]  # entropy of 3 entries vs 2 (equal stds at init)
+
+
+@pytest.mark.slow
+def test_an_interrupted_rollout_checkpoints_the_state_at_its_start(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Expected: the periodic checkpoint an uninterrupted run writes at the same step (the
+    interrupted rollout's start), file for file: weights, statistics, RNG states."""
+    import train.run
+    from train.cli import main as train_main
+
+    args = ["-n", "192", *TINY, "--save-freq", "64", "--eval-freq", "64"]
+    assert train_main([*args, "--out", str(tmp_path / "a"), "-v", "0"]) == 0
+    step = train.run._Callback._on_step
+
+    def interrupt_in_the_third_rollout(self: train.run._Callback) -> bool:
+        if self.model.num_timesteps == 128 + 40:
+            raise KeyboardInterrupt
+        return step(self)
+
+    monkeypatch.setattr(train.run._Callback, "_on_step", interrupt_in_the_third_rollout)
+    assert train_main([*args, "--out", str(tmp_path / "b"), "-v", "0"]) == 130
+    a, b = (tmp_path / x / "checkpoints" / "step_000000128" for x in "ab")
+    state_a, state_b = (json.loads((x / "state.json").read_text()) for x in (a, b))
+    assert (state_a["reason"], state_b["reason"]) == ("periodic", "interrupted")
+    assert policy_bytes(a) == policy_bytes(b)
+    assert (a / "vecnormalize.npz").read_bytes() == (b / "vecnormalize.npz").read_bytes()
+    for key in ("rng", "env_rng", "num_timesteps", "next_eval", "next_save", "best"):
+        assert state_a[key] == state_b[key], key

@@ -38,12 +38,15 @@ env's generator, so the scenario stream continues instead of replaying the first
 episodes that were in progress at the checkpoint restart (the simulator state is not saved):
 a resumed run is reproducible (the same checkpoint always continues the same way) but not
 bit-identical to an uninterrupted one. Ctrl-C saves a checkpoint first; a rollout in progress
-is discarded and its steps are not counted.
+is discarded, its steps are not counted, and the checkpoint holds the state at that rollout's
+start (normalisation statistics and RNG states as they were then), the same files a periodic
+checkpoint at that step holds.
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
 import json
 import time
 from pathlib import Path
@@ -107,6 +110,7 @@ class Trainer:
         self.next_eval = 0
         self.next_save = cfg["save_freq"] or 0
         self.env_rng: list[Any] = []
+        self._rollout_start_state: tuple[Any, Any, Any] | None = None
         self.session_start_steps = 0
         self._bar: Any = None
         self._clock: float | None = None  # the training clock's start, this session
@@ -332,8 +336,9 @@ class Trainer:
         files = {f"{name}.json": json.dumps(data, indent=1) for name, data in (extra or {}).items()}
         save_folder(folder, bundle_of(self.model, self.venv), files)
 
-    def checkpoint(self, reason: str) -> Path:
-        """Save a checkpoint of everything resume needs; returns its folder."""
+    def checkpoint(self, reason: str, rng: dict[str, Any] | None = None) -> Path:
+        """Save a checkpoint of everything resume needs (the global RNG states ``rng``, or
+        the current ones); returns its folder."""
         t = time.perf_counter()
         folder = self.run_dir / "checkpoints" / f"step_{self.team_steps:09d}"
         state = {
@@ -348,7 +353,7 @@ class Trainer:
             "next_eval": self.next_eval,
             "next_save": self.next_save,
             "best": self.best,
-            "rng": rng_state(),
+            "rng": rng or rng_state(),
             "env_rng": self.env_rng,
         }
         save_folder(folder, bundle_of(self.model, self.venv), {"state.json": json.dumps(state)})
@@ -387,6 +392,21 @@ class Trainer:
             self.next_save = (steps // save_freq + 1) * save_freq
             self.checkpoint("periodic")
             self.plot()
+        self._rollout_start_state = (
+            rng_state(),
+            copy.deepcopy(getattr(self.venv, "obs_rms", None)),
+            copy.deepcopy(getattr(self.venv, "ret_rms", None)),
+        )
+
+    def _rewind_rollout(self) -> dict[str, Any] | None:
+        """Put the normalisation statistics back to the interrupted rollout's start; returns
+        the global RNG states of then (``None`` outside a rollout)."""
+        if self._rollout_start_state is None:
+            return None
+        rng, obs_rms, ret_rms = self._rollout_start_state
+        if obs_rms is not None:
+            self.venv.obs_rms, self.venv.ret_rms = obs_rms, ret_rms
+        return rng
 
     def on_rollout_end(self) -> None:
         """Called after each rollout, before SB3 writes its row at this step."""
@@ -427,13 +447,15 @@ class Trainer:
                 progress_bar=False,
             )
         except KeyboardInterrupt:
+            rng = None
             if callback.in_rollout:
                 self.model.num_timesteps = callback.rollout_start
+                rng = self._rewind_rollout()
             self._stopped = self.train_time()
             if self._bar is not None:
                 self._bar.close()
                 self._bar = None
-            folder = self.checkpoint("interrupted")
+            folder = self.checkpoint("interrupted", rng)
             self.plot()
             self.say(
                 f"interrupted: checkpoint at {self.team_steps:,} team steps in {folder}; "
