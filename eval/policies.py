@@ -19,7 +19,7 @@ spec                                   policy
 ``ppo-shared:PATH``, ``mappo:PATH``,   the multi-agent routes (the same ``PATH`` forms)
 ``ppo-roles:PATH``
 ``residual-roles:PATH``                each robot's controller plus its trained correction
-                                       (:class:`train.residual.ResidualRolesPolicy`)
+                                       (:func:`train.residual.roles_correction`)
 ``ppo:RUN1,RUN2,...`` or ``ppo:runs/*``  several training seeds evaluated as one policy
 ``pretrained``                         every policy shipped in ``train/pretrained/``
 ``sb3:MODEL.zip[,VECNORMALIZE.pkl]``   a plain SB3 ``PPO`` trained on ``CliffDescent-v0`` (no
@@ -367,9 +367,9 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
 
             return ResidualPolicy(lambda x: learned.predict(x)[0], scenario)
         if kind == "residual-roles":
-            from train.residual import ResidualRolesPolicy
+            from train.residual import ResidualPolicy, roles_correction
 
-            return ResidualRolesPolicy(learned, scenario)
+            return ResidualPolicy(roles_correction(learned), scenario)
         return LearnedBatchPolicy(learned)
     raise ValueError(f"policy {member!r} cannot be run directly; policies are {usage()}")
 

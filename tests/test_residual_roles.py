@@ -22,9 +22,10 @@ from cliffbot_env.scenario import make_scenario  # noqa: E402
 from eval.radio import ControllerTeam, FlatTeam, ResidualRolesTeam  # noqa: E402
 from train.load import load_policy  # noqa: E402
 from train.residual import (  # noqa: E402
-    ResidualRolesPolicy,
+    ResidualPolicy,
     ResidualTeamEnv,
     place_controller,
+    roles_correction,
     zero_output,
 )
 
@@ -138,9 +139,8 @@ def test_on_the_clean_radio_the_central_form_meets_the_decentralised_episodes(ru
     learned = _learned(run, zero=False)
     team = _team_episodes(ResidualRolesTeam(learned, _scenario()), RadioConfig())
     env = lambda: gym.make("CliffDescent-v0", scenario="train")  # noqa: E731
-    central = run_episodes(
-        env, ResidualRolesPolicy(learned, _scenario()), SEEDS, batch=2, keep_rewards=True
-    )
+    policy = ResidualPolicy(roles_correction(learned), _scenario())
+    central = run_episodes(env, policy, SEEDS, batch=2, keep_rewards=True)
     for a, b in zip(central, team, strict=True):
         np.testing.assert_array_equal(a.rewards, b.rewards)
 

@@ -16,9 +16,10 @@ One composition, two forms, each with a training view and a benchmark policy:
   (:class:`baselines.DecentralisedController`) and a per-type actor corrects that robot's part
   of the action, seeing its own PettingZoo observation followed by its part of the controller's
   action. :class:`ResidualTeamEnv` wraps the PettingZoo env for training;
-  :class:`ResidualRolesPolicy` runs it on ``CliffDescent-v0`` (the clean radio, where every
-  robot's view is the joint observation) and :func:`place_controller` puts the controller's
-  parts into the agent rows for the decentralised benchmark over the radio.
+  :class:`ResidualPolicy` with :func:`roles_correction` runs it on ``CliffDescent-v0`` (the
+  clean radio, where every robot's view is the joint observation) and
+  :func:`place_controller` puts the controller's parts into the agent rows for the
+  decentralised benchmark over the radio.
 
 All build the controller from the env's a priori scenario (``base_scenario``: for a
 randomised family, the unsampled one), as the benchmark builds its ``behavior`` policy, so the
@@ -36,7 +37,7 @@ from gymnasium import spaces
 
 from baselines import ControllerPolicy
 from baselines.decentralised import DecentralisedController
-from cliffbot_env.layout import AGENT_ACTION_COLS, N_ACTIONS, observation_names
+from cliffbot_env.layout import AGENT_ACTION_COLS, N_ACTIONS, N_OBS, observation_names
 
 PRESET = "behavior"  # the controller preset the correction is learned on
 
@@ -163,30 +164,22 @@ def place_controller(rows: np.ndarray, layout: Any, ctrl: np.ndarray) -> np.ndar
     return rows
 
 
-class ResidualRolesPolicy:
-    """A trained per-robot correction on ``CliffDescent-v0`` (the clean radio), as a
-    :class:`cliffbot_env.runner.BatchPolicy`: the central controller commands what each robot's
-    own controller would (on the clean radio every robot's view is the joint observation).
+def roles_correction(learned: Any) -> Callable[[np.ndarray], np.ndarray]:
+    """A trained ``residual-roles`` policy as :class:`ResidualPolicy`'s correction on
+    ``CliffDescent-v0`` (the clean radio): each robot's actor reads the robot's observation,
+    rebuilt from the joint one, and its part of the central controller's action, which on the
+    clean radio is what the robot's own controller commands.
 
     Args:
-        learned: the run's :class:`train.load.LearnedPolicy` (``residual-roles``).
-        scenario: the a priori scenario the controller is built for.
+        learned: the run's :class:`train.load.LearnedPolicy`.
     """
 
-    def __init__(self, learned: Any, scenario: Any, preset: str = PRESET) -> None:
-        self.learned = learned
-        self.controller = ControllerPolicy(scenario, preset=preset)
+    def correction(augmented: np.ndarray) -> np.ndarray:
+        obs, ctrl = augmented[..., :N_OBS], augmented[..., N_OBS:]
+        rows = place_controller(learned.rows_from_joint(obs), learned.layout, ctrl)
+        return learned.joint_from_rows(learned.predict_rows(rows))
 
-    def begin(self, slot: int, seed: int) -> None:
-        """A fresh controller for the episode in ``slot``."""
-        self.controller.begin(slot, seed)
-
-    def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        """The composed joint actions of the batch."""
-        ctrl = self.controller.act(obs, slots)
-        rows = place_controller(self.learned.rows_from_joint(obs), self.learned.layout, ctrl)
-        correction = self.learned.joint_from_rows(self.learned.predict_rows(rows))
-        return compose(ctrl, correction)
+    return correction
 
 
 def zero_output(model: Any) -> None:
