@@ -315,19 +315,30 @@ class RandomPolicy:
 
 
 class LearnedBatchPolicy:
-    """A trained policy (any route) on the joint observation, the whole batch in one call.
+    """A trained policy (any route) on the joint observation, the whole batch in one call; a
+    policy trained with ``frame_stack: k`` sees each slot's last ``k`` observations, stacked
+    as in training (:class:`train.memory.FrameStacker`).
 
     Torch runs on one thread so that results do not depend on the process it runs in.
     """
 
     def __init__(self, learned: Any) -> None:
+        from train.memory import FrameStacker
+
         self._learned = learned
+        k = learned.config["hyperparams"].get("frame_stack", 1)
+        self._stacker = FrameStacker(k) if k > 1 else None
 
     def begin(self, slot: int, seed: int) -> None:
-        """Feed-forward policies keep no per-episode state."""
+        """A new episode in ``slot`` (a frame-stacking policy starts a new stack)."""
+        if self._stacker is not None:
+            self._stacker.begin(slot)
 
     def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        actions, _ = self._learned.predict(np.asarray(obs, np.float32), deterministic=True)
+        obs = np.asarray(obs, np.float32)
+        if self._stacker is not None:
+            obs = np.stack([self._stacker.push(s, o) for s, o in zip(slots, obs, strict=True)])
+        actions, _ = self._learned.predict(obs, deterministic=True)
         return np.asarray(actions, np.float32).reshape(len(slots), -1)
 
 

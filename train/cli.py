@@ -261,7 +261,9 @@ def resolve(args: argparse.Namespace) -> dict[str, Any]:
         "config_sections": sections,
         "hyperparams": hp,
     }
-    spec = EnvSpec(route, env_id, scenario, env_kwargs, hp.get("indicator", "type"))
+    spec = EnvSpec(
+        route, env_id, scenario, env_kwargs, hp.get("indicator", "type"), hp.get("frame_stack", 1)
+    )
     try:
         check_spec(spec)
     except TypeError as e:  # an unknown keyword argument of the env constructor

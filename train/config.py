@@ -185,6 +185,7 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
     "activation_fn": (_choice(*ACTIVATIONS), None, "hidden activation"),
     "ortho_init": (_bool, None, "orthogonal initialisation"),
     "log_std_init": (_number(-20.0, 2.0), None, "initial log std of the Gaussian"),
+    "frame_stack": (_positive_int, ("ppo",), "observe the last k observations (train/memory.py)"),
     # multi-agent
     "indicator": (_choice("type", "agent"), MULTI_AGENT, "one-hot of the robot type or id"),
     "value_norm": (_bool, MULTI_AGENT, "MAPPO value normalisation (running mean/std)"),

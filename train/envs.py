@@ -38,6 +38,7 @@ class EnvSpec:
     scenario: str | None = None  # None: the env id's own
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     indicator: str = "type"
+    frame_stack: int = 1  # the last k observations (train/memory.py)
 
     @property
     def multi_agent(self) -> bool:
@@ -147,6 +148,10 @@ def make_learner(spec: EnvSpec) -> gym.Env:
         from train.residual import ResidualEnv
 
         return ResidualEnv(make_single(spec))
+    if spec.frame_stack > 1:
+        from train.memory import FrameStack
+
+        return FrameStack(make_single(spec), spec.frame_stack)
     return make_single(spec)
 
 
@@ -194,6 +199,8 @@ def make_vec_env(spec: EnvSpec, n_envs: int, vec_env: str = "dummy") -> VecEnv:
     if vec_env == "batched":  # the native batched env (train/batched.py)
         from train.batched import make_batched
 
+        if spec.frame_stack > 1:
+            raise ConfigError("--vec-env batched steps the plain env: no frame_stack")
         return make_batched(n_envs, spec.route, *_scenario_kwargs(spec))
     fns = [functools.partial(make_env, spec) for _ in range(n_envs)]
     if vec_env == "subproc":

@@ -30,6 +30,7 @@ def spec_of(cfg: dict[str, Any]) -> EnvSpec:
         scenario=cfg.get("scenario"),
         env_kwargs=dict(cfg.get("env_kwargs") or {}),
         indicator=cfg["hyperparams"].get("indicator", "type"),
+        frame_stack=cfg["hyperparams"].get("frame_stack", 1),
     )
 
 
