@@ -97,6 +97,16 @@ def page(base: Path, other: Path, command: str) -> str:
     for key, label in (("selected", "selected policies"), ("final", "end of training")):
         v = verdict(new_cell[key][1], base_cell[key][1])
         out.append(f"* {label}: {new} {v} against {old}.")
+    keep = verdict(new_cell["selected"][1], base_cell["selected"][1]) == "wins"
+    out += [
+        "",
+        f"Decision (computed): {new} "
+        + (
+            "wins on the selected policies, so the route's config takes it."
+            if keep
+            else f"does not win on the selected policies, so the route's config keeps {old}."
+        ),
+    ]
     out += ["", "Mean validation success over the seeds, per evaluation:", ""]
     steps = [e["team_steps"] for e in variants[0][1][0]["curve"]]
     curve_rows = []

@@ -39,6 +39,8 @@ def test_pooled_rates_and_verdicts_follow_the_episodes(tmp_path: Path) -> None:
     assert "| `frame_stack: 1` | 0, 1, 2 | 10% [" in text
     assert "| `frame_stack: 4` | 0, 1, 2 | 100% [100, 100] | 100% [100, 100] |" in text
     assert "* selected policies: `frame_stack: 4` wins against `frame_stack: 1`." in text
+    assert "`frame_stack: 4` wins on the selected policies, so the route's config takes" in text
     same = memory.page(base, _sweep(tmp_path / "c", 4, [2, 2, 2]), "cmd")
     assert "`frame_stack: 4` ties against" in same
+    assert "so the route's config keeps `frame_stack: 1`" in same
     assert memory.verdict((0.1, 0.2), (0.3, 0.4)) == "loses"
