@@ -326,7 +326,7 @@ class LearnedBatchPolicy:
         from train.memory import FrameStacker
 
         self._learned = learned
-        k = learned.config["hyperparams"].get("frame_stack", 1)
+        k = (learned.config.get("hyperparams") or {}).get("frame_stack", 1)
         self._stacker = FrameStacker(k) if k > 1 else None
 
     def begin(self, slot: int, seed: int) -> None:
