@@ -26,6 +26,7 @@ from train import PRETRAINED, load_policy
 from train.config import ROUTES
 from train.envs import EnvSpec, make_learner
 from train.evaluate import run_episodes
+from train.hyperparams import spec_of
 
 SHIPPED = sorted(d.name for d in PRETRAINED.iterdir() if (d / "summary.json").exists())
 
@@ -58,8 +59,7 @@ def test_shipped_policy_succeeds_within_its_recorded_interval(name: str) -> None
     folder = PRETRAINED / name
     seeds, low = recorded(folder)
     policy = load_policy(folder)
-    cfg = policy.config
-    spec = EnvSpec(cfg["algo"], cfg["env"], cfg.get("scenario"), cfg.get("env_kwargs") or {})
+    spec = spec_of(policy.config)  # the env view it trained on (radio, frame stack, ...)
     if policy.multi_agent:
         act = policy.predict_rows
     else:
