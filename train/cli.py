@@ -213,7 +213,8 @@ def resolve(args: argparse.Namespace) -> dict[str, Any]:
     from cliffbot_env.families import names as family_names
     from cliffbot_env.presets import PRESETS
     from cliffbot_env.scenario import make_scenario
-    from train.envs import ENV_IDS, EnvSpec, check_env_id, check_spec, layout_of
+    from train.envs import ENV_IDS, check_env_id, check_spec, layout_of
+    from train.hyperparams import spec_of
 
     a = {k: (v if v is not None else DEFAULTS.get(k)) for k, v in vars(args).items()}
     route = a["algo"]
@@ -261,9 +262,7 @@ def resolve(args: argparse.Namespace) -> dict[str, Any]:
         "config_sections": sections,
         "hyperparams": hp,
     }
-    spec = EnvSpec(
-        route, env_id, scenario, env_kwargs, hp.get("indicator", "type"), hp.get("frame_stack", 1)
-    )
+    spec = spec_of(cfg)
     try:
         check_spec(spec)
     except TypeError as e:  # an unknown keyword argument of the env constructor
