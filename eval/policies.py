@@ -78,12 +78,11 @@ class PolicyGroup:
 
 def usage() -> str:
     """The policy specs, in one line (errors and help texts)."""
+    learned = ", ".join(f"{kind}:PATH" for kind in LEARNED)
     return (
         "behavior[:key=value,...], behavior-paper[:key=value,...], random, velocity-sync, "
-        "ppo:PATH, residual:PATH, ppo-shared:PATH, mappo:PATH, ppo-roles:PATH, "
-        "residual-roles:PATH (PATH: run "
-        "folder, policy folder, model.zip; RUN1,RUN2 or a glob for training seeds), "
-        "sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
+        f"{learned} (PATH: run folder, policy folder, model.zip; RUN1,RUN2 or a glob for "
+        "training seeds), sb3:MODEL.zip[,VECNORMALIZE.pkl], pretrained"
     )
 
 
