@@ -30,7 +30,9 @@ from typing import Any
 from cliffbot_env.geometry import static_tensions, tether_angle
 from cliffbot_env.scenario import (
     _NO_NOISE,
+    COUNT_LIMITS,
     GRAVITY,
+    RANGE_LIMITS,
     Bump,
     Point,
     Randomization,
@@ -225,6 +227,53 @@ def draw_more(s: Scenario, r: Randomization, rng: Any) -> Scenario:
     if radio:
         changes["radio"] = dataclasses.replace(s.radio, **radio)
     return dataclasses.replace(s, **changes) if changes else s
+
+
+#: The ranges :func:`widen` stretches about their midpoints: the face, the team, the sensors
+#: and the radio.
+WIDENED = (
+    "slope_deg", "width", "traction_mu", "phi_bias_deg", "slope_break_deg", "slope_limits_deg",
+    "rock_size", "rappeller_mass", "motor_force", "anchor_mass", "anchor_mu", "anchor_setback",
+    "angle_noise_std_deg", "angle_dropout", "tension_noise_std", "radio_latency_s",
+    "radio_dropout",
+)  # fmt: skip
+#: The counts whose upper end :func:`widen` raises.
+RAISED = ("slope_breaks", "rocks", "bumps")
+
+
+def widen(s: Scenario, scale: float) -> Scenario:
+    """``s`` with a wider randomisation: each range of :data:`WIDENED` that ``s`` sets,
+    stretched about its midpoint to ``scale`` times its width and clamped to
+    ``RANGE_LIMITS`` (the anchors' setback also to ``-s.anchor_x``, the largest setback the
+    scenario declares, which its observation bounds are built from), and each count of
+    :data:`RAISED` from ``(lo, hi)`` to ``(lo, lo + round(scale * (hi - lo)))`` within
+    ``COUNT_LIMITS``. Kept as they are: where things go (the start, the waypoints, the regions
+    of rocks and breaks), the number of waypoints (the episode's time budget is the
+    scenario's) and the gravity list. ``scale`` 1 (or no randomisation) returns ``s`` itself.
+    """
+    r = s.randomize
+    if r is None or scale == 1.0:
+        return s
+    if not scale >= 1.0:
+        raise ValueError(f"widen: scale must be >= 1, got {scale}")
+    changes: dict[str, Any] = {}
+    for name in WIDENED:
+        value = getattr(r, name)
+        if value is None:
+            continue
+        lo, hi = value
+        mid, half = (lo + hi) / 2.0, scale * (hi - lo) / 2.0
+        low, high = RANGE_LIMITS[name]
+        if name == "anchor_setback":
+            high = min(high, max(hi, -s.anchor_x))
+        changes[name] = (max(low, min(lo, mid - half)), min(high, max(hi, mid + half)))
+    for name in RAISED:
+        value = getattr(r, name)
+        if value is None:
+            continue
+        lo, hi = (value, value) if isinstance(value, int) else value
+        changes[name] = (lo, min(COUNT_LIMITS[name], lo + math.floor(scale * (hi - lo) + 0.5)))
+    return dataclasses.replace(s, randomize=dataclasses.replace(r, **changes))
 
 
 def static_check(s: Scenario) -> str | None:

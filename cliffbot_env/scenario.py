@@ -182,6 +182,24 @@ class RadioLink(_Checked):
         _validate(self, "radio")
 
 
+#: The bounds (low, high) every range of :class:`Randomization` must keep inside.
+RANGE_LIMITS: dict[str, tuple[float, float]] = {
+    "slope_deg": (1.0, 90.0), "width": (0.1, 100.0), "start_x": (0.0, 1000.0),
+    "start_y_frac": (0.0, 1.0), "waypoint_x": (0.0, 1000.0),
+    "waypoint_y_frac": (0.0, 1.0), "traction_mu": (0.0, 2.0), "phi_bias_deg": (-90.0, 90.0),
+    "slope_break_x": (0.01, 1000.0), "slope_break_deg": (-89.0, 89.0),
+    "slope_limits_deg": (1.0, 90.0), "rock_size": (0.01, 10.0), "rock_x": (0.0, 1000.0),
+    "rock_y_frac": (0.0, 1.0), "bump_height": (0.0, 1.0), "bump_length": (0.0, 100.0),
+    "rappeller_mass": (0.1, 1000.0), "motor_force": (0.0, 1e5),
+    "anchor_mass": (0.1, 1e5), "anchor_mu": (0.0, 5.0), "anchor_setback": (0.0, 50.0),
+    "angle_noise_std_deg": (0.0, 90.0), "angle_dropout": (0.0, 1.0),
+    "tension_noise_std": (0.0, 1e4), "rock_corners": (3, 16),
+    "radio_latency_s": (0.0, 60.0), "radio_dropout": (0.0, 1.0),
+}  # fmt: skip
+#: The largest count of each counted field (the smallest is 1 for waypoints, else 0).
+COUNT_LIMITS = {"waypoints": 20, "slope_breaks": 10, "rocks": 30, "bumps": 10}
+
+
 @dataclass(frozen=True)
 class Randomization:
     """Ranges sampled on every reset (``None``: keep the scenario's value).
@@ -242,20 +260,7 @@ class Randomization:
     radio_dropout: Range | None = None
 
     def __post_init__(self) -> None:
-        limits = {
-            "slope_deg": (1.0, 90.0), "width": (0.1, 100.0), "start_x": (0.0, 1000.0),
-            "start_y_frac": (0.0, 1.0), "waypoint_x": (0.0, 1000.0),
-            "waypoint_y_frac": (0.0, 1.0), "traction_mu": (0.0, 2.0), "phi_bias_deg": (-90.0, 90.0),
-            "slope_break_x": (0.01, 1000.0), "slope_break_deg": (-89.0, 89.0),
-            "slope_limits_deg": (1.0, 90.0), "rock_size": (0.01, 10.0), "rock_x": (0.0, 1000.0),
-            "rock_y_frac": (0.0, 1.0), "bump_height": (0.0, 1.0), "bump_length": (0.0, 100.0),
-            "rappeller_mass": (0.1, 1000.0), "motor_force": (0.0, 1e5),
-            "anchor_mass": (0.1, 1e5), "anchor_mu": (0.0, 5.0), "anchor_setback": (0.0, 50.0),
-            "angle_noise_std_deg": (0.0, 90.0), "angle_dropout": (0.0, 1.0),
-            "tension_noise_std": (0.0, 1e4), "rock_corners": (3, 16),
-            "radio_latency_s": (0.0, 60.0), "radio_dropout": (0.0, 1.0),
-        }  # fmt: skip
-        for name, (lo, hi) in limits.items():
+        for name, (lo, hi) in RANGE_LIMITS.items():
             r = getattr(self, name)
             ok = (
                 isinstance(r, tuple)
@@ -269,7 +274,7 @@ class Randomization:
                 )
         if not all(isinstance(v, int) for v in self.rock_corners):
             raise ScenarioError(f"randomize.rock_corners={self.rock_corners} must be integers")
-        for name, top in (("waypoints", 20), ("slope_breaks", 10), ("rocks", 30), ("bumps", 10)):
+        for name, top in COUNT_LIMITS.items():
             w = getattr(self, name)
             if w is None:
                 continue

@@ -236,7 +236,8 @@ class TeamRowsEnv(gym.Env):
         """Close the env(s)."""
         self.par.close()
 
-    # RNG access for checkpoints (in place: the team env exposes its generator read-only)
+    # the trainer's access: RNG for checkpoints (in place: the team env exposes its generator
+    # read-only) and the scenario for the curriculum
     def get_rng_state(self) -> dict[str, Any]:
         """The bit-generator state of the env's ``np_random`` (scenario draws, sensor noise)."""
         return copy.deepcopy(self.par.np_random.bit_generator.state)
@@ -245,9 +246,14 @@ class TeamRowsEnv(gym.Env):
         """Restore :meth:`get_rng_state`'s state."""
         self.par.np_random.bit_generator.state = state
 
+    def set_scenario(self, scenario: Any) -> None:
+        """Draw the next episodes from ``scenario`` (the curriculum's widened ranges)."""
+        self.par.core.base_scenario = scenario
+
 
 class RngAccess(gym.Wrapper):
-    """Gives a Gymnasium env the RNG access :class:`TeamRowsEnv` has (for checkpoints)."""
+    """Gives a Gymnasium env the trainer's access :class:`TeamRowsEnv` has: its generator
+    (checkpoints) and the scenario its episodes are drawn from (the curriculum)."""
 
     def get_rng_state(self) -> dict[str, Any]:
         """The bit-generator state of the env's ``np_random``."""
@@ -256,6 +262,10 @@ class RngAccess(gym.Wrapper):
     def set_rng_state(self, state: dict[str, Any]) -> None:
         """Restore :meth:`get_rng_state`'s state."""
         self.env.unwrapped.np_random.bit_generator.state = state
+
+    def set_scenario(self, scenario: Any) -> None:
+        """Draw the next episodes from ``scenario`` (the curriculum's widened ranges)."""
+        self.env.unwrapped.base_scenario = scenario
 
 
 class RowsVecEnv(VecEnv):

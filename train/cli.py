@@ -262,6 +262,10 @@ def resolve(args: argparse.Namespace) -> dict[str, Any]:
         "config_sections": sections,
         "hyperparams": hp,
     }
+    if hp.get("curriculum") and a["vec_env"] == "batched":
+        raise ConfigError(
+            "curriculum: widens the copies of --vec-env dummy or subproc, not batched"
+        )
     spec = spec_of(cfg)
     try:
         check_spec(spec)

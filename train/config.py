@@ -127,6 +127,21 @@ def _net_arch(v: Any) -> list[int] | dict[str, list[int]]:
     return _layers(v)
 
 
+def _options(v: Any, keys: Mapping[str, Check], what: str) -> dict[str, Any]:
+    """A mapping whose every key is one of ``keys``, each value checked by its check."""
+    if not isinstance(v, Mapping):
+        raise ValueError(f"must be {what} a mapping of " + ", ".join(keys))
+    out = {}
+    for key, value in v.items():
+        if key not in keys:
+            raise ValueError(f"has unknown key {key!r}{suggest(str(key), keys)}")
+        try:
+            out[key] = keys[key](value)
+        except ValueError as e:
+            raise ValueError(f"{key} {e}") from None
+    return out
+
+
 NORMALIZE_KEYS = {
     "norm_obs": _bool,
     "norm_reward": _bool,
@@ -139,17 +154,20 @@ def _normalize(v: Any) -> dict[str, Any]:
     """``true``/``false`` or a mapping of VecNormalize options."""
     if isinstance(v, bool):
         return {"norm_obs": v, "norm_reward": v}
-    if not isinstance(v, Mapping):
-        raise ValueError("must be true, false or a mapping of " + ", ".join(NORMALIZE_KEYS))
-    out = {}
-    for key, value in v.items():
-        if key not in NORMALIZE_KEYS:
-            raise ValueError(f"has unknown key {key!r}{suggest(key, NORMALIZE_KEYS)}")
-        try:
-            out[key] = NORMALIZE_KEYS[key](value)
-        except ValueError as e:
-            raise ValueError(f"{key} {e}") from None
-    return out
+    return _options(v, NORMALIZE_KEYS, "true, false or")
+
+
+CURRICULUM_KEYS = {
+    "max_scale": _number(1.0, 10.0),
+    "stages": _positive_int,
+    "success": _number(0.0, 1.0),
+    "window": _positive_int,
+}
+
+
+def _curriculum(v: Any) -> dict[str, Any] | None:
+    """``null`` (none) or a mapping of the curriculum's options (train/curriculum.py)."""
+    return None if v is None else _options(v, CURRICULUM_KEYS, "null or")
 
 
 def _mapping(v: Any) -> dict[str, Any]:
@@ -165,6 +183,11 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
     "n_envs": (_positive_int, None, "parallel team copies"),
     "normalize": (_normalize, None, "VecNormalize: true/false or {norm_obs, norm_reward, ...}"),
     "env_kwargs": (_mapping, None, "keyword arguments of the env (scenario overrides)"),
+    "curriculum": (
+        _curriculum,
+        None,
+        "widen the training ranges as success grows (train/curriculum.py)",
+    ),
     # PPO
     "learning_rate": (_schedule(0.0, 1.0), None, "Adam step size, or lin_X"),
     "n_steps": (_positive_int, None, "team steps per env copy per rollout"),

@@ -91,15 +91,21 @@ def _scenario_kwargs(spec: EnvSpec) -> tuple[dict[str, Any], int]:
     if spec.scenario is not None:
         kwargs["scenario"] = spec.scenario
     if limit is None:  # the scenario's own budget, as cliffbot_env.make_env does
-        from cliffbot_env.envs.cliff_descent import resolve_scenario
-
-        overrides = {k: v for k, v in kwargs.items() if k not in NOT_SCENARIO}
-        scenario = resolve_scenario(spec.scenario_name, overrides)
+        scenario = base_scenario(spec)
         limit = scenario.max_steps
         # the env gets the resolved scenario: it is resolved once, here
         kwargs = {k: v for k, v in kwargs.items() if k in NOT_SCENARIO}
         kwargs["scenario"] = scenario
     return kwargs, limit
+
+
+def base_scenario(spec: EnvSpec) -> Any:
+    """The resolved scenario the envs of ``spec`` draw their episodes from."""
+    from cliffbot_env.envs.cliff_descent import resolve_scenario
+
+    skip = NOT_SCENARIO + STEP_LIMIT_KEYS
+    overrides = {k: v for k, v in spec.env_kwargs.items() if k not in skip}
+    return resolve_scenario(spec.scenario_name, overrides)
 
 
 def make_single(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:

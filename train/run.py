@@ -63,7 +63,8 @@ from train import evaluate as ev
 from train.adapter import RowNormalize
 from train.checkpoints import rng_state, save_folder, set_rng_state
 from train.config import RESIDUAL, ConfigError
-from train.envs import TimedVecEnv, make_learner, make_single, make_vec_env
+from train.curriculum import Curriculum, CurriculumRun
+from train.envs import TimedVecEnv, base_scenario, make_learner, make_single, make_vec_env
 from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
 from train.modelfiles import Bundle, apply_to_model, build_stats, bundle_of
 from train.policies import TeamPolicy, TeamPPO
@@ -116,6 +117,7 @@ class Trainer:
         self._clock: float | None = None  # the training clock's start, this session
         self._stopped: float | None = None  # training time when learning ended
         self._paused0 = self._env0 = 0.0
+        self.curriculum: CurriculumRun | None = None
 
     # ------------------------------------------------------------------ output
     def say(self, text: str) -> None:
@@ -195,6 +197,11 @@ class Trainer:
         th.set_num_threads(cfg["threads"])
         base = make_vec_env(self.spec, self.n_teams, cfg["vec_env"])
         self.team_venv = base.venv if self.spec.multi_agent else base
+        schedule = Curriculum.of(cfg["hyperparams"].get("curriculum"), self.n_teams)
+        if schedule is not None:
+            self.curriculum = CurriculumRun(
+                schedule, self.team_venv, base_scenario(self.spec), self.rows, self.run_dir
+            )
         self.timed = TimedVecEnv(base)
         norm = normalize_arguments(cfg)
         if self.resume:
@@ -231,6 +238,8 @@ class Trainer:
 
     def _restore(self, state: dict[str, Any]) -> None:
         self.model.num_timesteps = state["num_timesteps"]
+        if self.curriculum is not None and "curriculum" in state:
+            self.curriculum.restore(state["curriculum"], state["team_steps"])
         t = state["timers"]
         self.train_time_prev, self.env_time_prev, self.wall_prev = t["train"], t["env"], t["wall"]
         self.next_eval, self.next_save = state["next_eval"], state["next_save"]
@@ -356,6 +365,8 @@ class Trainer:
             "rng": rng or rng_state(),
             "env_rng": self.env_rng,
         }
+        if self.curriculum is not None:
+            state["curriculum"] = self.curriculum.curriculum.state()
         save_folder(folder, bundle_of(self.model, self.venv), {"state.json": json.dumps(state)})
         self.save_time += time.perf_counter() - t
         return folder
@@ -392,6 +403,8 @@ class Trainer:
             self.next_save = (steps // save_freq + 1) * save_freq
             self.checkpoint("periodic")
             self.plot()
+        if self.curriculum is not None:
+            self.curriculum.on_rollout_start()
         self._rollout_start_state = (
             rng_state(),
             copy.deepcopy(getattr(self.venv, "obs_rms", None)),
@@ -404,6 +417,8 @@ class Trainer:
         if self._rollout_start_state is None:
             return None
         rng, obs_rms, ret_rms = self._rollout_start_state
+        if self.curriculum is not None:
+            self.curriculum.rewind()
         if obs_rms is not None:
             self.venv.obs_rms, self.venv.ret_rms = obs_rms, ret_rms
         return rng
@@ -414,6 +429,11 @@ class Trainer:
         logger.record("team/steps", self.team_steps)
         logger.record("team/steps_per_s", self.throughput())
         logger.record("team/env_time_fraction", self.env_fraction())
+        if self.curriculum is not None:
+            line = self.curriculum.on_rollout_end(self.team_steps)
+            if line is not None:
+                self.say(line)
+            logger.record("curriculum/scale", self.curriculum.curriculum.scale)
 
     # ------------------------------------------------------------------ main
     def run(self) -> dict[str, Any]:
@@ -530,6 +550,9 @@ class Trainer:
             if final is None
             else {k: v for k, v in final.items() if k != "per_episode"},
             "best": self.best,
+            "curriculum_scale": None
+            if self.curriculum is None
+            else self.curriculum.curriculum.scale,
             "controller": None
             if self.controller is None
             else {k: v for k, v in self.controller.items() if k != "per_episode"},
@@ -561,6 +584,8 @@ class _Callback(BaseCallback):
         self.trainer.on_rollout_end()
 
     def _on_step(self) -> bool:
+        if self.trainer.curriculum is not None:
+            self.trainer.curriculum.on_step(self.locals["dones"], self.locals["infos"])
         bar = self.trainer._bar
         if bar is not None:
             bar.update(self.trainer.n_teams)
