@@ -23,6 +23,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from eval.output import atomic_write  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
 from train.stats import seed_bootstrap_rate  # noqa: E402
@@ -128,9 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     argv = sys.argv[1:] if argv is None else argv
     text = page(args.base, args.other, " ".join(["python scripts/memory.py", *argv]))
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(args.out)
+    atomic_write(args.out, text)
     print(f"wrote {args.out}")
     return 0
 

@@ -27,6 +27,7 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from eval.output import atomic_write  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
 from train.stats import seed_bootstrap_rate  # noqa: E402
@@ -481,9 +482,7 @@ def main(argv: list[str] | None = None) -> int:
     for radio in args.radio:
         command = json.loads((radio / "run.json").read_text())["command"]
         text += "\n" + radio_section(radio, command)
-    tmp = args.out.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(args.out)
+    atomic_write(args.out, text)
     print(f"wrote {args.out} and {figure}")
     if args.ship:
         ship(args.sweep, runs, args.ship)
