@@ -3,8 +3,8 @@
     cliffbot sweep train/sweeps/curriculum.yaml --out runs/curriculum --max-parallel 10
     python scripts/curriculum.py widen train 2 runs/curriculum/train_x2.yaml
     cliffbot eval --scenarios runs/curriculum/train_x2.yaml --seed 10000 --episodes 30 \\
-        --policies behavior 'residual:runs/learned_vs_scripted/residual_s*' \\
-        'residual:runs/curriculum/residual_s*' ... --out runs/curriculum/eval_x2
+        --policies behavior 'residual:runs/learned_vs_scripted/residual_s*' ... \\
+        --out runs/curriculum/eval_x2_study      # and the curriculum runs: .../eval_x2
     cliffbot eval --suite full --episodes 30 --policies behavior \\
         'residual:runs/curriculum/residual_s*' ... --out runs/curriculum/eval
     python scripts/curriculum.py report runs/learned_vs_scripted runs/curriculum
@@ -230,7 +230,7 @@ def decisions(val: dict[str, Any], wide: dict[str, Any]) -> list[str]:
 def page(study: Path, sweep: Path, command: str) -> str:
     """The Markdown of docs/curriculum.md."""
     val = validation_cells(study, sweep)
-    wide = episode_cells([sweep / "eval_x2"], sweep)
+    wide = episode_cells([sweep / "eval_x2_study", sweep / "eval_x2"], sweep)
     out = [
         "# Curriculum: widening the training ranges as success grows",
         "",

@@ -59,7 +59,8 @@ def _study(tmp: Path, wide_rate: float) -> tuple[Path, Path]:
     _runs(sweep, wins=18, curriculum=True)
     base = {f"residual:{study}/residual_s{s}": 0.2 for s in SEEDS}
     cur = {f"residual:{sweep}/residual_s{s}": wide_rate for s in SEEDS}
-    _episodes(sweep / "eval_x2", "train_x2", {"behavior": 0.5, **base, **cur}, 0.1)
+    _episodes(sweep / "eval_x2_study", "train_x2", {"behavior": 0.5, **base}, 0.1)
+    _episodes(sweep / "eval_x2", "train_x2", {"behavior": 0.5, **cur}, 0.1)
     _episodes(study / "eval", "rock_corners", {"behavior": 0.4, **base}, 0.1)
     _episodes(sweep / "eval", "rock_corners", {"behavior": 0.4, **cur}, 0.1)
     return study, sweep
