@@ -17,6 +17,16 @@ from __future__ import annotations
 import math
 
 
+def norm(x: float, y: float) -> float:
+    """``sqrt(x * x + y * y)``: the length of ``(x, y)``, the same in Python and compiled code."""
+    return math.sqrt(x * x + y * y)
+
+
+def distance(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """The distance from ``a`` to ``b``: :func:`norm` of their difference."""
+    return norm(b[0] - a[0], b[1] - a[1])
+
+
 def tether_lengths(x: float, y: float, w: float) -> tuple[float, float]:
     """Eq. 15: straight tether lengths ``(S_L, S_R)`` to the rappeller at ``(x, y)``."""
     return math.hypot(x, y), math.hypot(x, w - y)

@@ -30,6 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
+from cliffbot_env.geometry import norm
 from cliffbot_env.scenario import SENSOR_NAMES, Scenario
 from cliffbot_env.sim import Sim
 
@@ -37,7 +38,7 @@ from cliffbot_env.sim import Sim
 def true_readings(sim: Sim) -> list[float]:
     """Noise-free sensor values in :data:`SENSOR_NAMES` order."""
     px, py = sim.pos
-    atan2, hypot = math.atan2, math.hypot
+    atan2, hypot = math.atan2, norm
     out: list[float] = []
     for i, sign in ((0, 1.0), (1, -1.0)):
         ax, ay = sim.anchor_pos[i]

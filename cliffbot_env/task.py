@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from cliffbot_env.geometry import distance, norm
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import SLACK_TENSION, Sim
 
@@ -67,7 +68,7 @@ def _seg_distance(px, py, ax, ay, dx, dy, L2) -> float:
     """Distance of ``(px, py)`` from the segment from ``(ax, ay)`` along ``(dx, dy)``
     (``L2 = dx * dx + dy * dy``)."""
     t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
-    return math.hypot(px - ax - t * dx, py - ay - t * dy)
+    return norm(px - ax - t * dx, py - ay - t * dy)
 
 
 TERM_NAMES = tuple(f.name for f in fields(Weights))
@@ -117,7 +118,7 @@ class Task:
         self.s, self.sim, self.w = s, sim, weights
         self.index = 0  # current waypoint
         self.path = (tuple(s.start), *s.waypoints)  # the planned path
-        self.planned = sum(math.dist(a, b) for a, b in zip(self.path, self.path[1:]))
+        self.planned = sum(distance(a, b) for a, b in zip(self.path, self.path[1:]))
         self._set_leg()
         self._d = self._distance()
         self.max_deviation = 0.0
@@ -140,19 +141,19 @@ class Task:
         i = min(self.index, len(self.s.waypoints) - 1)
         self.waypoint = self.s.waypoints[i]
         self._segment = (self.path[i], self.path[i + 1])
-        self._leg = max(math.dist(*self._segment), 0.1)
+        self._leg = max(distance(*self._segment), 0.1)
         (ax, ay), (bx, by) = self._segment
         dx, dy = bx - ax, by - ay
         self._line = (ax, ay, dx, dy, dx * dx + dy * dy)  # for _seg_distance
 
     def _distance(self) -> float:
-        return math.dist(self.sim.pos, self.waypoint)
+        return distance(self.sim.pos, self.waypoint)
 
     def update(self) -> tuple[float, dict[str, float]]:
         """Score the step just simulated; returns the reward and its terms."""
         sim, s, w = self.sim, self.s, self.w
         pos = sim.pos
-        d = math.dist(pos, self.waypoint)
+        d = distance(pos, self.waypoint)
         progress = w.progress * (self._d - d) / self._leg
         deviation = _seg_distance(*pos, *self._line)
         if deviation > self.max_deviation:
@@ -212,7 +213,7 @@ class Task:
         (a0x, a0y), (a1x, a1y) = sim.anchor_pos
         s0, s1 = sim.anchor_slip
         p0, p1 = sim.paths
-        final = math.dist((px, py), self.s.waypoints[-1])
+        final = distance((px, py), self.s.waypoints[-1])
         return {
             "position": (px, py),
             "velocity": (vx, vy),

@@ -111,9 +111,11 @@ def test_direct_chipmunk_substeps_equal_pymunk_api_substeps() -> None:
         sim = env.sim
         cmd = env.commands(np.clip(a, -1, 1).astype(float).tolist())
         ref = copy.deepcopy(sim)
-        st, pr, n, contact, pending = ref.begin_step(*cmd)
+        n, contact = ref.begin_step(*cmd)
         if contact:
-            row, par = np.array(st), np.array(pr)
+            state, params, counts = ref._rows  # the step's constants, as Sim.step derives them
+            kn.prepare(state, params, counts)
+            row, par = state[0], params[0]
             body, space = ref.body, ref.space
             for _ in range(n):
                 (px, py), (vx, vy) = body.position, body.velocity

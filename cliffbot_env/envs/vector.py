@@ -70,6 +70,12 @@ class CliffDescentVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._elapsed = [0] * num_envs  # steps of each team's episode
         self._done = np.zeros(num_envs, np.bool_)  # ended at the last step (next-step reset)
+        self._rows = (
+            np.zeros((num_envs, kn.N_STATE)),
+            np.zeros((num_envs, kn.N_PARAMS)),
+            np.zeros(num_envs, np.int64),
+        )  # every team's kernel rows (state, parameters, substeps), the kernel's batch
+        self._bound: list[Sim | None] = [None] * num_envs  # the sim each row holds
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -102,38 +108,40 @@ class CliffDescentVectorEnv(VectorEnv):
         n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         done = self._done.tolist()
-        sims = [_sim(env) for env in envs]
-        stepping = [j for j in range(n_env) if not done[j]]
-        states, params, counts, begun, done_rows = [], [], [], [], []
-        for j in stepping:
-            st, pr, n, contact, pending = sims[j].begin_step(*envs[j].commands(rows[j]))
-            states.append(st)
-            params.append(pr)
-            counts.append(0 if contact else n)  # contact teams run through pymunk below
-            begun.append((contact, n, pending))
-        if stepping:
-            state, param = np.array(states), np.array(params)
-            kn.advance(state, param, np.array(counts, np.int64), True)
-            for k, j in enumerate(stepping):
-                contact, n, _ = begun[k]
-                if contact:
-                    sims[j].contact_substeps(state[k], param[k], n)
-            done_rows = state.tolist()
+        self._bind()
+        state, params, counts = self._rows
+        contact = []
+        for j in range(n_env):
+            if done[j]:
+                counts[j] = 0  # resets instead: the kernel skips its row
+                continue
+            n, near = _sim(envs[j]).begin_step(*envs[j].commands(rows[j]))
+            if near:  # pymunk resolves its contacts below; the free substeps skip it
+                contact.append((j, n))
+        kn.prepare(state, params, counts)
+        if contact:
+            free = counts.copy()
+            for j, _ in contact:
+                free[j] = 0
+            kn.advance(state, params, free, True)
+            for j, n in contact:
+                _sim(envs[j]).contact_substeps(n)
+        else:
+            kn.advance(state, params, counts, True)
+        kn.finish(state, params, counts)
         obs: list[Any] = [None] * n_env
         reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
         infos: list[dict[str, Any]] = []
         elapsed = self._elapsed
         limit = self.max_episode_steps
         full_info = self.full_info
-        k = 0
         for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
             if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
                 elapsed[j] = 0
                 infos.append(self._team_info(env, info))
                 continue
-            sims[j].end_step(done_rows[k], begun[k][2])
-            k += 1
+            _sim(env).end_step()
             o, r, te, tr, info = env.after_physics(with_info=full_info)
             elapsed[j] += 1
             if limit is not None and elapsed[j] >= limit:
@@ -149,6 +157,16 @@ class CliffDescentVectorEnv(VectorEnv):
         te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
         return np.stack(obs), np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+
+    def _bind(self) -> None:
+        """Keep each team's kernel rows in the batch's arrays (again after a reset made a new
+        sim, or a snapshot replaced it)."""
+        state, params, counts = self._rows
+        for j, env in enumerate(self.envs):
+            sim = _sim(env)
+            if self._bound[j] is not sim:
+                sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
+                self._bound[j] = sim
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without

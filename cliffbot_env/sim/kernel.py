@@ -23,7 +23,12 @@ import math
 import numpy as np
 from numba import njit
 
-# ---- state columns (what the substeps change)
+from cliffbot_env import geometry
+
+CONTROL_DT = 0.1  # s, the control step (the paper's 10 Hz)
+RING_STEPS = 1  # steps after a line goes taut that still run at the snatch substeps
+
+# ---- state columns (what the substeps change, and what a step carries to the next)
 S_PX, S_PY, S_VX, S_VY = 0, 1, 2, 3  # rappeller position, velocity
 S_FX, S_FY = 4, 5  # total force on the rappeller in the last substep (the implicit predictor)
 S_MOTORING, S_BRAKING = 6, 7  # J of winch work, motoring and braking
@@ -33,20 +38,126 @@ T_FORCE, T_STRETCH, T_LENGTH, T_SPEED = 0, 1, 2, 3  # last force, stretch, paid 
 T_AX, T_AY, T_AVX, T_AVY, T_SLIP = 4, 5, 6, 7, 8  # anchor position, velocity, metres slid
 T_STALLED, T_SUM, T_PEAK = 9, 10, 11  # winch stopped for the step, force sum and peak
 T_CVX, T_CVY, T_DCVX, T_DCVY = 12, 13, 14, 15  # anchor velocity command and its ramp
-T_STRIDE = 16
-N_STATE = S_TETHER + 2 * T_STRIDE
+T_BROKEN, T_TENSION, T_CMDX, T_CMDY = 16, 17, 18, 19  # parted; load cell; anchor's command
+T_STRIDE = 20
+S_STEER = S_TETHER + 2 * T_STRIDE  # rad, wheel heading
+S_RING, S_TIME, S_WHEEL, S_SLIPPING = S_STEER + 1, S_STEER + 2, S_STEER + 3, S_STEER + 4
+S_FELL, S_NLAST = S_STEER + 5, S_STEER + 6  # an anchor went over the edge; substeps last step
+N_STATE = S_STEER + 7
 
-# ---- parameter columns (constant over a control step; from P_MOTOR on, over the episode)
+# ---- parameter columns: this step's (P_EXT_X to P_HM, the Q_ gains and ramp), then the
+# episode's (from P_MOTOR on, and the tethers' geometry, written when their wraps change)
 P_EXT_X, P_EXT_Y, P_INV_ALONG, P_INV_ACROSS = 0, 1, 2, 3  # slope and bump force; 1 / grip
-P_ROLL, P_V_CMD, P_UX, P_UY, P_H, P_HM = 4, 5, 6, 7, 8, 9  # rolling; command, heading; h, h / m
-P_MOTOR, P_BRAKE, P_MASS, P_INV_M = 10, 11, 12, 13  # actuator limits; rappeller mass, 1 / m
-P_LMIN, P_LMAX, P_PULL = 14, 15, 16  # tether floor and drum length, winch rated pull
-P_TRACTION, P_TRACTION2, P_ANCHOR_MASS, P_FIXED = 17, 18, 19, 20  # anchors
-P_TETHER = 21
+P_ROLL, P_V_CMD, P_UX, P_UY = 4, 5, 6, 7  # rolling; wheel speed command, heading
+P_WINCH_L, P_WINCH_R, P_ANCHOR_L, P_ANCHOR_R = 8, 9, 10, 12  # commands (anchors: vx, vy)
+P_H, P_HM = 14, 15  # substep, h / m
+P_MOTOR, P_BRAKE, P_MASS, P_INV_M = 16, 17, 18, 19  # actuator limits; rappeller mass, 1 / m
+P_LMIN, P_LMAX, P_PULL = 20, 21, 22  # tether floor and drum length, winch rated pull
+P_TRACTION, P_TRACTION2, P_ANCHOR_MASS, P_FIXED = 23, 24, 25, 26  # anchors
+P_EA, P_BZ, P_BREAKING = 27, 28, 29  # tether EA, damping 2 zeta sqrt(m), breaking force
+P_WINCH_TOP, P_WINCH_DV, P_ANCHOR_TOP, P_ANCHOR_DV = 30, 31, 32, 33  # command limits
+P_TETHER = 34
 Q_LIVE, Q_WRAPPED, Q_SX, Q_SY, Q_CX, Q_CY = 0, 1, 2, 3, 4, 5  # support, first corner
 Q_FIXED_LENGTH, Q_K, Q_B, Q_DWS = 6, 7, 8, 9  # corner-to-corner length; gains; winch ramp
 Q_STRIDE = 10
 N_PARAMS = P_TETHER + 2 * Q_STRIDE
+N_INPUTS = P_H  # the columns Python writes each step (wheels, heading, commands)
+
+
+norm = njit(cache=True)(geometry.norm)  # the length of (x, y), as the Python code computes it
+
+
+@njit(cache=True)
+def _clamp(v: float, top: float) -> float:
+    return top if v > top else (-top if v < -top else v)
+
+
+@njit(cache=True)
+def prepare(state: np.ndarray, params: np.ndarray, n: np.ndarray) -> None:
+    """The constants of a control step of ``n[j]`` substeps for every team ``j`` with
+    ``n[j] > 0`` (its wheel, heading and command columns written), in place: the substep, the
+    winch ramps toward their limited commands, the tether gains of the implicit update, the
+    anchor command ramps, and the step's sums and flags cleared.
+
+    Gains: backward Euler on a line, ``F = k (s + h r') + b r'``, where the stretch rate at the
+    end of the substep ``r' = r* - (h / m) F`` is the rate ``r*`` predicted from the other
+    forces (those of the previous substep) less the line's own pull. Solved for ``F``:
+    ``F = (k s + c r*) / (1 + c h / m)`` with ``c = k h + b``, i.e. ``F = K s + B r*``, with
+    ``k = EA / max(L, min_length)`` and ``b = 2 zeta sqrt(k m)``. Stable at any substep for the
+    stiff short lines of the lab, exactly ``k s`` at rest, and the explicit law as ``h -> 0``.
+    """
+    for j in range(state.shape[0]):
+        steps = n[j]
+        if steps <= 0:
+            continue
+        st, pr = state[j], params[j]
+        h = CONTROL_DT / steps
+        hm = h / pr[P_MASS]
+        pr[P_H], pr[P_HM] = h, hm
+        st[S_RIM] = st[S_SLIPS] = st[S_TAUT] = 0.0
+        top, dv, lo, hi = pr[P_WINCH_TOP], pr[P_WINCH_DV], pr[P_LMIN], pr[P_LMAX]
+        ea, bz = pr[P_EA], pr[P_BZ]
+        a_top, a_dv, fixed = pr[P_ANCHOR_TOP], pr[P_ANCHOR_DV], pr[P_FIXED]
+        for i in range(2):
+            t, q = S_TETHER + i * T_STRIDE, P_TETHER + i * Q_STRIDE
+            st[t + T_STALLED] = st[t + T_SUM] = st[t + T_PEAK] = 0.0
+            pr[q + Q_LIVE] = 0.0 if st[t + T_BROKEN] else 1.0
+            # winch: toward the limited command, within its acceleration
+            length, w = st[t + T_LENGTH], st[t + T_SPEED]
+            c = _clamp(pr[P_WINCH_L + i], top)
+            if (length <= lo and c < 0.0) or (length >= hi and c > 0.0):
+                c = 0.0  # the drum stops short of the gimbal, and at its end
+            pr[q + Q_DWS] = _clamp(c - w, dv) / steps
+            # gains (max(L, min_length) as Python's max takes it)
+            k = ea / (lo if lo > length else length)
+            cg = k * h + bz * math.sqrt(k)
+            g = 1.0 / (1.0 + cg * hm)
+            pr[q + Q_K], pr[q + Q_B] = k * g, cg * g
+            # anchor: the command limited to its top speed, ramped within its acceleration
+            if fixed:
+                st[t + T_CVX] = st[t + T_CVY] = st[t + T_DCVX] = st[t + T_DCVY] = 0.0
+                continue
+            cx, cy = pr[P_ANCHOR_L + 2 * i], pr[P_ANCHOR_L + 2 * i + 1]
+            sp = norm(cx, cy)
+            if sp > a_top:
+                cx, cy = cx * a_top / sp, cy * a_top / sp
+            vx, vy = st[t + T_CMDX], st[t + T_CMDY]
+            ddx, ddy = cx - vx, cy - vy
+            dd = norm(ddx, ddy)
+            if dd > a_dv:
+                ddx, ddy = ddx * a_dv / dd, ddy * a_dv / dd
+            st[t + T_CMDX], st[t + T_CMDY] = vx + ddx, vy + ddy
+            st[t + T_CVX], st[t + T_CVY] = vx, vy
+            st[t + T_DCVX], st[t + T_DCVY] = ddx / steps, ddy / steps
+
+
+@njit(cache=True)
+def finish(state: np.ndarray, params: np.ndarray, n: np.ndarray) -> None:
+    """After the ``n[j]`` substeps of every team ``j`` with ``n[j] > 0``: the load cells (the
+    step's mean pull), the lines that parted (peak over the breaking force), the snatch
+    ringing, the encoders, the clock and whether an anchor went over the edge."""
+    for j in range(state.shape[0]):
+        steps = n[j]
+        if steps <= 0:
+            continue
+        st, pr = state[j], params[j]
+        breaking = pr[P_BREAKING]
+        for i in range(2):
+            t = S_TETHER + i * T_STRIDE
+            if not pr[P_TETHER + i * Q_STRIDE + Q_LIVE]:
+                st[t + T_TENSION] = st[t + T_PEAK] = 0.0
+                continue
+            st[t + T_TENSION] = st[t + T_SUM] / steps
+            if st[t + T_PEAK] > breaking:
+                st[t + T_BROKEN] = 1.0
+        ring = st[S_RING]
+        st[S_RING] = RING_STEPS if st[S_TAUT] else (ring - 1.0 if ring else 0.0)
+        st[S_NLAST] = steps
+        st[S_TIME] += CONTROL_DT
+        st[S_WHEEL] = st[S_RIM] / steps
+        st[S_SLIPPING] = 1.0 if st[S_SLIPS] > steps // 2 else 0.0
+        if st[S_TETHER + T_AX] > 0.0 or st[S_TETHER + T_STRIDE + T_AX] > 0.0:
+            st[S_FELL] = 1.0
 
 
 @njit(cache=True)

@@ -43,26 +43,35 @@ import math
 import numpy as np
 import pymunk
 
+from cliffbot_env.geometry import norm
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import chipmunk
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
 from cliffbot_env.sim.tether_path import TetherPath
 
-CONTROL_DT = 0.1  # s, the paper's 10 Hz
+CONTROL_DT = kn.CONTROL_DT  # s, the paper's 10 Hz
 SLACK_TENSION = 0.5  # N, below this a tether counts as slack
 # Largest omega h (omega = sqrt(k / m), h the substep) at which the linearly implicit tether
 # update returns no energy to a pushed rappeller (measured: 0% up to 0.73, 19% at 0.79).
 STABLE_OMEGA_H = 0.75
 _NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
-_NO_COMMAND: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)  # the anchor command columns of fixed winches
-_END_TETHER1 = kn.S_TETHER + kn.T_STRIDE + kn.T_PEAK + 1  # the state columns end_step reads
+_T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
 
 
 class Sim:
-    """A fresh pymunk world for one scenario (build a new one on every reset)."""
+    """A fresh pymunk world for one scenario (build a new one on every reset).
+
+    The state the substeps change lives in the kernel's rows (:mod:`cliffbot_env.sim.kernel`:
+    one state row, one parameter row, the substep count); the attributes read by the task,
+    the sensors and the renderer are Python copies of it, refreshed after every step
+    (``pos``, ``vel``, ``length`` and ``steer`` write the row when set). A batched env keeps
+    the rows of all its teams in its own arrays (:meth:`bind`).
+    """
 
     def __init__(self, scenario: Scenario) -> None:
+        self._rows = (np.zeros((1, kn.N_STATE)), np.zeros((1, kn.N_PARAMS)), np.zeros(1, np.int64))
+        self._st, self._pr = self._rows[0][0], self._rows[1][0]
         s = self.scenario = scenario
         r, a = s.rappeller, s.anchor
         self.n_sub = s.substeps  # the least substeps of a step (see _substeps_for_step)
@@ -106,7 +115,6 @@ class Sim:
         self.anchor_pos = [[s.anchor_x, 0.0], [s.anchor_x, s.width]]
         self.anchor_vel = [[0.0, 0.0], [0.0, 0.0]]
         self.anchor_slip = [0.0, 0.0]  # m slid against the commanded motion
-        self._anchor_cmd = [(0.0, 0.0), (0.0, 0.0)]  # low-level velocity commands
         self._traction = a.traction_mu * a.mass * s.gravity
         self.fixed_anchors = a.max_speed == 0.0
         self.paths = [TetherPath(), TetherPath()]
@@ -114,30 +122,109 @@ class Sim:
             hulls = [self._vertices[a:b] for *_, a, b in self._boxes]
             ax, ay = self.anchor_pos[i]
             self.paths[i].lay((ax, ay), self.pos, hulls, self._vertices, self._boxes)
-        self.tension = [0.0, 0.0]  # N, mean over the last control step (load cells)
-        self.peak_tension = [0.0, 0.0]  # N, max over the last control step's substeps
         self.broken = [not s.tethered, not s.tethered]
-        self.winch_speed = [0.0, 0.0]  # m/s, + pays out
-        self._winch_work = (0.0, 0.0)  # J: (motoring, braking) work of both winches
         self._winch_force = s.tether.winch_force
-        self._ringing = 0  # steps left at snatch_substeps after a line went taut
-        self.substeps_last = s.substeps  # substeps of the last control step
-        self.length = [self._static_length(i) for i in (0, 1)]
-        self.tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
-        self._stretch = [self.path_length(i) - self.length[i] for i in (0, 1)]  # last substep
-        # last substep's tether forces and total force on the rappeller (implicit predictor)
-        self._force_memory: tuple[list[float], tuple[float, float]] = (list(self.tension), (0, 0))
-
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
-        self._batch_of_one = (
-            np.zeros((1, kn.N_STATE)),
-            np.zeros((1, kn.N_PARAMS)),
-            np.zeros(1, np.int64),
-        )  # state, parameters, substeps: step's rows
+        self.length = [self._static_length(i) for i in (0, 1)]
+        tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
+        st = self._st
+        for i, t in ((0, _T0), (1, _T1)):
+            st[t + kn.T_AX], st[t + kn.T_AY] = self.anchor_pos[i]
+            st[t + kn.T_BROKEN] = self.broken[i]
+            st[t + kn.T_STRETCH] = self.path_length(i) - self.length[i]  # last substep's
+            # last substep's tether force (the implicit predictor): the static tension
+            st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension[i]
+        st[kn.S_NLAST] = s.substeps
         self._consts_of: Scenario | None = None  # the scenario _set_constants read
-        self.wheel_speed = 0.0  # m/s, encoder rim speed averaged over the last step
-        self.slipping = False
-        self.anchor_fell = False
+        self._set_constants()
+        self._write_paths()
+        self._mirror()
+
+    def _mirror(self) -> None:
+        """Refresh the Python copies of the state row (after a step, or a write to the row)."""
+        x = self._st.tolist()
+        t0, t1 = _T0, _T1
+        self._pos, self._vel = (x[kn.S_PX], x[kn.S_PY]), (x[kn.S_VX], x[kn.S_VY])
+        self._steer = x[kn.S_STEER]
+        self._winch_work = (x[kn.S_MOTORING], x[kn.S_BRAKING])  # J: motoring, braking
+        f0, s0, l0, w0, a0x, a0y, v0x, v0y, slip0 = x[t0 : t0 + 9]
+        f1, s1, l1, w1, a1x, a1y, v1x, v1y, slip1 = x[t1 : t1 + 9]
+        self._stretch, self._length = [s0, s1], [l0, l1]  # m: last substep's stretch; paid out
+        self.winch_speed = [w0, w1]  # m/s, + pays out
+        self.anchor_pos, self.anchor_vel = [[a0x, a0y], [a1x, a1y]], [[v0x, v0y], [v1x, v1y]]
+        self.anchor_slip = [slip0, slip1]  # m slid against the commanded motion
+        self.tension = [x[t0 + kn.T_TENSION], x[t1 + kn.T_TENSION]]  # N, last step's mean
+        self.peak_tension = [x[t0 + kn.T_PEAK], x[t1 + kn.T_PEAK]]  # N, its substeps' max
+        self.broken = [x[t0 + kn.T_BROKEN] != 0.0, x[t1 + kn.T_BROKEN] != 0.0]
+        self._ringing = x[kn.S_RING]  # steps left at snatch_substeps after a line went taut
+        self.time = x[kn.S_TIME]
+        self.substeps_last = int(x[kn.S_NLAST])  # substeps of the last control step
+        self.wheel_speed = x[kn.S_WHEEL]  # m/s, encoder rim speed averaged over the last step
+        self.slipping = x[kn.S_SLIPPING] != 0.0
+        self.anchor_fell = x[kn.S_FELL] != 0.0
+
+    def _write_paths(self) -> None:
+        """The tethers' corners as the kernel reads them (after the wraps change)."""
+        pr = self._pr
+        for i, path in enumerate(self.paths):
+            q = kn.P_TETHER + i * kn.Q_STRIDE
+            pr[q + kn.Q_WRAPPED : q + kn.Q_FIXED_LENGTH + 1] = path.pull_geometry()
+
+    def bind(self, state: np.ndarray, params: np.ndarray, counts: np.ndarray) -> None:
+        """Keep the rows in ``state``, ``params`` and ``counts`` from now on (one-row views
+        of a batch's arrays; the rows are copied there first)."""
+        state[:], params[:], counts[:] = self._rows
+        self._rows = (state, params, counts)
+        self._st, self._pr = state[0], params[0]
+
+    def __getstate__(self) -> dict:
+        d = dict(self.__dict__)
+        d["_rows"] = tuple(np.array(a) for a in self._rows)  # own copies, not a batch's views
+        del d["_st"], d["_pr"]
+        return d
+
+    def __setstate__(self, d: dict) -> None:
+        self.__dict__.update(d)
+        self._st, self._pr = self._rows[0][0], self._rows[1][0]
+
+    @property
+    def pos(self) -> tuple[float, float]:
+        """Rappeller position (m)."""
+        return self._pos
+
+    @pos.setter
+    def pos(self, value: tuple[float, float]) -> None:
+        self._st[kn.S_PX], self._st[kn.S_PY] = value
+        self._pos = (float(value[0]), float(value[1]))
+
+    @property
+    def vel(self) -> tuple[float, float]:
+        """Rappeller velocity (m/s)."""
+        return self._vel
+
+    @vel.setter
+    def vel(self, value: tuple[float, float]) -> None:
+        self._st[kn.S_VX], self._st[kn.S_VY] = value
+        self._vel = (float(value[0]), float(value[1]))
+
+    @property
+    def length(self) -> list[float]:
+        """Paid-out tether lengths (m)."""
+        return self._length
+
+    @length.setter
+    def length(self, value: list[float]) -> None:
+        self._st[_T0 + kn.T_LENGTH], self._st[_T1 + kn.T_LENGTH] = value
+        self._length = [float(value[0]), float(value[1])]
+
+    @property
+    def steer(self) -> float:
+        """Wheel heading (rad, 0 = down the slope)."""
+        return self._steer
+
+    @steer.setter
+    def steer(self, value: float) -> None:
+        self._st[kn.S_STEER] = self._steer = float(value)
 
     # ----------------------------------------------------------------- geometry
     def slope_at(self, x: float) -> tuple[float, float]:
@@ -162,25 +249,6 @@ class Sim:
         """Stiffness ``k = EA / max(L, min_length)`` (N/m) of tether ``i`` at its length."""
         t = self.scenario.tether
         return t.ea / max(self.length[i], t.min_length)
-
-    def _gains(self, h: float) -> tuple[tuple[float, float], tuple[float, float]]:
-        """Stiffness and damping gains ``(K_L, K_R), (B_L, B_R)`` for the implicit update.
-
-        Backward Euler on a line: ``F = k (s + h r') + b r'``, where the stretch rate at the
-        end of the substep ``r' = r* - (h / m) F`` is the rate ``r*`` predicted from the other
-        forces (those of the previous substep) less the line's own pull. Solved for ``F``:
-        ``F = (k s + c r*) / (1 + c h / m)`` with ``c = k h + b``, i.e. ``F = K s + B r*``.
-        Stable at any substep for the stiff short lines of the lab, exactly ``k s`` at rest, and
-        the explicit law as ``h -> 0``.
-        """
-        ea, lmin, bz, hm = self._ea, self._lmin, self._bz, h / self.scenario.rappeller.mass
-        k0 = ea / max(self.length[0], lmin)
-        k1 = ea / max(self.length[1], lmin)
-        c0 = k0 * h + bz * math.sqrt(k0)
-        c1 = k1 * h + bz * math.sqrt(k1)
-        g0 = 1.0 / (1.0 + c0 * hm)
-        g1 = 1.0 / (1.0 + c1 * hm)
-        return (k0 * g0, k1 * g1), (c0 * g0, c1 * g1)
 
     def _static_length(self, i: int) -> float:
         """Paid-out length that holds the start position in static equilibrium (no wheel help)."""
@@ -214,7 +282,7 @@ class Sim:
         ax, ay = self.anchor_pos[i]
         sx, sy = self.paths[i].support(ax, ay)
         dx, dy = sx - px, sy - py
-        d = math.hypot(dx, dy) or 1e-12
+        d = norm(dx, dy) or 1e-12
         return dx / d, dy / d
 
     # ----------------------------------------------------------------- stepping
@@ -232,102 +300,78 @@ class Sim:
         instead of ``substeps``, as do the steps while the line rings after one, so that the
         peak tension (and whether the line parts) does not depend on the substep count.
         """
-        st, pr, n, contact, pending = self.begin_step(
+        n, contact = self.begin_step(
             drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry
         )
-        state, params, counts = self._batch_of_one
-        state[0], params[0] = st, pr
+        state, params, counts = self._rows
+        kn.prepare(state, params, counts)
         if contact:
-            self.contact_substeps(state[0], params[0], n)
+            self.contact_substeps(n)
         else:
-            counts[0] = n
             kn.advance(state, params, counts, True)
-        self.end_step(state.tolist()[0], pending)
+        kn.finish(state, params, counts)
+        self.end_step()
 
     def begin_step(
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
         anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
-    ) -> tuple[list[float], list[float], int, bool, tuple]:  # fmt: skip
-        """The first part of :meth:`step`: the kernel's state and parameter rows for this step,
-        its substep count, whether pymunk must resolve contacts (then run
-        :meth:`contact_substeps`, else :func:`kernel.advance` with ``free``), and what
-        :meth:`end_step` needs back. A batched env runs many teams' rows in one kernel call."""
+    ) -> tuple[int, bool]:  # fmt: skip
+        """The first part of :meth:`step`: this step's substep count (also in the sim's count
+        row), steering, slope and bump forces and commands (in its parameter row), and whether
+        pymunk must resolve contacts. Then :func:`kernel.prepare` derives the rest of the
+        step's constants, :func:`kernel.advance` (with ``free``) or :meth:`contact_substeps`
+        runs the substeps, :func:`kernel.finish` reads the load cells and :meth:`end_step` the
+        wraps; a batched env runs each of the three kernel functions over all its teams."""
         if self.scenario is not self._consts_of:
             self._set_constants()
         n = self._substeps_for_step()
-        h = CONTROL_DT / n
-        v_cmd, ux, uy = self._steer(drive_x, drive_y)
-        dw0, dw1 = self._winch_ramps(winch_l, winch_r, n)
-        (k0, k1), (b0, b1) = self._gains(h)
-        live0, live1 = not self.broken[0], not self.broken[1]
-        (a0x, a0y), (a1x, a1y) = self.anchor_pos
-        (v0x, v0y), (v1x, v1y) = self.anchor_vel
-        (f0, f1), (fbx, fby) = self._force_memory
-        (s0, s1), (l0, l1), (w0, w1) = self._stretch, self.length, self.winch_speed
-        slip0, slip1 = self.anchor_slip
-        px, py = pos = self.pos
-        vx, vy = self.vel
-        if self.fixed_anchors:
-            c0 = c1 = _NO_COMMAND
-        else:
-            c0, c1 = self._anchor_command_ramps(anchor_lx, anchor_ly, anchor_rx, anchor_ry, n)
-        motoring, braking = self._winch_work
-        state = [px, py, vx, vy, fbx, fby, motoring, braking, 0.0, 0.0, 0.0,
-                 f0, s0, l0, w0, a0x, a0y, v0x, v0y, slip0, 0.0, 0.0, 0.0, *c0,
-                 f1, s1, l1, w1, a1x, a1y, v1x, v1y, slip1, 0.0, 0.0, 0.0, *c1]  # fmt: skip
-        p0, p1 = self.paths
-        params = [*self._wheel_forces(v_cmd), v_cmd, ux, uy, h, h / self._mass,
-                  *self._constants, live0, *p0.pull_geometry(), k0, b0, dw0,
-                  live1, *p1.pull_geometry(), k1, b1, dw1]  # fmt: skip
+        v_cmd, ux, uy = self._steering(drive_x, drive_y)
+        self._pr[: kn.N_INPUTS] = (*self._wheel_forces(v_cmd), v_cmd, ux, uy, winch_l, winch_r,
+                                    anchor_lx, anchor_ly, anchor_rx, anchor_ry)  # fmt: skip
+        self._rows[2][0] = n
+        px, py = pos = self._pos
+        if self._vertices:
+            (a0x, a0y), (a1x, a1y) = self.anchor_pos
+            self._before = (pos, ((a0x, a0y), (a1x, a1y)))  # for the wraps
         contact = self._contact_possible(px, py)
         if contact and self._body_stale:
             self.sync_body()
         self._body_stale = not contact
-        return state, params, n, contact, ((live0, live1), ((a0x, a0y), (a1x, a1y)), n, pos)
+        return n, contact
 
-    def contact_substeps(self, row: np.ndarray, params: np.ndarray, n: int) -> None:
-        """Run ``n`` substeps of the kernel row ``row`` with chipmunk (pymunk's C library)
-        integrating the rappeller and resolving its contacts (``params``: the row's parameters);
-        the kernel uses chipmunk's body fields and step directly (cliffbot_env.sim.chipmunk)."""
+    def contact_substeps(self, n: int) -> None:
+        """Run the ``n`` substeps of the sim's rows with chipmunk (pymunk's C library)
+        integrating the rappeller and resolving its contacts; the kernel uses chipmunk's body
+        fields and step directly (cliffbot_env.sim.chipmunk)."""
         view = chipmunk.body_view(self.body)
         space = chipmunk.space_address(self.space)
-        kn.contact_advance(row, params, n, view, chipmunk.OFFSETS, space, chipmunk.SPACE_STEP)
+        kn.contact_advance(
+            self._st, self._pr, n, view, chipmunk.OFFSETS, space, chipmunk.SPACE_STEP
+        )
 
-    def end_step(self, x: list[float], pending: tuple) -> None:
-        """The last part of :meth:`step`: read the kernel's state row ``x`` back, then load
-        cells, breaking, wraps and falls (``pending``: from :meth:`begin_step`)."""
-        live, old_anchors, n, old = pending
-        (px, py, vx, vy, fx, fy, motoring, braking, rim, slips, taut,
-         f0, s0, l0, w0, a0x, a0y, v0x, v0y, slip0, _, sum0, peak0, *_,
-         f1, s1, l1, w1, a1x, a1y, v1x, v1y, slip1, _, sum1, peak1) = x[:_END_TETHER1]  # fmt: skip
-        self.pos, self.vel = (px, py), (vx, vy)
-        self._stretch, self.length, self.winch_speed = [s0, s1], [l0, l1], [w0, w1]
-        self.anchor_pos, self.anchor_vel = [[a0x, a0y], [a1x, a1y]], [[v0x, v0y], [v1x, v1y]]
-        self.anchor_slip = [slip0, slip1]
-        self._force_memory = ([f0, f1], (fx, fy))
-        self._winch_work = (motoring, braking)
-        self._ringing = self.RING_STEPS if taut else (self._ringing - 1 if self._ringing else 0)
-        self.substeps_last = n
-
-        self.time += CONTROL_DT
-        self.wheel_speed = rim / n
-        self.slipping = slips > n // 2
-        self._finish(live, (sum0, sum1), (peak0, peak1), old, old_anchors, n)
+    def end_step(self) -> None:
+        """The last part of :meth:`step`: the Python copies of the state row, then the
+        tether wraps."""
+        self._mirror()
+        if self._vertices:
+            self._update_wraps(*self._before)
 
     def _set_constants(self) -> None:
-        """Cache what the scenario fixes for the episode (again if ``scenario`` is replaced)."""
+        """The parameter columns the scenario fixes for the episode (again if ``scenario`` is
+        replaced)."""
         s = self._consts_of = self.scenario
         r, t, a = s.rappeller, s.tether, s.anchor
         self._mass, self._gravity, self._fine = r.mass, s.gravity, s.snatch_substeps
         self._top_speed, self._has_bumps = r.max_speed, bool(s.bumps)
         self._ends_accel = t.winch_accel + a.accel
-        self._winch_limits = (t.winch_speed, t.winch_accel * CONTROL_DT, t.min_length, t.max_length)
         traction = self._traction
-        self._constants = (r.motor_force, r.brake_force, r.mass, 1.0 / r.mass, self._lmin,
-                           t.max_length, self._winch_force, traction, traction * traction,
-                           a.mass, self.fixed_anchors)  # fmt: skip
+        self._pr[kn.P_MOTOR : kn.P_TETHER] = (
+            r.motor_force, r.brake_force, r.mass, 1.0 / r.mass, self._lmin, t.max_length,
+            self._winch_force, traction, traction * traction, a.mass, self.fixed_anchors,
+            self._ea, self._bz, t.breaking_force,
+            t.winch_speed, t.winch_accel * CONTROL_DT, a.max_speed, a.accel * CONTROL_DT,
+        )  # fmt: skip
 
-    RING_STEPS = 1  # steps after a line goes taut that still run at ``snatch_substeps``
     SNATCH_HORIZON = 2 * CONTROL_DT  # s ahead that a slack line is watched for going taut
 
     @property
@@ -364,7 +408,7 @@ class Sim:
         if self._ringing:
             return fine
         vx, vy = self.vel
-        speed = math.hypot(vx, vy)
+        speed = norm(vx, vy)
         # a bound on the line ends' relative acceleration (the wheels only brake a fall)
         t0, t1 = self.tension
         acc = self._gravity + (t0 + t1) / self._mass
@@ -376,42 +420,27 @@ class Sim:
             if self.broken[i] or st > 0.0:
                 continue
             ax, ay = self.anchor_vel[i]
-            rel = speed + math.hypot(ax, ay) + abs(self.winch_speed[i])
+            rel = speed + norm(ax, ay) + abs(self.winch_speed[i])
             if -st < rel * horizon + reach:
                 return fine
         return n
 
-    def _finish(self, live, tsum, tpeak, old, old_anchors, n) -> None:
-        """Load cells, breaking, tether wraps and falls after a step."""
-        breaking = self.scenario.tether.breaking_force
-        for i in (0, 1):
-            if not live[i]:
-                self.tension[i] = self.peak_tension[i] = 0.0
-                continue
-            self.tension[i] = tsum[i] / n
-            self.peak_tension[i] = tpeak[i]
-            if tpeak[i] > breaking:
-                self.broken[i] = True
-        self._update_wraps(old, old_anchors)
-        if self.anchor_pos[0][0] > 0.0 or self.anchor_pos[1][0] > 0.0:
-            self.anchor_fell = True
-
-    def _steer(self, drive_x: float, drive_y: float) -> tuple[float, float, float]:
+    def _steering(self, drive_x: float, drive_y: float) -> tuple[float, float, float]:
         """Steer toward the commanded direction; the wheel speed and heading ``(v, ux, uy)``.
 
         The wheels turn at most ``steer_rate`` per step and drive at the commanded speed
         times the cosine of the remaining steering error (0 while more than 90 deg off).
         """
-        speed = math.hypot(drive_x, drive_y)
+        speed = norm(drive_x, drive_y)
         top = self._top_speed
         if speed > top:
             speed = top
-        steer = self.steer
+        steer = self._steer
         if speed > 1e-9:
             err = math.remainder(math.atan2(drive_y, drive_x) - steer, math.tau)
             turn = self._turn
             turn = err if -turn <= err <= turn else (turn if err > 0.0 else -turn)
-            self.steer = steer = math.remainder(steer + turn, math.tau)
+            self.steer = steer = math.remainder(steer + turn, math.tau)  # in the state row
             cos_e = math.cos(err - turn)
             return (speed * cos_e if cos_e > 0.0 else 0.0), math.cos(steer), math.sin(steer)
         return 0.0, math.cos(steer), math.sin(steer)
@@ -437,30 +466,18 @@ class Sim:
         froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
         return ext_x, ext_y, inv_along, inv_across, froll
 
-    def _winch_ramps(self, winch_l: float, winch_r: float, n: int) -> tuple[float, float]:
-        """Per-substep speed increments of the winches toward their limited commands."""
-        top, dv, lo, hi = self._winch_limits
-        (w0, w1), (l0, l1) = self.winch_speed, self.length
-        c0 = top if winch_l > top else (-top if winch_l < -top else winch_l)
-        if (l0 <= lo and c0 < 0.0) or (l0 >= hi and c0 > 0.0):
-            c0 = 0.0  # the drum stops short of the gimbal, and at its end
-        c1 = top if winch_r > top else (-top if winch_r < -top else winch_r)
-        if (l1 <= lo and c1 < 0.0) or (l1 >= hi and c1 > 0.0):
-            c1 = 0.0
-        d0, d1 = c0 - w0, c1 - w1
-        d0 = dv if d0 > dv else (-dv if d0 < -dv else d0)
-        d1 = dv if d1 > dv else (-dv if d1 < -dv else d1)
-        return d0 / n, d1 / n
-
     def set_tether_lengths(self, left: float, right: float) -> None:
         """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch
         (e.g. to start a rest test off equilibrium, or on slack lines)."""
         self.length = [float(left), float(right)]
-        self._stretch = [self.path_length(i) - self.length[i] for i in (0, 1)]
-        self.tension = [0.0 if b else max(0.0, self.stiffness(i) * st)
-                        for i, (b, st) in enumerate(zip(self.broken, self._stretch))]  # fmt: skip
-        self.winch_speed = [0.0, 0.0]
-        self._force_memory = (list(self.tension), (0.0, 0.0))
+        st = self._st
+        for i, t in ((0, _T0), (1, _T1)):
+            stretch = self.path_length(i) - self.length[i]
+            tension = 0.0 if self.broken[i] else max(0.0, self.stiffness(i) * stretch)
+            st[t + kn.T_STRETCH], st[t + kn.T_SPEED] = stretch, 0.0
+            st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension
+        st[kn.S_FX] = st[kn.S_FY] = 0.0
+        self._mirror()
 
     def sync_body(self) -> None:
         """Write ``pos`` and ``vel`` to the pymunk body (stale while no contact is possible)."""
@@ -473,7 +490,7 @@ class Sim:
         if not self._boxes:
             return False
         vx, vy = self.vel
-        reach = self.scenario.rappeller.radius + 0.05 + 2.0 * math.hypot(vx, vy) * CONTROL_DT
+        reach = self.scenario.rappeller.radius + 0.05 + 2.0 * norm(vx, vy) * CONTROL_DT
         bx0, by0, bx1, by1 = self._rock_bounds  # out of reach of the box around all rocks:
         if not (bx0 - reach <= px <= bx1 + reach and by0 - reach <= py <= by1 + reach):
             return False  # out of reach of each
@@ -481,24 +498,6 @@ class Sim:
             x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach
             for x0, y0, x1, y1, _, _ in self._boxes
         )
-
-    def _anchor_command_ramps(self, lx, ly, rx, ry, n: int) -> tuple[tuple[float, ...], ...]:
-        """Per anchor ``(vx, vy, dvx, dvy)``: last command and its per-substep ramp."""
-        ap = self.scenario.anchor
-        top, dv = ap.max_speed, ap.accel * CONTROL_DT
-        out = []
-        for i, cx, cy in ((0, lx, ly), (1, rx, ry)):
-            sp = math.hypot(cx, cy)
-            if sp > top:
-                cx, cy = cx * top / sp, cy * top / sp
-            vx, vy = self._anchor_cmd[i]
-            ddx, ddy = cx - vx, cy - vy
-            dd = math.hypot(ddx, ddy)
-            if dd > dv:
-                ddx, ddy = ddx * dv / dd, ddy * dv / dd
-            self._anchor_cmd[i] = (vx + ddx, vy + ddy)
-            out.append((vx, vy, ddx / n, ddy / n))
-        return out[0], out[1]
 
     def _update_wraps(self, old: tuple[float, float], old_anchors: list) -> None:
         if not self._vertices:
@@ -514,6 +513,7 @@ class Sim:
                 return  # every sweep's box misses every rock's box: the sweeps would skip them
         p0.update(old_anchors[0], (a0x, a0y), old, new, self._vertices, self._boxes)
         p1.update(old_anchors[1], (a1x, a1y), old, new, self._vertices, self._boxes)
+        self._write_paths()
 
     # ----------------------------------------------------------------- state queries
     def in_unsafe_region(self) -> bool:
