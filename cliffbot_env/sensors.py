@@ -30,44 +30,62 @@ import math
 import numpy as np
 from numba import njit
 
-from cliffbot_env.geometry import norm
 from cliffbot_env.scenario import SENSOR_NAMES, Scenario
 from cliffbot_env.sim import Sim
+from cliffbot_env.sim import kernel as kn
+
+N_READINGS = len(SENSOR_NAMES)
 
 
 def true_readings(sim: Sim) -> list[float]:
     """Noise-free sensor values in :data:`SENSOR_NAMES` order."""
-    px, py = sim.pos
-    atan2, hypot = math.atan2, norm
-    out: list[float] = []
-    for i, sign in ((0, 1.0), (1, -1.0)):
-        ax, ay = sim.anchor_pos[i]
-        path = sim.paths[i]
-        corners = path.corners
-        if corners:  # the path's first point after the anchor, its last before the rappeller
-            (fx, fy), (sx, sy) = corners[0], corners[-1]
+    state, params, _ = sim._rows
+    out = np.empty((1, N_READINGS))
+    _true_rows(state, params, out)
+    return out[0].tolist()
+
+
+@njit(cache=True)
+def _true_rows(state: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
+    for j in range(state.shape[0]):
+        _true(state[j], params[j], out[j])
+
+
+@njit(cache=True)
+def _true(st: np.ndarray, pr: np.ndarray, x: np.ndarray) -> None:
+    """One team's noise-free readings (its kernel state and parameter rows) into ``x``."""
+    px, py = st[kn.S_PX], st[kn.S_PY]
+    for i in range(2):
+        t, q, k = kn.S_TETHER + i * kn.T_STRIDE, kn.P_TETHER + i * kn.Q_STRIDE, 7 * i
+        sign = 1.0 if i == 0 else -1.0
+        ax, ay = st[t + kn.T_AX], st[t + kn.T_AY]
+        wrapped = pr[q + kn.Q_WRAPPED] != 0.0
+        if wrapped:  # the path's first point after the anchor, its last before the rappeller
+            fx, fy, sx, sy = pr[q + kn.Q_CX], pr[q + kn.Q_CY], pr[q + kn.Q_SX], pr[q + kn.Q_SY]
         else:
             fx, fy, sx, sy = px, py, ax, ay
-        phi_a = atan2(sign * (fy - ay), fx - ax)
-        phi_r = atan2(sign * (py - sy), px - sx)
-        if sim.broken[i]:
-            out += [phi_a, -math.pi / 2, phi_r, -math.pi / 2, 0.0, 0.0, 0.0]
+        x[k] = math.atan2(sign * (fy - ay), fx - ax)  # phi at the anchor
+        x[k + 2] = math.atan2(sign * (py - sy), px - sx)  # phi at the rappeller
+        if st[t + kn.T_BROKEN]:
+            x[k + 1] = x[k + 3] = -math.pi / 2
+            x[k + 4] = x[k + 5] = x[k + 6] = 0.0
             continue
         beta = 0.0
-        d = hypot(px - sx, py - sy)
-        if corners:
-            d += path.fixed_length + hypot(fx - ax, fy - ay)
-        length = sim.length[i]
+        d = kn.norm(px - sx, py - sy)
+        if wrapped:
+            d += pr[q + kn.Q_FIXED_LENGTH] + kn.norm(fx - ax, fy - ay)
+        length = st[t + kn.T_LENGTH]
         extra = length - d
         if extra > 0.0 and d > 0.0:
             beta = -math.atan(4.0 * math.sqrt(3.0 * d * extra / 8.0) / d)
-        out += [phi_a, beta, phi_r, beta, length, sim.winch_speed[i], sim.tension[i]]
-    sin_a, cos_a = sim.slope_at(px)
-    steer = sim.steer
-    out += [sim.wheel_speed, math.cos(steer), math.sin(steer), atan2(sin_a, cos_a)]
-    out += sim.anchor_pos[0]
-    out += sim.anchor_pos[1]
-    return out
+        x[k + 1] = x[k + 3] = beta
+        x[k + 4], x[k + 5], x[k + 6] = length, st[t + kn.T_SPEED], st[t + kn.T_TENSION]
+    steer = st[kn.S_STEER]
+    x[14], x[15], x[16] = st[kn.S_WHEEL], math.cos(steer), math.sin(steer)
+    x[17] = math.atan2(st[kn.S_SIN], st[kn.S_COS])
+    x[18], x[19] = st[kn.S_TETHER + kn.T_AX], st[kn.S_TETHER + kn.T_AY]
+    x[20] = st[kn.S_TETHER + kn.T_STRIDE + kn.T_AX]
+    x[21] = st[kn.S_TETHER + kn.T_STRIDE + kn.T_AY]
 
 
 def workspace_reach(s: Scenario) -> float:
@@ -106,6 +124,10 @@ class SensorSuite:
     appended after them by :meth:`observe`; by default :func:`sensor_bounds` of ``s``. Give
     the bounds of the observation space (built from the base scenario) so that readings
     always lie inside it.
+
+    The noise terms, bounds, drawn blocks, last readings and counters are rows of arrays
+    (:data:`NOISE_ROWS`) that :func:`observe_rows` reads for any number of suites: this
+    suite's own (a batch of one), or a batched env's (:meth:`bind`).
     """
 
     def __init__(self, s: Scenario, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
@@ -119,69 +141,106 @@ class SensorSuite:
         self.low, self.high = sensor_bounds(s) if bounds is None else bounds
         gauss, uniform, drops = (bool(a.any()) for a in (self.std, self.span, self.dropout))
         self._flags = _GAUSS * gauss | _UNIFORM * uniform | _DROPS * drops  # the terms present
-        self._terms = np.array([self.offset, self.span, self.dropout])  # rows of _noisy
-        self._clip = np.array([self.low, self.high])
-        self._last: np.ndarray | None = None
-        self._normal = _NO_BLOCK  # pre-drawn noise blocks, once drawn
-        self._unit = _NO_BLOCKS
-        self._row = BLOCK  # next row of the pre-drawn noise; BLOCK: draw a new block
+        self._rows = noise_rows(1, len(self.low))
+        terms, clip, _, _, counters = self._rows
+        terms[0] = self.offset, self.span, self.dropout
+        clip[0] = self.low, self.high
+        counters[0] = BLOCK, self._flags, 0  # BLOCK: draw a new block first; no last reading
+
+    def bind(self, rows: tuple[np.ndarray, ...]) -> None:
+        """Keep the noise rows in ``rows`` from now on (one-row views of a batch's
+        :func:`noise_rows`; this suite's rows are copied there first)."""
+        for mine, theirs in zip(self._rows, rows):
+            theirs[:] = mine
+        self._rows = rows
+
+    def draw(self, rng: np.random.Generator) -> None:
+        """Draw the next block of noise if the last one is used up (one call per term)."""
+        counters = self._rows[4]
+        if self._flags and counters[0, _ROW] == BLOCK:
+            blocks = self._rows[2]
+            if self._flags & _GAUSS:
+                blocks[0, :, 0] = rng.standard_normal((BLOCK, N_READINGS)) * self.std
+            if self._flags & (_UNIFORM | _DROPS):
+                blocks[0, :, 1:] = rng.random((BLOCK, 2, N_READINGS))
+            counters[0, _ROW] = 0
 
     def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
         """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
-        x = np.array(true_readings(sim) + task)
-        flags, row, last = self._flags, self._row, self._last
-        if flags:
-            if row == BLOCK:  # draw noise for BLOCK readings at a time (one call each)
-                n = len(SENSOR_NAMES)
-                if flags & _GAUSS:
-                    self._normal = rng.standard_normal((BLOCK, n)) * self.std
-                if flags & (_UNIFORM | _DROPS):
-                    self._unit = rng.random((BLOCK, 2, n))
-                row = 0
-            self._row = row + 1
-        out = _noisy(x, self._terms, self._clip, self._normal, self._unit, row, flags,
-                     _NO_LAST if last is None else last)  # fmt: skip
-        if flags & _DROPS:
-            self._last = x[: len(SENSOR_NAMES)].copy()
-        return out
+        self.draw(rng)
+        state, params, _ = sim._rows
+        return observe_rows(state, params, _ONE, np.array([task], np.float64), *self._rows)[0]
 
 
-_GAUSS, _UNIFORM, _DROPS = 1, 2, 4  # the noise terms, as _noisy's flags
-_NO_LAST, _NO_BLOCK, _NO_BLOCKS = np.empty(0), np.empty((0, 0)), np.empty((0, 0, 0))
+NOISE_ROWS = ("terms", "clip", "blocks", "last", "counters")
+"""The noise rows of a suite: its terms (offset, span, dropout), bounds (low, high), drawn
+blocks (gaussian, uniform and dropout draws per reading), last readings, and counters (the
+next row of the block, the terms present, whether there is a last reading)."""
+_ROW, _FLAGS, _HAS_LAST = 0, 1, 2  # the counters' columns
+_GAUSS, _UNIFORM, _DROPS = 1, 2, 4  # the noise terms, as the counters' flags
+_ONE = np.ones(1, np.int64)  # observe_rows's mask for a batch of one
+
+
+def noise_rows(n: int, width: int) -> tuple[np.ndarray, ...]:
+    """Zeroed :data:`NOISE_ROWS` for ``n`` suites whose bounds cover ``width`` values."""
+    return (
+        np.zeros((n, 3, N_READINGS)),
+        np.zeros((n, 2, width)),
+        np.zeros((n, BLOCK, 3, N_READINGS)),
+        np.zeros((n, N_READINGS)),
+        np.zeros((n, 3), np.int64),
+    )
 
 
 @njit(cache=True)
-def _noisy(
-    x: np.ndarray, terms: np.ndarray, clip: np.ndarray, normal: np.ndarray, unit: np.ndarray,
-    row: int, flags: int, last: np.ndarray,
+def observe_rows(
+    state: np.ndarray, params: np.ndarray, active: np.ndarray, task: np.ndarray,
+    terms: np.ndarray, clip: np.ndarray, blocks: np.ndarray, last: np.ndarray,
+    counters: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
-    """The readings ``x`` (the sensors' channels, then other values) with their noise, in place,
-    as ``flags`` says which terms are present: bias and uniform low end (``terms[0]``), gaussian
-    (``normal[row]``, scaled), uniform (``terms[1]``, the span, times ``unit[row, 0]``), dropout
-    (``unit[row, 1] < terms[2]`` repeats ``last``, if any); every value then clipped to
-    ``[clip[0], clip[1]]``. Returns them as float32."""
-    n = terms.shape[1]
-    for i in range(n):
-        v = x[i] + terms[0, i]
-        if flags & _GAUSS:
-            v += normal[row, i]
-        if flags & _UNIFORM:
-            v += terms[1, i] * unit[row, 0, i]
-        x[i] = v
-    if flags & _DROPS and last.size:
+    """The observations of every team ``j`` with ``active[j] > 0`` (others' rows are zeros),
+    as float32: its noise-free readings (from its kernel rows ``state[j]``, ``params[j]``) with
+    their noise, then its ``task[j]`` values, clipped. The noise, as the counters' flags say
+    which terms are present: bias and uniform low end (``terms[j, 0]``), gaussian (the drawn
+    block's row, scaled), uniform (``terms[j, 1]``, the span, times the uniform draw), dropout
+    (the dropout draw ``< terms[j, 2]`` repeats the last reading, if any); every value then
+    clipped to ``[clip[j, 0], clip[j, 1]]`` (as far as the bounds go)."""
+    n_team, n = state.shape[0], N_READINGS
+    width = n + task.shape[1]
+    out = np.zeros((n_team, width), np.float32)
+    x = np.empty(width)
+    for j in range(n_team):
+        if active[j] <= 0:
+            continue
+        _true(state[j], params[j], x)
+        x[n:] = task[j]
+        row, flags = counters[j, _ROW], counters[j, _FLAGS]
+        if flags:
+            counters[j, _ROW] = row + 1
+        draws, tj = blocks[j, row if row < BLOCK else 0], terms[j]
         for i in range(n):
-            if unit[row, 1, i] < terms[2, i]:
-                x[i] = last[i]
-    out = np.empty(x.size, np.float32)
-    m = clip.shape[1]
-    for i in range(m):
-        v = x[i]
-        if v > clip[1, i]:
-            v = clip[1, i]
-        if v < clip[0, i]:
-            v = clip[0, i]
-        x[i] = v
-        out[i] = v
-    for i in range(m, x.size):
-        out[i] = x[i]
+            v = x[i] + tj[0, i]
+            if flags & _GAUSS:
+                v += draws[0, i]
+            if flags & _UNIFORM:
+                v += tj[1, i] * draws[1, i]
+            x[i] = v
+        if flags & _DROPS and counters[j, _HAS_LAST]:
+            for i in range(n):
+                if draws[2, i] < tj[2, i]:
+                    x[i] = last[j, i]
+        m = clip.shape[2]
+        for i in range(m):
+            v = x[i]
+            if v > clip[j, 1, i]:
+                v = clip[j, 1, i]
+            if v < clip[j, 0, i]:
+                v = clip[j, 0, i]
+            x[i] = v
+            out[j, i] = v
+        for i in range(m, width):
+            out[j, i] = x[i]
+        if flags & _DROPS:
+            last[j] = x[:n]
+            counters[j, _HAS_LAST] = 1
     return out

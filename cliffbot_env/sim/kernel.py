@@ -43,7 +43,8 @@ T_STRIDE = 20
 S_STEER = S_TETHER + 2 * T_STRIDE  # rad, wheel heading
 S_RING, S_TIME, S_WHEEL, S_SLIPPING = S_STEER + 1, S_STEER + 2, S_STEER + 3, S_STEER + 4
 S_FELL, S_NLAST = S_STEER + 5, S_STEER + 6  # an anchor went over the edge; substeps last step
-N_STATE = S_STEER + 7
+S_SIN, S_COS = S_STEER + 7, S_STEER + 8  # sin, cos of the slope at the rappeller (inclinometer)
+N_STATE = S_STEER + 9
 
 # ---- parameter columns: this step's (P_EXT_X to P_HM, the Q_ gains and ramp), then the
 # episode's (from P_MOTOR on, and the tethers' geometry, written when their wraps change)

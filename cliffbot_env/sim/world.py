@@ -141,8 +141,11 @@ class Sim:
         self._mirror()
 
     def _mirror(self) -> None:
-        """Refresh the Python copies of the state row (after a step, or a write to the row)."""
-        x = self._st.tolist()
+        """Refresh the Python copies of the state row (after a step, or a write to the row),
+        and the slope at the rappeller in it (for the inclinometer)."""
+        st = self._st
+        x = st.tolist()
+        st[kn.S_SIN], st[kn.S_COS] = self.slope_at(x[kn.S_PX])
         t0, t1 = _T0, _T1
         self._pos, self._vel = (x[kn.S_PX], x[kn.S_PY]), (x[kn.S_VX], x[kn.S_VY])
         self._steer = x[kn.S_STEER]
@@ -194,8 +197,10 @@ class Sim:
 
     @pos.setter
     def pos(self, value: tuple[float, float]) -> None:
-        self._st[kn.S_PX], self._st[kn.S_PY] = value
-        self._pos = (float(value[0]), float(value[1]))
+        self._pos = px, py = (float(value[0]), float(value[1]))
+        st = self._st
+        st[kn.S_PX], st[kn.S_PY] = px, py
+        st[kn.S_SIN], st[kn.S_COS] = self.slope_at(px)
 
     @property
     def vel(self) -> tuple[float, float]:
