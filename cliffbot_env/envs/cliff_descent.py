@@ -235,15 +235,26 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         """The rest of :meth:`step` once the simulation has stepped (the batched env steps the
         physics of many teams at once, then calls this for each; ``with_info=False``: an empty
         info, which it builds itself)."""
-        self._steps += 1
-        reward, terms = self.task.update()
-        terminated = self.task.done or self.task.failure is not None
-        truncated = self._steps >= self._budget and not terminated
+        reward, terms, terminated, truncated = self.score()
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
         info = self._info(reward, terms) if with_info else {}
-        return obs, reward, bool(terminated), bool(truncated), info
+        return obs, reward, terminated, truncated, info
+
+    def score(self) -> tuple[float, dict[str, float], bool, bool]:
+        """The task's part of :meth:`after_physics`: the step's reward, its terms and the end
+        flags (the batched env then observes all its teams at once, :meth:`task_values`)."""
+        self._steps += 1
+        reward, terms = self.task.update()
+        terminated = self.task.done or self.task.failure is not None
+        truncated = self._steps >= self._budget and not terminated
+        return reward, terms, bool(terminated), bool(truncated)
+
+    def task_values(self) -> list[float]:
+        """The task's observation values: the current waypoint and the time left."""
+        wx, wy = self.task.waypoint
+        return [wx, wy, max(0.0, 1.0 - self._steps / self._budget)]
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -296,8 +307,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:
         assert self.sim is not None  # after reset()
-        wx, wy = self.task.waypoint
-        left = max(0.0, 1.0 - self._steps / self._budget)
+        wx, wy, left = self.task_values()
         return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])
 
     def _info(self, reward: float, terms: dict[str, float]) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from gymnasium.vector.utils import batch_space
 
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.layout import N_ACTIONS
+from cliffbot_env.sensors import noise_rows, observe_rows
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.task import failure_code
@@ -75,7 +76,9 @@ class CliffDescentVectorEnv(VectorEnv):
             np.zeros((num_envs, kn.N_PARAMS)),
             np.zeros(num_envs, np.int64),
         )  # every team's kernel rows (state, parameters, substeps), the kernel's batch
-        self._bound: list[Sim | None] = [None] * num_envs  # the sim each row holds
+        width = len(self.envs[0].observation_space.low)  # the bounds the suites clip to
+        self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
+        self._bound: list[Any] = [None] * num_envs  # the (sim, sensors) each row holds
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -129,8 +132,17 @@ class CliffDescentVectorEnv(VectorEnv):
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
-        obs: list[Any] = [None] * n_env
         reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
+        terms: list[dict[str, float]] = [{}] * n_env
+        task = [_NO_TASK] * n_env
+        for j, env in enumerate(envs):
+            if done[j]:
+                continue
+            _sim(env).end_step()
+            reward[j], terms[j], terminated[j], truncated[j] = env.score()
+            task[j] = env.task_values()
+            env.sensors.draw(env.np_random)
+        obs = observe_rows(state, params, counts, np.array(task), *self._noise)
         infos: list[dict[str, Any]] = []
         elapsed = self._elapsed
         limit = self.max_episode_steps
@@ -141,32 +153,32 @@ class CliffDescentVectorEnv(VectorEnv):
                 elapsed[j] = 0
                 infos.append(self._team_info(env, info))
                 continue
-            _sim(env).end_step()
-            o, r, te, tr, info = env.after_physics(with_info=full_info)
+            info = env._info(reward[j], terms[j]) if full_info else {}
             elapsed[j] += 1
             if limit is not None and elapsed[j] >= limit:
-                tr = True  # TimeLimit's rule: truncated at the limit, terminated or not
-            obs[j], reward[j], terminated[j], truncated[j] = o, r, te, tr
+                truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
             info = self._team_info(env, info)
-            if same_step and (te or tr):
-                final = {"final_obs": o, "final_info": info}
+            if same_step and (terminated[j] or truncated[j]):
+                final = {"final_obs": obs[j].copy(), "final_info": info}
                 obs[j], info = env.reset()
                 elapsed[j] = 0
                 info = {**final, **self._team_info(env, info)}
             infos.append(info)
         te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
-        return np.stack(obs), np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+        return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def _bind(self) -> None:
-        """Keep each team's kernel rows in the batch's arrays (again after a reset made a new
-        sim, or a snapshot replaced it)."""
+        """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
+        made a new sim and sensor suite, or a snapshot replaced them)."""
         state, params, counts = self._rows
+        noise = self._noise
         for j, env in enumerate(self.envs):
             sim = _sim(env)
-            if self._bound[j] is not sim:
+            if self._bound[j] != (sim, env.sensors):
                 sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
-                self._bound[j] = sim
+                env.sensors.bind(tuple(a[j : j + 1] for a in noise))
+                self._bound[j] = (sim, env.sensors)
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without
@@ -233,6 +245,9 @@ def stack_infos(infos: list[tuple[int, dict[str, Any]]], n: int) -> dict[str, An
         mask[[j for j, _ in items]] = True
         out[key], out[f"_{key}"] = array, mask
     return out
+
+
+_NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
 
 
 def _sim(env: CliffDescentEnv) -> Sim:
