@@ -57,6 +57,11 @@ SLACK_TENSION = 0.5  # N, below this a tether counts as slack
 STABLE_OMEGA_H = 0.75
 _NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
 _T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
+_SIN, _COS = kn.S_SIN, kn.S_COS
+_ROW_LAYOUT = (kn.S_TETHER, kn.T_STRIDE, kn.T_SLIP, kn.T_PEAK, kn.T_BROKEN, kn.T_TENSION,
+               kn.S_STEER, kn.S_NLAST, kn.N_STATE)  # fmt: skip
+if _ROW_LAYOUT != (11, 20, 8, 11, 16, 17, 51, 57, 60):  # the order Sim._mirror unpacks
+    raise ImportError("cliffbot: the kernel's state columns moved; update Sim._mirror")
 
 
 class Sim:
@@ -144,27 +149,26 @@ class Sim:
         """Refresh the Python copies of the state row (after a step, or a write to the row),
         and the slope at the rappeller in it (for the inclinometer)."""
         st = self._st
-        x = st.tolist()
-        st[kn.S_SIN], st[kn.S_COS] = self.slope_at(x[kn.S_PX])
-        t0, t1 = _T0, _T1
-        self._pos, self._vel = (x[kn.S_PX], x[kn.S_PY]), (x[kn.S_VX], x[kn.S_VY])
-        self._steer = x[kn.S_STEER]
-        self._winch_work = (x[kn.S_MOTORING], x[kn.S_BRAKING])  # J: motoring, braking
-        f0, s0, l0, w0, a0x, a0y, v0x, v0y, slip0 = x[t0 : t0 + 9]
-        f1, s1, l1, w1, a1x, a1y, v1x, v1y, slip1 = x[t1 : t1 + 9]
+        (px, py, vx, vy, _, _, motoring, braking, _, _, _,
+         _, s0, l0, w0, a0x, a0y, v0x, v0y, slip0, _, _, peak0, _, _, _, _, b0, f0, _, _,
+         _, s1, l1, w1, a1x, a1y, v1x, v1y, slip1, _, _, peak1, _, _, _, _, b1, f1, _, _,
+         steer, ring, time, wheel, slipping, fell, n, _, _) = st.tolist()  # fmt: skip
+        st[_SIN], st[_COS] = self._slope = self.slope_at(px)  # at the rappeller
+        self._pos, self._vel, self._steer = (px, py), (vx, vy), steer
+        self._winch_work = (motoring, braking)  # J: motoring, braking
         self._stretch, self._length = [s0, s1], [l0, l1]  # m: last substep's stretch; paid out
         self.winch_speed = [w0, w1]  # m/s, + pays out
         self.anchor_pos, self.anchor_vel = [[a0x, a0y], [a1x, a1y]], [[v0x, v0y], [v1x, v1y]]
         self.anchor_slip = [slip0, slip1]  # m slid against the commanded motion
-        self.tension = [x[t0 + kn.T_TENSION], x[t1 + kn.T_TENSION]]  # N, last step's mean
-        self.peak_tension = [x[t0 + kn.T_PEAK], x[t1 + kn.T_PEAK]]  # N, its substeps' max
-        self.broken = [x[t0 + kn.T_BROKEN] != 0.0, x[t1 + kn.T_BROKEN] != 0.0]
-        self._ringing = x[kn.S_RING]  # steps left at snatch_substeps after a line went taut
-        self.time = x[kn.S_TIME]
-        self.substeps_last = int(x[kn.S_NLAST])  # substeps of the last control step
-        self.wheel_speed = x[kn.S_WHEEL]  # m/s, encoder rim speed averaged over the last step
-        self.slipping = x[kn.S_SLIPPING] != 0.0
-        self.anchor_fell = x[kn.S_FELL] != 0.0
+        self.tension = [f0, f1]  # N, last step's mean (load cells)
+        self.peak_tension = [peak0, peak1]  # N, its substeps' max
+        self.broken = [b0 != 0.0, b1 != 0.0]
+        self._ringing = ring  # steps left at snatch_substeps after a line went taut
+        self.time = time
+        self.substeps_last = int(n)  # substeps of the last control step
+        self.wheel_speed = wheel  # m/s, encoder rim speed averaged over the last step
+        self.slipping = slipping != 0.0
+        self.anchor_fell = fell != 0.0
 
     def _write_paths(self) -> None:
         """The tethers' corners as the kernel reads them (after the wraps change)."""
@@ -200,7 +204,7 @@ class Sim:
         self._pos = px, py = (float(value[0]), float(value[1]))
         st = self._st
         st[kn.S_PX], st[kn.S_PY] = px, py
-        st[kn.S_SIN], st[kn.S_COS] = self.slope_at(px)
+        st[_SIN], st[_COS] = self._slope = self.slope_at(px)
 
     @property
     def vel(self) -> tuple[float, float]:
@@ -458,12 +462,12 @@ class Sim:
         rolling resistance (the actuator limits are constants of the episode).
         """
         rp = self.scenario.rappeller
-        px = self.pos[0]
-        sin_a, cos_a = self.slope_at(px)
+        px = self._pos[0]
+        sin_a, cos_a = self._slope  # at px
         load = self._mg * cos_a
         ext_x, ext_y = self._mg * sin_a, 0.0
         if self._has_bumps:
-            bx, by = self._bumps.force_per_load(px, self.pos[1])
+            bx, by = self._bumps.force_per_load(px, self._pos[1])
             ext_x, ext_y = ext_x + load * bx, load * by
         along, across = rp.traction_mu * load, rp.lateral_mu * load
         inv_along = 1.0 / along if along > 0.0 else _NO_GRIP
