@@ -190,3 +190,39 @@ def test_lean_infos_are_the_sync_vector_envs_success_and_failure_code(mode: Auto
     assert failures >= 1  # a failure code other than 0 was compared
     if mode == AutoresetMode.SAME_STEP:
         assert finals >= 2
+
+
+def test_a_team_snapshot_is_its_own_and_a_restored_team_steps_in_the_batch() -> None:
+    """A team's rows live in the batch's arrays: its snapshot must not share them (a single
+    env restored from it steps on its own, the batch unchanged by it), and a snapshot restored
+    into a team makes the batch step the restored episode (the reference: a single env that
+    restored the same snapshot, under the same actions)."""
+    from cliffbot_env.envs.cliff_descent import CliffDescentEnv
+
+    venv = _make_vec(2, AutoresetMode.NEXT_STEP, full_info=False)
+    venv.reset(seed=11)
+    acts = np.random.default_rng(11).uniform(-0.3, 0.3, (60, 2, 8)).astype(np.float32)
+    for a in acts[:20]:
+        venv.step(a)
+    team = venv.unwrapped.envs[1]
+    snap = team.get_state()
+
+    def restored() -> CliffDescentEnv:
+        env = CliffDescentEnv()
+        env.reset(seed=0)
+        env.set_state(snap)
+        return env
+
+    single = restored()
+    alone = [single.step(a[1])[:2] for a in acts[20:40]]  # the batch's rows must not move
+    assert team.sim.pos == snap["sim"].pos and team.sim.time == snap["sim"].time
+    for a, (o, r) in zip(acts[20:40], alone):
+        obs, reward, te, tr, _ = venv.step(a)
+        assert not (te[1] or tr[1])
+        assert obs[1].tobytes() == o.tobytes() and reward[1] == r
+    team.set_state(snap)  # back to the snapshot, in the batch
+    again = restored()
+    for a in acts[20:40]:
+        obs, reward, _, _, _ = venv.step(a)
+        o, r, _, _, _ = again.step(a[1])
+        assert obs[1].tobytes() == o.tobytes() and reward[1] == r
