@@ -157,7 +157,7 @@ class SensorSuite:
     def draw(self, rng: np.random.Generator) -> None:
         """Draw the next block of noise if the last one is used up (one call per term)."""
         counters = self._rows[4]
-        if self._flags and counters[0, _ROW] == BLOCK:
+        if self._flags and counters[0, _ROW] == BLOCK:  # as used_up says for many suites
             blocks = self._rows[2]
             if self._flags & _GAUSS:
                 blocks[0, :, 0] = rng.standard_normal((BLOCK, N_READINGS)) * self.std
@@ -179,6 +179,13 @@ next row of the block, the terms present, whether there is a last reading)."""
 _ROW, _FLAGS, _HAS_LAST = 0, 1, 2  # the counters' columns
 _GAUSS, _UNIFORM, _DROPS = 1, 2, 4  # the noise terms, as the counters' flags
 _ONE = np.ones(1, np.int64)  # observe_rows's mask for a batch of one
+
+
+def used_up(rows: tuple[np.ndarray, ...]) -> np.ndarray:
+    """Per suite of the :data:`NOISE_ROWS` ``rows``: whether it has noise terms and its
+    block is used up (:meth:`SensorSuite.draw` draws the next before it observes)."""
+    counters = rows[4]
+    return (counters[:, _ROW] == BLOCK) & (counters[:, _FLAGS] != 0)
 
 
 def noise_rows(n: int, width: int) -> tuple[np.ndarray, ...]:

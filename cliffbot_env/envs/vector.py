@@ -30,7 +30,7 @@ from gymnasium.vector.utils import batch_space
 
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.layout import N_ACTIONS
-from cliffbot_env.sensors import noise_rows, observe_rows
+from cliffbot_env.sensors import noise_rows, observe_rows, used_up
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.task import failure_code
@@ -141,7 +141,8 @@ class CliffDescentVectorEnv(VectorEnv):
             _sim(env).end_step()
             reward[j], terms[j], terminated[j], truncated[j] = env.score()
             task[j] = env.task_values()
-            env.sensors.draw(env.np_random)
+        for j in np.flatnonzero(used_up(self._noise) & (counts > 0)):
+            envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
         infos: list[dict[str, Any]] = []
         elapsed = self._elapsed
@@ -172,13 +173,14 @@ class CliffDescentVectorEnv(VectorEnv):
         """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
         made a new sim and sensor suite, or a snapshot replaced them)."""
         state, params, counts = self._rows
-        noise = self._noise
+        noise, bound = self._noise, self._bound
         for j, env in enumerate(self.envs):
-            sim = _sim(env)
-            if self._bound[j] != (sim, env.sensors):
+            sim, sensors = _sim(env), env.sensors
+            held = bound[j]
+            if held is None or held[0] is not sim or held[1] is not sensors:
                 sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
-                env.sensors.bind(tuple(a[j : j + 1] for a in noise))
-                self._bound[j] = (sim, env.sensors)
+                sensors.bind(tuple(a[j : j + 1] for a in noise))
+                bound[j] = (sim, sensors)
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without
