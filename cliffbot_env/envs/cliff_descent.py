@@ -167,7 +167,10 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       ``"dict"`` info is unchanged. Added a native batched vector env (``gym.make_vec(id,
       num_envs=N)`` now builds it, ``cliffbot_env.envs.vector``); the substeps are compiled
       (docs/speed.md): trajectories unchanged, the anchors' slip agrees to 1e-9. ``scenario``
-      also takes a family name (``scenario="train"``, :mod:`cliffbot_env.families`).
+      also takes a family name (``scenario="train"``, :mod:`cliffbot_env.families`). Lengths
+      are ``sqrt(x * x + y * y)`` where ``math.hypot`` and ``math.dist`` were (one function
+      for the Python and the compiled code, docs/speed.md): trajectories agree to 1e-9 with
+      the ones before, the end flags are unchanged.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}

@@ -1,12 +1,14 @@
 """A native Gymnasium vector env: N cliff-descent teams whose physics steps in one kernel call.
 
 ``gym.make_vec("CliffDescent-v0", num_envs=N, vectorization_mode="vector_entry_point")``. Each
-team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator), but the
-substeps of every team away from the rocks run in one call of the compiled kernel
-(:func:`cliffbot_env.sim.kernel.advance` over the batch: the same function the single env runs
-on its batch of one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance`
-instead, chipmunk resolving its contacts. The rest of a step (constants, task, sensors) is
-each team's own Python (docs/speed.md).
+team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator) whose
+kernel and sensor-noise rows live in the batch's arrays: the step's constants, the substeps of
+every team away from the rocks, the load cells and the observations run in one call each of
+the compiled functions (:func:`cliffbot_env.sim.kernel.prepare`, ``advance``, ``finish``,
+:func:`cliffbot_env.sensors.observe_rows`: the functions the single env runs on its batch of
+one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance` instead,
+chipmunk resolving its contacts. Each team's substep count, steering, slope forces, wraps and
+task are its own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 

@@ -2,20 +2,25 @@
 
 One implementation of the hot loop, for any number of teams: row ``j`` of ``state`` is team
 ``j``'s state (the :data:`S_*` columns, the tethers' ``T_*`` columns at ``S_TETHER + i *
-T_STRIDE``) and row ``j`` of ``params`` its constants for this step (the :data:`P_*` and,
-per tether, ``Q_*`` columns). :class:`cliffbot_env.sim.Sim` is the batch of one. Plain IEEE
-arithmetic in the order the equations are written (no fastmath, no fused multiply-add) and no
-libm call that CPython rounds differently (the anchor's slip is ``sqrt(dx * dx + dy * dy)``:
-libm's ``hypot`` and CPython's ``math.hypot`` disagree in the last bit now and then), so the
-compiled loop gives the same floating-point results as the same code run by the interpreter.
+T_STRIDE``), kept there from step to step, and row ``j`` of ``params`` its constants (the
+:data:`P_*` and, per tether, ``Q_*`` columns: this step's, then the episode's).
+:class:`cliffbot_env.sim.Sim` is the batch of one. Plain IEEE arithmetic in the order the
+equations are written (no fastmath, no fused multiply-add); lengths are
+``sqrt(x * x + y * y)`` (:func:`norm`, the function :func:`cliffbot_env.geometry.norm`
+compiled), as in the Python code: libm's ``hypot``, which numba calls, and CPython's
+``math.hypot`` disagree in the last bit now and then, so neither is used. The compiled code
+gives the same floating-point results as the same code run by the interpreter.
 
+A control step of every team ``j`` with ``n[j] > 0`` substeps: :func:`prepare` (the substep,
+winch and anchor command ramps, tether gains, from the step's wheel, heading and command
+columns that :meth:`Sim.begin_step` wrote), :func:`advance` or, for a team near a rock,
+:func:`contact_advance`, then :func:`finish` (load cells, breaks, ringing, encoders, clock).
 ``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
 rappeller is integrated here with pymunk's semi-implicit Euler update (position first, then
 velocity), bit for bit; without it each call runs one substep's forces and leaves the total
 force on the rappeller in ``S_FX, S_FY`` for pymunk to integrate (the teams near a rock, whose
 contacts pymunk resolves).
 """
-
 from __future__ import annotations
 
 import math
@@ -223,7 +228,7 @@ def _tether(st: np.ndarray, pr: np.ndarray, i: int, fx: float, fy: float) -> tup
             avx += h * (ax_f + rx * s) / am
             avy += h * (ay_f + ry * s) / am
             dvx, dvy = avx - cvx, avy - cvy
-            st[t + T_SLIP] += h * math.sqrt(dvx * dvx + dvy * dvy)  # hypot: libm != CPython
+            st[t + T_SLIP] += h * norm(dvx, dvy)
         else:
             avx, avy = cvx, cvy
         st[t + T_AVX], st[t + T_AVY] = avx, avy

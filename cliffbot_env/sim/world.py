@@ -23,8 +23,10 @@ Model (paper section 5.1; docs/physics.md), with the paper's misprints corrected
   Anchors with ``max_speed = 0`` are fixed winches (the lab).
 
 Forces are ours, computed every substep by the compiled kernel of
-:mod:`cliffbot_env.sim.kernel` (the hot loop; this class prepares each control step's
-constants, hands the kernel the state and reads it back); pymunk integrates the rappeller and
+:mod:`cliffbot_env.sim.kernel` (the hot loop, and the step's constants and load cells; the
+state lives in the kernel's rows, and this class computes the step's substep count, steering
+and slope forces, keeps Python copies of the state and the tether wraps); pymunk integrates
+the rappeller and
 resolves its contacts with the rocks. In a control step where no rock is within reach, no
 contact can occur and the kernel applies pymunk's own semi-implicit Euler update inline (the
 same floating-point operations, bit for bit; a test holds it to pymunk) on ``pos`` and ``vel``,
