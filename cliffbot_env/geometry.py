@@ -15,6 +15,7 @@ vectors from the anchors to the rappeller are ``(cos phi_L, sin phi_L)`` and
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 
 def norm(x: float, y: float) -> float:
@@ -22,7 +23,7 @@ def norm(x: float, y: float) -> float:
     return math.sqrt(x * x + y * y)
 
 
-def distance(a: tuple[float, float], b: tuple[float, float]) -> float:
+def distance(a: Sequence[float], b: Sequence[float]) -> float:
     """The distance from ``a`` to ``b``: :func:`norm` of their difference."""
     return norm(b[0] - a[0], b[1] - a[1])
 

@@ -143,7 +143,7 @@ class CliffDescentVectorEnv(VectorEnv):
             _sim(env).end_step()
             reward[j], terms[j], terminated[j], truncated[j] = env.score()
             task[j] = env.task_values()
-        for j in np.flatnonzero(used_up(self._noise) & (counts > 0)):
+        for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
         infos: list[dict[str, Any]] = []

@@ -21,6 +21,7 @@ velocity), bit for bit; without it each call runs one substep's forces and leave
 force on the rappeller in ``S_FX, S_FY`` for pymunk to integrate (the teams near a rock, whose
 contacts pymunk resolves).
 """
+
 from __future__ import annotations
 
 import math

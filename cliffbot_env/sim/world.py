@@ -510,7 +510,7 @@ class Sim:
             for x0, y0, x1, y1, _, _ in self._boxes
         )
 
-    def _update_wraps(self, old: tuple[float, float], old_anchors: list) -> None:
+    def _update_wraps(self, old: tuple[float, float], old_anchors: tuple) -> None:
         if not self._vertices:
             return
         new = self.pos
