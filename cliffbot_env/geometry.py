@@ -15,6 +15,17 @@ vectors from the anchors to the rappeller are ``(cos phi_L, sin phi_L)`` and
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+
+
+def norm(x: float, y: float) -> float:
+    """``sqrt(x * x + y * y)``: the length of ``(x, y)``, the same in Python and compiled code."""
+    return math.sqrt(x * x + y * y)
+
+
+def distance(a: Sequence[float], b: Sequence[float]) -> float:
+    """The distance from ``a`` to ``b``: :func:`norm` of their difference."""
+    return norm(b[0] - a[0], b[1] - a[1])
 
 
 def tether_lengths(x: float, y: float, w: float) -> tuple[float, float]:

@@ -1,12 +1,14 @@
 """A native Gymnasium vector env: N cliff-descent teams whose physics steps in one kernel call.
 
 ``gym.make_vec("CliffDescent-v0", num_envs=N, vectorization_mode="vector_entry_point")``. Each
-team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator), but the
-substeps of every team away from the rocks run in one call of the compiled kernel
-(:func:`cliffbot_env.sim.kernel.advance` over the batch: the same function the single env runs
-on its batch of one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance`
-instead, chipmunk resolving its contacts. The rest of a step (constants, task, sensors) is
-each team's own Python (docs/speed.md).
+team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator) whose
+kernel and sensor-noise rows live in the batch's arrays: the step's constants, the substeps of
+every team away from the rocks, the load cells and the observations run in one call each of
+the compiled functions (:func:`cliffbot_env.sim.kernel.prepare`, ``advance``, ``finish``,
+:func:`cliffbot_env.sensors.observe_rows`: the functions the single env runs on its batch of
+one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance` instead,
+chipmunk resolving its contacts. Each team's substep count, steering, slope forces, wraps and
+task are its own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -30,6 +32,7 @@ from gymnasium.vector.utils import batch_space
 
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.layout import N_ACTIONS
+from cliffbot_env.sensors import noise_rows, observe_rows, used_up
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.task import failure_code
@@ -70,6 +73,14 @@ class CliffDescentVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self._elapsed = [0] * num_envs  # steps of each team's episode
         self._done = np.zeros(num_envs, np.bool_)  # ended at the last step (next-step reset)
+        self._rows = (
+            np.zeros((num_envs, kn.N_STATE)),
+            np.zeros((num_envs, kn.N_PARAMS)),
+            np.zeros(num_envs, np.int64),
+        )  # every team's kernel rows (state, parameters, substeps), the kernel's batch
+        width = len(self.envs[0].observation_space.low)  # the bounds the suites clip to
+        self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
+        self._bound: list[Any] = [None] * num_envs  # the (sim, sensors) each row holds
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -102,53 +113,76 @@ class CliffDescentVectorEnv(VectorEnv):
         n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         done = self._done.tolist()
-        sims = [_sim(env) for env in envs]
-        stepping = [j for j in range(n_env) if not done[j]]
-        states, params, counts, begun, done_rows = [], [], [], [], []
-        for j in stepping:
-            st, pr, n, contact, pending = sims[j].begin_step(*envs[j].commands(rows[j]))
-            states.append(st)
-            params.append(pr)
-            counts.append(0 if contact else n)  # contact teams run through pymunk below
-            begun.append((contact, n, pending))
-        if stepping:
-            state, param = np.array(states), np.array(params)
-            kn.advance(state, param, np.array(counts, np.int64), True)
-            for k, j in enumerate(stepping):
-                contact, n, _ = begun[k]
-                if contact:
-                    sims[j].contact_substeps(state[k], param[k], n)
-            done_rows = state.tolist()
-        obs: list[Any] = [None] * n_env
+        self._bind()
+        state, params, counts = self._rows
+        contact = []
+        for j in range(n_env):
+            if done[j]:
+                counts[j] = 0  # resets instead: the kernel skips its row
+                continue
+            n, near = _sim(envs[j]).begin_step(*envs[j].commands(rows[j]))
+            if near:  # pymunk resolves its contacts below; the free substeps skip it
+                contact.append((j, n))
+        kn.prepare(state, params, counts)
+        if contact:
+            free = counts.copy()
+            for j, _ in contact:
+                free[j] = 0
+            kn.advance(state, params, free, True)
+            for j, n in contact:
+                _sim(envs[j]).contact_substeps(n)
+        else:
+            kn.advance(state, params, counts, True)
+        kn.finish(state, params, counts)
         reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
+        terms: list[dict[str, float]] = [{}] * n_env
+        task = [_NO_TASK] * n_env
+        for j, env in enumerate(envs):
+            if done[j]:
+                continue
+            _sim(env).end_step()
+            reward[j], terms[j], terminated[j], truncated[j] = env.score()
+            task[j] = env.task_values()
+        for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
+            envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
+        obs = observe_rows(state, params, counts, np.array(task), *self._noise)
         infos: list[dict[str, Any]] = []
         elapsed = self._elapsed
         limit = self.max_episode_steps
         full_info = self.full_info
-        k = 0
         for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
             if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
                 elapsed[j] = 0
                 infos.append(self._team_info(env, info))
                 continue
-            sims[j].end_step(done_rows[k], begun[k][2])
-            k += 1
-            o, r, te, tr, info = env.after_physics(with_info=full_info)
+            info = env._info(reward[j], terms[j]) if full_info else {}
             elapsed[j] += 1
             if limit is not None and elapsed[j] >= limit:
-                tr = True  # TimeLimit's rule: truncated at the limit, terminated or not
-            obs[j], reward[j], terminated[j], truncated[j] = o, r, te, tr
+                truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
             info = self._team_info(env, info)
-            if same_step and (te or tr):
-                final = {"final_obs": o, "final_info": info}
+            if same_step and (terminated[j] or truncated[j]):
+                final = {"final_obs": obs[j].copy(), "final_info": info}
                 obs[j], info = env.reset()
                 elapsed[j] = 0
                 info = {**final, **self._team_info(env, info)}
             infos.append(info)
         te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
-        return np.stack(obs), np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+        return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+
+    def _bind(self) -> None:
+        """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
+        made a new sim and sensor suite, or a snapshot replaced them)."""
+        state, params, counts = self._rows
+        noise, bound = self._noise, self._bound
+        for j, env in enumerate(self.envs):
+            sim, sensors = _sim(env), env.sensors
+            held = bound[j]
+            if held is None or held[0] is not sim or held[1] is not sensors:
+                sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
+                sensors.bind(tuple(a[j : j + 1] for a in noise))
+                bound[j] = (sim, sensors)
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without
@@ -215,6 +249,9 @@ def stack_infos(infos: list[tuple[int, dict[str, Any]]], n: int) -> dict[str, An
         mask[[j for j, _ in items]] = True
         out[key], out[f"_{key}"] = array, mask
     return out
+
+
+_NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
 
 
 def _sim(env: CliffDescentEnv) -> Sim:
