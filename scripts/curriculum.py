@@ -4,9 +4,12 @@
     python scripts/curriculum.py widen train 2 runs/curriculum/train_x2.yaml
     cliffbot eval --scenarios runs/curriculum/train_x2.yaml --seed 10000 --episodes 30 \\
         --policies behavior 'residual:runs/learned_vs_scripted/residual_s*' ... \\
-        --out runs/curriculum/eval_x2_study      # and the curriculum runs: .../eval_x2
+        --out runs/curriculum/eval_x2_study      # the curriculum runs: eval_x2_<route>
     cliffbot eval --suite full --episodes 30 --policies behavior \\
-        'residual:runs/curriculum/residual_s*' ... --out runs/curriculum/eval
+        'residual:runs/curriculum/residual_s*' --out runs/curriculum/eval_test_residual
+    cliffbot eval --radio clean latency_s=0.2 dropout=0.1 dropout=0.3 --suite full \\
+        --episodes 15 --policies behavior 'residual-roles:runs/curriculum/residual-roles_s*' \\
+        --out runs/curriculum/radio_residual_roles
     python scripts/curriculum.py report runs/learned_vs_scripted runs/curriculum
 
 ``widen`` writes a family's YAML with every range widened (``cliffbot_env.randomize.widen``):
@@ -45,6 +48,7 @@ from train.stats import iqm, seed_bootstrap_rate, wilson_interval  # noqa: E402
 
 ROUTES = ("residual", "residual-roles")
 CONTROLLER = "behavior"
+PAIRED_TOL = 1e-6  # m: benchmarks of commits whose trajectories agree to 1e-9 (docs/speed.md)
 
 
 def widen_family(name: str, scale: float, out: Path) -> None:
@@ -126,11 +130,11 @@ def episode_cells(
     radio condition of ``family@condition``, families pooled): the pooled cell. The
     controller's episodes of every folder must be the same episodes (paired seeds)."""
     rows = [r for f in folders for r in _jsonl(f / "episodes.jsonl")]
-    ref: dict[tuple[str, int], float] = {}
+    ref: dict[tuple[str, int], tuple[bool, float]] = {}
     for r in rows:
-        if r["policy"] == CONTROLLER:
-            seen = ref.setdefault((r["scenario"], r["seed"]), r["final_error_m"])
-            if seen != r["final_error_m"]:
+        if r["policy"] == CONTROLLER:  # the same outcome, the final error to PAIRED_TOL
+            ok, err = ref.setdefault((r["scenario"], r["seed"]), (r["success"], r["final_error_m"]))
+            if ok != r["success"] or abs(err - r["final_error_m"]) > PAIRED_TOL:
                 raise SystemExit(f"curriculum: the controller's episode {r['seed']} differs")
     grouped: dict[tuple[str, str], dict[str, list[dict[str, Any]]]] = defaultdict(
         lambda: defaultdict(list)
@@ -230,7 +234,7 @@ def decisions(val: dict[str, Any], wide: dict[str, Any]) -> list[str]:
 def page(study: Path, sweep: Path, command: str) -> str:
     """The Markdown of docs/curriculum.md."""
     val = validation_cells(study, sweep)
-    wide = episode_cells([sweep / "eval_x2_study", sweep / "eval_x2"], sweep)
+    wide = episode_cells(sorted(sweep.glob("eval_x2_*/")), sweep)
     out = [
         "# Curriculum: widening the training ranges as success grows",
         "",
@@ -260,15 +264,15 @@ def page(study: Path, sweep: Path, command: str) -> str:
     both = {g: {**val.get(g, {}), **wide.get(g, {})} for g in {*val, *wide}}
     out += section("Validation (decides)", both, note)
     out += ["Decision (computed, the rule fixed before the runs):", "", *decisions(val, wide), ""]
-    tests = episode_cells([study / "eval", sweep / "eval"], sweep)
+    tests = episode_cells([study / "eval", *sorted(sweep.glob("eval_test_*/"))], sweep)
     note = (
         "The test families of `--suite full`, 30 paired episodes each (seeds 100,000 + i): "
         "the study's benchmark for the routes without the curriculum, this sweep's for the "
         "routes with it; the controller's episodes of both are the same episodes."
     )
     out += section("Test families (reported, never used to decide)", tests, note)
-    radio = [study / "radio_residual_roles", sweep / "radio"]
-    if all((f / "episodes.jsonl").exists() for f in radio):
+    radio = [study / "radio_residual_roles", *sorted(sweep.glob("radio_*/"))]
+    if len(radio) > 1:
         cells = episode_cells(radio, sweep, by_condition=True)
         note = (
             "`residual-roles` decentralised, each robot on its own view over the radio, "
