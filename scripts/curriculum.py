@@ -123,12 +123,15 @@ def verdict(a: dict[str, Any], b: dict[str, Any]) -> str:
 
 
 def episode_cells(
-    folders: list[Path], curriculum: Path, by_condition: bool = False
+    folders: list[Path], by_condition: bool = False
 ) -> dict[str, dict[str, dict[str, Any]]]:
-    """Per group (``behavior``, or ``route`` / ``route+curriculum`` by whether a learned
-    policy's run lies in the ``curriculum`` sweep folder) and scenario (``by_condition``: the
-    radio condition of ``family@condition``, families pooled): the pooled cell. The
-    controller's episodes of every folder must be the same episodes (paired seeds)."""
+    """Per group (``behavior``, or ``route`` / ``route+curriculum`` by the learned policy's
+    run config) and scenario (a YAML file by its stem; ``by_condition``: the radio condition
+    of ``family@condition``, families pooled): the pooled cell. The controller's episodes of
+    every folder must be the same episodes (paired seeds)."""
+    missing = [str(f) for f in folders if not (f / "episodes.jsonl").is_file()]
+    if missing:
+        raise SystemExit(f"curriculum: no episodes.jsonl in {', '.join(missing)} (run it first)")
     rows = [r for f in folders for r in _jsonl(f / "episodes.jsonl")]
     ref: dict[tuple[str, int], tuple[bool, float]] = {}
     for r in rows:
@@ -146,7 +149,8 @@ def episode_cells(
                 continue
             seen_ctrl.add((r["scenario"], r["seed"]))
         where = r["scenario"].split("@")[-1] if by_condition else r["scenario"]
-        grouped[(_group(r["policy"], curriculum), where)][r["policy"]].append(r)
+        where = Path(where).stem if where.endswith(".yaml") else where
+        grouped[(_group(r["policy"]), where)][r["policy"]].append(r)
     out: dict[str, dict[str, dict[str, Any]]] = defaultdict(dict)
     for (group, scenario), members in grouped.items():
         per_seed = [[float(r["success"]) for r in m] for m in members.values()]
@@ -155,12 +159,19 @@ def episode_cells(
     return out
 
 
-def _group(policy: str, curriculum: Path) -> str:
+def _group(policy: str) -> str:
+    """``behavior``, or the route, ``+curriculum`` when the run's config trained with one."""
     if ":" not in policy:
         return policy
     kind, path = policy.split(":", 1)
-    inside = Path(path).resolve().is_relative_to(curriculum.resolve())
-    return f"{kind}+curriculum" if inside else kind
+    return f"{kind}+curriculum" if _trained_with_curriculum(Path(path)) else kind
+
+
+def _trained_with_curriculum(path: Path) -> bool:
+    for d in (path, path.parent, path.parent.parent):  # a run folder, its best/, a model zip
+        if (d / "config.yaml").is_file():
+            return bool(read_yaml(d / "config.yaml")["hyperparams"].get("curriculum"))
+    raise SystemExit(f"curriculum: no run config.yaml for the policy {str(path)!r}")
 
 
 def section(title: str, cells: dict[str, dict[str, dict[str, Any]]], note: str) -> list[str]:
@@ -231,10 +242,17 @@ def decisions(val: dict[str, Any], wide: dict[str, Any]) -> list[str]:
     return out
 
 
-def page(study: Path, sweep: Path, command: str) -> str:
-    """The Markdown of docs/curriculum.md."""
+def page(
+    study: Path,
+    sweep: Path,
+    command: str,
+    more_tests: tuple[Path, ...] = (),
+    more_radio: tuple[Path, ...] = (),
+) -> str:
+    """The Markdown of docs/curriculum.md (``more_tests``/``more_radio``: further benchmark
+    folders, such as the study's own once a route's config takes the curriculum)."""
     val = validation_cells(study, sweep)
-    wide = episode_cells(sorted(sweep.glob("eval_x2_*/")), sweep)
+    wide = episode_cells(sorted(sweep.glob("eval_x2_*/")))
     out = [
         "# Curriculum: widening the training ranges as success grows",
         "",
@@ -264,16 +282,16 @@ def page(study: Path, sweep: Path, command: str) -> str:
     both = {g: {**val.get(g, {}), **wide.get(g, {})} for g in {*val, *wide}}
     out += section("Validation (decides)", both, note)
     out += ["Decision (computed, the rule fixed before the runs):", "", *decisions(val, wide), ""]
-    tests = episode_cells([study / "eval", *sorted(sweep.glob("eval_test_*/"))], sweep)
+    tests = episode_cells([study / "eval", *sorted(sweep.glob("eval_test_*/")), *more_tests])
     note = (
         "The test families of `--suite full`, 30 paired episodes each (seeds 100,000 + i): "
         "the study's benchmark for the routes without the curriculum, this sweep's for the "
         "routes with it; the controller's episodes of both are the same episodes."
     )
     out += section("Test families (reported, never used to decide)", tests, note)
-    radio = [study / "radio_residual_roles", *sorted(sweep.glob("radio_*/"))]
+    radio = [study / "radio_residual_roles", *sorted(sweep.glob("radio_*/")), *more_radio]
     if len(radio) > 1:
-        cells = episode_cells(radio, sweep, by_condition=True)
+        cells = episode_cells(radio, by_condition=True)
         note = (
             "`residual-roles` decentralised, each robot on its own view over the radio, "
             "against the decentralised controller: the six test families pooled, 15 paired "
@@ -293,13 +311,16 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("report", help="write docs/curriculum.md")
     r.add_argument("study", type=Path, help="the study's sweep folder")
     r.add_argument("sweep", type=Path, help="the curriculum sweep's folder")
+    r.add_argument("--tests", type=Path, nargs="+", default=[], help="more test benchmarks")
+    r.add_argument("--radio", type=Path, nargs="+", default=[], help="more radio benchmarks")
     r.add_argument("--out", type=Path, default=REPO / "docs" / "curriculum.md")
     args = p.parse_args(argv)
     command = " ".join(["python scripts/curriculum.py", *(sys.argv[1:] if argv is None else argv)])
     if args.cmd == "widen":
         widen_family(args.family, args.scale, args.out)
     else:
-        atomic_write(args.out, page(args.study, args.sweep, command))
+        text = page(args.study, args.sweep, command, tuple(args.tests), tuple(args.radio))
+        atomic_write(args.out, text)
         print(f"wrote {args.out}")
     return 0
 

@@ -92,6 +92,8 @@ def test_unpaired_controller_episodes_are_refused(tmp_path: Path) -> None:
     _episodes(study / "eval", "rock_corners", {"behavior": 0.4}, 0.3)  # other episodes
     with pytest.raises(SystemExit, match="differs"):
         page.page(study, sweep, "cmd")
+    with pytest.raises(SystemExit, match="no run config.yaml"):
+        page._group(f"residual:{tmp_path}/nowhere")
 
 
 def test_widened_family_draws_widen(tmp_path: Path) -> None:
