@@ -61,6 +61,7 @@ def load_runs(sweep: Path) -> dict[str, list[dict[str, Any]]]:
                 "summary": summary,
                 "commit": versions.get("git_commit"),
                 "radio": radio_ranges(cfg),
+                "curriculum": cfg["hyperparams"].get("curriculum"),
                 "best": json.loads((d / "best" / "eval.json").read_text()),
             }
         )
@@ -83,6 +84,15 @@ def _radio_trained(runs: dict[str, list[dict[str, Any]]]) -> dict[str, str]:
                 f"{k.removeprefix('radio_')} {v[0]}-{v[1]}" for k, v in ranges.items()
             )
     return out
+
+
+def _curricula(runs: dict[str, list[dict[str, Any]]]) -> dict[str, str]:
+    """Per route whose runs trained with a curriculum: its options, in words."""
+    return {
+        route: ", ".join(f"{k} {v}" for k, v in rs[0]["curriculum"].items())
+        for route, rs in runs.items()
+        if rs[0]["curriculum"]
+    }
 
 
 def reach(run: dict[str, Any]) -> dict[str, Any] | None:
@@ -239,6 +249,12 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
             "the PettingZoo env's radio); the test benchmark below runs it on the clean radio, "
             "the radio section at the end under each condition."
             for route, ranges in radio_trained.items()
+        ],
+        *[
+            f"* `{route}` trains with the curriculum of train/curriculum.py ({c}; its config "
+            "took it on validation alone, [curriculum.md](curriculum.md)); validation and the "
+            "benchmark run the families as they are."
+            for route, c in _curricula(runs).items()
         ],
         "",
         "## Success per test family",

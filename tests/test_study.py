@@ -56,3 +56,8 @@ def test_routes_trained_with_radio_faults_are_named_with_their_ranges() -> None:
     assert study.radio_ranges({"env_kwargs": {}}) == {}
     runs = {"a": [{"radio": study.radio_ranges(faulty)}], "b": [{"radio": {}}]}
     assert study._radio_trained(runs) == {"a": "latency_s 0.0-0.3"}
+
+
+def test_routes_trained_with_a_curriculum_are_named_with_its_options() -> None:
+    runs = {"a": [{"curriculum": {"max_scale": 4.0, "stages": 6}}], "b": [{"curriculum": None}]}
+    assert study._curricula(runs) == {"a": "max_scale 4.0, stages 6"}

@@ -24,6 +24,10 @@ default:
   net_arch: [64, 64]
   activation_fn: tanh
   log_std_init: -1.0        # initial action noise std 0.37
+  # Widen the training ranges as success grows (train/curriculum.py): in steps of x0.5 up to
+  # x4 while 80% of a stage's last 64 episodes succeed. Kept because it won on validation
+  # (the train family widened x2, validation seeds): docs/curriculum.md.
+  curriculum: {max_scale: 4.0, stages: 6, success: 0.8, window: 64}
 
 CliffDescentField-v0:       # 4000-step episodes on the 30 m field cliff
   gamma: 0.995
