@@ -6,20 +6,23 @@
         --policies behavior 'residual:runs/learned_vs_scripted/residual_s*' ... \\
         --out runs/curriculum/eval_x2_study      # the curriculum runs: eval_x2_<route>
     cliffbot eval --suite full --episodes 30 --policies behavior \\
-        'residual:runs/curriculum/residual_s*' --out runs/curriculum/eval_test_residual
+        'residual-roles:runs/curriculum/residual-roles_s*' \\
+        --out runs/curriculum/eval_test_residual_roles   # and each variant: eval_test_*
     cliffbot eval --radio clean latency_s=0.2 dropout=0.1 dropout=0.3 --suite full \\
         --episodes 15 --policies behavior 'residual-roles:runs/curriculum/residual-roles_s*' \\
         --out runs/curriculum/radio_residual_roles
-    python scripts/curriculum.py report runs/learned_vs_scripted runs/curriculum
+    python scripts/curriculum.py report runs/learned_vs_scripted runs/curriculum \\
+        --tests runs/study/eval --radio runs/study/radio_residual_roles
 
 ``widen`` writes a family's YAML with every range widened (``cliffbot_env.randomize.widen``):
 a validation distribution built from the training family alone. ``report`` writes
 docs/curriculum.md: per residual route, the study's runs (no curriculum) against the
 curriculum sweep's (the same seeds, budget and config otherwise), the selected policies on the
 train family's validation seeds (``best/eval.json``), on the widened family's validation
-seeds, on the test families (the study's benchmark and this sweep's, on the same paired
-episodes: the controller's episodes must match) and, for ``residual-roles``, over the radio.
-Every number and verdict is computed here.
+seeds, on the test families and, for ``residual-roles``, over the radio (the sweep's
+``eval_test_*`` and ``radio_*`` benchmarks and any given with ``--tests``/``--radio``, on the
+same paired episodes: the controller's episodes must match). Every number and verdict is
+computed here.
 
 The decision rule, fixed before any result was seen: a route's config takes the curriculum if
 its selected policies win on the widened validation episodes (disjoint 95% intervals) and do
@@ -268,6 +271,8 @@ def page(
         "",
         "## The stages each run reached",
         "",
+        "The ten runs trained at once on the machine's two cores (team steps/s are per run).",
+        "",
         stages_table(sweep),
         "",
     ]
@@ -282,15 +287,15 @@ def page(
     both = {g: {**val.get(g, {}), **wide.get(g, {})} for g in {*val, *wide}}
     out += section("Validation (decides)", both, note)
     out += ["Decision (computed, the rule fixed before the runs):", "", *decisions(val, wide), ""]
-    tests = episode_cells([study / "eval", *sorted(sweep.glob("eval_test_*/")), *more_tests])
+    tests = episode_cells([*sorted(sweep.glob("eval_test_*/")), *more_tests])
     note = (
-        "The test families of `--suite full`, 30 paired episodes each (seeds 100,000 + i): "
-        "the study's benchmark for the routes without the curriculum, this sweep's for the "
-        "routes with it; the controller's episodes of both are the same episodes."
+        "The test families of `--suite full`, 30 paired episodes each (seeds 100,000 + i), "
+        "from the benchmarks of the study and of this sweep; the controller's episodes of all "
+        "of them are the same episodes."
     )
     out += section("Test families (reported, never used to decide)", tests, note)
-    radio = [study / "radio_residual_roles", *sorted(sweep.glob("radio_*/")), *more_radio]
-    if len(radio) > 1:
+    radio = [*sorted(sweep.glob("radio_*/")), *more_radio]
+    if radio:
         cells = episode_cells(radio, by_condition=True)
         note = (
             "`residual-roles` decentralised, each robot on its own view over the radio, "

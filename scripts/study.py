@@ -242,8 +242,9 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
         "* Learned cells pool all seeds: success with a 95% two-level bootstrap interval "
         "(training seeds, then episodes); scripted cells: Wilson interval. `seeds a-b%` is the "
         "range of the seeds' own success rates.",
-        f"* Code: commit(s) {', '.join(c[:10] for c in commits)}; 2-core machine, one core a "
-        "run, shared with other work (wall times are upper bounds).",
+        f"* Code: commit(s) {', '.join(c[:10] for c in commits)}; 2-core machine, at most one "
+        "core a run (up to ten runs shared the two cores) and other work beside: rates are lower "
+        "and wall times longer than on a quiet core.",
         *[
             f"* `{route}` trains and validates with radio faults drawn per episode ({ranges}; "
             "the PettingZoo env's radio); the test benchmark below runs it on the clean radio, "

@@ -61,7 +61,7 @@ def _study(tmp: Path, wide_rate: float) -> tuple[Path, Path]:
     cur = {f"residual:{sweep}/residual_s{s}": wide_rate for s in SEEDS}
     _episodes(sweep / "eval_x2_study", "train_x2", {"behavior": 0.5, **base}, 0.1)
     _episodes(sweep / "eval_x2_residual", "train_x2", {"behavior": 0.5, **cur}, 0.1)
-    _episodes(study / "eval", "rock_corners", {"behavior": 0.4, **base}, 0.1)
+    _episodes(sweep / "eval_test_study", "rock_corners", {"behavior": 0.4, **base}, 0.1)
     _episodes(sweep / "eval_test_residual", "rock_corners", {"behavior": 0.4, **cur}, 0.1)
     return study, sweep
 
@@ -89,7 +89,7 @@ def test_unpaired_controller_episodes_are_refused(tmp_path: Path) -> None:
     # a benchmark of a commit whose trajectories agree to 1e-9 pairs with the others
     _episodes(sweep / "eval_test_later", "rock_corners", {"behavior": 0.4}, 0.1 + 1e-9)
     assert "rock_corners" in page.page(study, sweep, "cmd")
-    _episodes(study / "eval", "rock_corners", {"behavior": 0.4}, 0.3)  # other episodes
+    _episodes(sweep / "eval_test_study", "rock_corners", {"behavior": 0.4}, 0.3)  # others
     with pytest.raises(SystemExit, match="differs"):
         page.page(study, sweep, "cmd")
     with pytest.raises(SystemExit, match="no run config.yaml"):

@@ -169,8 +169,9 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       (docs/speed.md): trajectories unchanged, the anchors' slip agrees to 1e-9. ``scenario``
       also takes a family name (``scenario="train"``, :mod:`cliffbot_env.families`). Lengths
       are ``sqrt(x * x + y * y)`` where ``math.hypot`` and ``math.dist`` were (one function
-      for the Python and the compiled code, docs/speed.md): trajectories agree to 1e-9 with
-      the ones before, the end flags are unchanged.
+      for the Python and the compiled code, docs/speed.md): the recorded episodes agree to
+      1e-9 with the ones before, but a few long contact-rich episodes diverge (16 of the
+      study's 3,960 benchmark episodes beyond 1e-9 m in final error, one changed outcome).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}

@@ -195,8 +195,8 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
       The radio became part of the scenario (``Scenario.radio``, drawn per episode with
       ``randomize.radio_latency_s`` / ``radio_dropout``); the ``radio`` argument still works
       and overrides it. With the default (clean) scenario radio every episode is unchanged.
-      Lengths are ``sqrt(x * x + y * y)`` (as in ``CliffDescent-v0``): trajectories agree to
-      1e-9 with the ones before, the end flags are unchanged.
+      Lengths are ``sqrt(x * x + y * y)`` (as in ``CliffDescent-v0``, whose Version History
+      says which trajectories that changes).
     """
 
     metadata = {

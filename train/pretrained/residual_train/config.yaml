@@ -35,5 +35,10 @@ hyperparams:
   - 64
   activation_fn: tanh
   log_std_init: -1.0
+  curriculum:
+    max_scale: 4.0
+    stages: 6
+    success: 0.8
+    window: 64
 batch_size: 512
 rows_per_team_step: 1
