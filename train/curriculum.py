@@ -117,6 +117,15 @@ class CurriculumRun:
         self.rows, self.path = rows, run_dir / "curriculum.jsonl"
         self._start: dict[str, Any] = curriculum.state()
 
+    @property
+    def scale(self) -> float:
+        """The current stage's widening."""
+        return self.curriculum.scale
+
+    def state(self) -> dict[str, Any]:
+        """What a checkpoint keeps."""
+        return self.curriculum.state()
+
     def apply(self) -> None:
         """Every team copy draws its next episodes from the current stage."""
         self.team_venv.env_method("set_scenario", self.curriculum.scenario(self.base))

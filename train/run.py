@@ -366,7 +366,7 @@ class Trainer:
             "env_rng": self.env_rng,
         }
         if self.curriculum is not None:
-            state["curriculum"] = self.curriculum.curriculum.state()
+            state["curriculum"] = self.curriculum.state()
         save_folder(folder, bundle_of(self.model, self.venv), {"state.json": json.dumps(state)})
         self.save_time += time.perf_counter() - t
         return folder
@@ -433,7 +433,7 @@ class Trainer:
             line = self.curriculum.on_rollout_end(self.team_steps)
             if line is not None:
                 self.say(line)
-            logger.record("curriculum/scale", self.curriculum.curriculum.scale)
+            logger.record("curriculum/scale", self.curriculum.scale)
 
     # ------------------------------------------------------------------ main
     def run(self) -> dict[str, Any]:
@@ -550,9 +550,7 @@ class Trainer:
             if final is None
             else {k: v for k, v in final.items() if k != "per_episode"},
             "best": self.best,
-            "curriculum_scale": None
-            if self.curriculum is None
-            else self.curriculum.curriculum.scale,
+            "curriculum_scale": None if self.curriculum is None else self.curriculum.scale,
             "controller": None
             if self.controller is None
             else {k: v for k, v in self.controller.items() if k != "per_episode"},
