@@ -120,6 +120,11 @@ class Radio:
         self.n = len(self.owners)
         self._period, self._delay, self._dropout = config.period, config.delay, config.dropout
         self._links = ~np.eye(self.n, dtype=bool)  # a robot does not radio itself
+        width = max((int(c.max()) + 1 for c in self.owners if c.size), default=0)
+        self._owned = np.zeros((self.n, width), np.uint8)  # [s, c]: sender s owns channel c
+        for s, cols in enumerate(self.owners):
+            self._owned[s, cols] = 1
+        self._all_links = self._columns(self._links)  # the columns every receiver gets
         self.cycle = 0
         self.known = np.zeros((self.n, 0), dtype=np.float32)
         self.sent_at = np.zeros((self.n, self.n), dtype=np.int64)
@@ -150,10 +155,15 @@ class Radio:
             self._pending.append((t + self._delay, t, readings.copy(), delivered))
         while self._pending and self._pending[0][0] <= t:
             _, sent, values, delivered = self._pending.popleft()
-            for s, cols in enumerate(self.owners):
-                for r in np.flatnonzero(delivered[s]):
-                    self.known[r, cols] = values[cols]
-                    self.sent_at[r, s] = sent
+            columns = self._all_links if delivered is self._links else self._columns(delivered)
+            width = columns.shape[1]
+            np.copyto(self.known[:, :width], values[:width], where=columns)
+            self.sent_at[delivered.T] = sent
+
+    def _columns(self, delivered: np.ndarray) -> np.ndarray:
+        """``[r, c]``: whether receiver ``r`` gets channel ``c`` of a broadcast whose links
+        are ``delivered[s, r]`` (each sender's own channels over each link that holds)."""
+        return (delivered.T.astype(np.uint8) @ self._owned) > 0
 
     def ages(self) -> np.ndarray:
         """``ages()[r, s]``: age (s) of the last message robot ``r`` received from ``s``."""

@@ -351,11 +351,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         """One cycle: all agents' actions, one physics step, the radio exchange."""
         joint = self.joint_action(actions)
         core_obs, reward, terminated, truncated, info = self._core.step(joint)
-        self._cycles += 1
-        if self._limit is not None and self._cycles >= self._limit and not terminated:
-            truncated = True
-        if not self._clean:
-            self._radio.step(core_obs[:N_SENSORS])
+        truncated = self.end_cycle(core_obs, terminated, truncated)
         agents = self.agents
         observations = self._observe(core_obs)
         rewards = dict.fromkeys(agents, reward)
@@ -365,6 +361,40 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         if terminated or truncated:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
+
+    def end_cycle(self, core_obs: np.ndarray, terminated: bool, truncated: bool) -> bool:
+        """The team's part of :meth:`step` once the core has stepped to ``core_obs``: the
+        cycle counter, the ``max_cycles`` truncation (returned: ``truncated`` or the limit) and
+        the radio exchange (the PettingZoo teams' batch steps the cores together, then calls
+        this for each, :mod:`cliffbot_env.envs.team_vector`)."""
+        self._cycles += 1
+        if self._limit is not None and self._cycles >= self._limit and not terminated:
+            truncated = True
+        if not self._clean:
+            self._radio.step(core_obs[:N_SENSORS])
+        self._task = core_obs[N_SENSORS:]
+        return truncated
+
+    @property
+    def clean_radio(self) -> bool:
+        """Whether this episode's radio is the clean link (the team block is this cycle's
+        readings, every age 0)."""
+        return self._clean
+
+    def radio_block(self) -> np.ndarray:
+        """What the robots know over the radio: the readings as each robot knows them (3 x 22)
+        then the ages of the last messages at each robot (3 x 3, s, saturated at
+        ``age_max_s``), float32; the tail of the source vector :meth:`observation_index`
+        indexes (not kept up to date on the clean link)."""
+        radio = self._radio
+        ages = np.minimum(radio.ages(), self.age_max_s)
+        return np.concatenate((radio.known.ravel(), ages.ravel().astype(np.float32)))
+
+    def observation_index(self) -> np.ndarray:
+        """``(n_agents, 27)``: agent ``k``'s observation is ``source[index[k]]`` for the source
+        ``[core observation (25) | radio_block()]``. On the clean link the same index gives
+        the same observations with the block ``[readings x 3 | zeros]``."""
+        return np.stack([self._radio_index[a] for a in AGENTS])
 
     # ------------------------------------------------------------------ snapshots
     def get_state(self) -> dict[str, Any]:
@@ -495,9 +525,7 @@ class CliffDescentTeamEnv(ParallelEnv, EpisodePickle):
         if self._clean:
             src = np.concatenate((core_obs, self._zero))
         else:
-            radio = self._radio
-            ages = np.minimum(radio.ages(), self.age_max_s)
-            src = np.concatenate((core_obs, radio.known.ravel(), ages.ravel().astype(np.float32)))
+            src = np.concatenate((core_obs, self.radio_block()))
         index = self._index
         return {a: src[index[a]] for a in self.agents}
 

@@ -20,6 +20,9 @@ its info in ``info["final_info"]``. Infos are what ``SyncVectorEnv`` makes of th
 (in the env's ``info_format``: arrays over the teams, each key with its ``_key`` mask);
 ``full_info=False`` keeps only ``is_success`` and ``failure_code``
 (``cliffbot_env.task.failure_code``), for loops that read no more (the bench, training).
+``cores``: the teams' envs, built elsewhere (the PettingZoo teams' batch,
+:mod:`cliffbot_env.envs.team_vector`, gives its teams' cores and steps them with
+:meth:`CliffDescentVectorEnv.advance`); by default ``num_envs`` new ones.
 """
 
 from __future__ import annotations
@@ -52,6 +55,7 @@ class CliffDescentVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         full_info: bool = True,
+        cores: list[CliffDescentEnv] | None = None,
         **overrides: Any,
     ) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
@@ -63,7 +67,13 @@ class CliffDescentVectorEnv(VectorEnv):
             raise ValueError(f"autoreset_mode must be next-step or same-step, got {mode.value}")
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.num_envs = num_envs
-        self.envs = [CliffDescentEnv(scenario, **overrides) for _ in range(num_envs)]
+        if cores is not None and len(cores) != num_envs:
+            raise ValueError(f"{len(cores)} cores for {num_envs} teams")
+        self.envs = (
+            list(cores)
+            if cores is not None
+            else [CliffDescentEnv(scenario, **overrides) for _ in range(num_envs)]
+        )
         self.max_episode_steps = max_episode_steps
         self.full_info = full_info
         self.render_mode = None
@@ -113,6 +123,46 @@ class CliffDescentVectorEnv(VectorEnv):
         n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         done = self._done.tolist()
+        obs, reward, terms, terminated, truncated = self.advance(rows, done)
+        infos: list[dict[str, Any]] = []
+        elapsed = self._elapsed
+        limit = self.max_episode_steps
+        full_info = self.full_info
+        for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
+            if done[j]:  # next-step autoreset: this step resets the team
+                obs[j], info = env.reset()
+                elapsed[j] = 0
+                infos.append(self._team_info(env, info))
+                continue
+            info = env._info(reward[j], terms[j]) if full_info else {}
+            elapsed[j] += 1
+            if limit is not None and elapsed[j] >= limit:
+                truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
+            info = self._team_info(env, info)
+            if same_step and (terminated[j] or truncated[j]):
+                final = {"final_obs": obs[j].copy(), "final_info": info}
+                obs[j], info = env.reset()
+                elapsed[j] = 0
+                info = {**final, **self._team_info(env, info)}
+            infos.append(info)
+        te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
+        self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
+        return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+
+    def advance(
+        self, rows: list[list[float]], skip: list[bool] | None = None
+    ) -> tuple[np.ndarray, list[float], list[dict[str, float]], list[bool], list[bool]]:
+        """The teams' physics, task and observations of one step (what :meth:`step` does
+        before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
+        :mod:`cliffbot_env.envs.team_vector`).
+
+        ``rows``: each team's checked action (Python floats in [-1, 1]); ``skip[j]``: team
+        ``j`` does not step (its observation row is zeros, its reward 0). Returns the
+        observations (``(num_envs, 25)`` float32), rewards, reward terms and each team's own
+        end flags (its scenario's time budget; no step limit).
+        """
+        n_env, envs = self.num_envs, self.envs
+        done = [False] * n_env if skip is None else skip
         self._bind()
         state, params, counts = self._rows
         contact = []
@@ -146,30 +196,12 @@ class CliffDescentVectorEnv(VectorEnv):
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
-        infos: list[dict[str, Any]] = []
-        elapsed = self._elapsed
-        limit = self.max_episode_steps
-        full_info = self.full_info
-        for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
-            if done[j]:  # next-step autoreset: this step resets the team
-                obs[j], info = env.reset()
-                elapsed[j] = 0
-                infos.append(self._team_info(env, info))
-                continue
-            info = env._info(reward[j], terms[j]) if full_info else {}
-            elapsed[j] += 1
-            if limit is not None and elapsed[j] >= limit:
-                truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
-            info = self._team_info(env, info)
-            if same_step and (terminated[j] or truncated[j]):
-                final = {"final_obs": obs[j].copy(), "final_info": info}
-                obs[j], info = env.reset()
-                elapsed[j] = 0
-                info = {**final, **self._team_info(env, info)}
-            infos.append(info)
-        te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
-        self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
-        return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+        return obs, reward, terms, terminated, truncated
+
+    @property
+    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every team's kernel rows (state, parameters, substeps) as of the last step."""
+        return self._rows
 
     def _bind(self) -> None:
         """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
