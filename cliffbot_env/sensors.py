@@ -45,6 +45,14 @@ def true_readings(sim: Sim) -> list[float]:
     return out[0].tolist()
 
 
+def true_rows(state: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Noise-free sensor values of every team of a batch's kernel rows, ``(n, 22)``: row
+    ``j`` is :func:`true_readings` of the sim whose rows are ``state[j]``, ``params[j]``."""
+    out = np.empty((state.shape[0], N_READINGS))
+    _true_rows(state, params, out)
+    return out
+
+
 @njit(cache=True)
 def _true_rows(state: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
     for j in range(state.shape[0]):
