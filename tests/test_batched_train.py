@@ -46,10 +46,11 @@ def test_batched_vec_env_matches_the_dummy_vec_env() -> None:
     batched.close()
 
 
-def test_batched_is_for_the_ppo_route_only() -> None:
-    for route in ("mappo", "residual"):  # residual needs the controller's view of each team
-        with pytest.raises(ConfigError, match="ppo route only"):
-            make_vec_env(EnvSpec(route, "CliffDescent-v0"), 2, "batched")
+def test_batched_is_not_for_the_central_residual_route() -> None:
+    # residual needs the controller's view of each team (the multi-agent routes:
+    # tests/test_team_batch.py)
+    with pytest.raises(ConfigError, match="not residual"):
+        make_vec_env(EnvSpec("residual", "CliffDescent-v0"), 2, "batched")
 
 
 @pytest.mark.slow

@@ -1,4 +1,5 @@
-"""``--vec-env batched``: SB3's ``VecEnv`` over the native batched env (``ppo`` route).
+"""``--vec-env batched``: SB3's ``VecEnv`` over the native batched env (``ppo`` route; the
+multi-agent routes' is :mod:`train.teambatch`).
 
 :class:`BatchedVecEnv` steps ``n`` team copies through one
 :class:`cliffbot_env.envs.vector.CliffDescentVectorEnv` (their physics in one kernel call) in
@@ -102,9 +103,10 @@ class BatchedVecEnv(VecEnv):
 
 def make_batched(n_envs: int, route: str, kwargs: dict[str, Any], limit: int) -> VecEnv:
     """The ``--vec-env batched`` VecEnv: :class:`BatchedVecEnv` under ``VecMonitor``."""
-    if route != "ppo":
+    if route != "ppo":  # the multi-agent routes: train/teambatch.py
         raise ConfigError(
-            f"--vec-env batched steps the plain Gymnasium env: the ppo route only, not {route}"
+            f"--vec-env batched steps the plain Gymnasium env for the ppo route and the "
+            f"PettingZoo teams for the multi-agent routes, not {route}"
         )
     kwargs = {k: v for k, v in kwargs.items() if k != "radio"}  # as make_single drops it
     return VecMonitor(BatchedVecEnv(n_envs, limit, **kwargs))

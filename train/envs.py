@@ -122,13 +122,19 @@ def make_single(spec: EnvSpec, render_mode: str | None = None) -> gym.Env:
     return RngAccess(env)
 
 
+def parallel_kwargs(spec: EnvSpec) -> dict[str, Any]:
+    """The PettingZoo env's keyword arguments for ``spec`` (``max_cycles`` from the env id)."""
+    kwargs, limit = _scenario_kwargs(spec)
+    kwargs.setdefault("scenario", cliffbot_env.VARIANTS[spec.env_id][0])
+    kwargs["max_cycles"] = limit
+    return kwargs
+
+
 def make_parallel(spec: EnvSpec, render_mode: str | None = None) -> Any:
     """The PettingZoo ``ParallelEnv`` of ``spec`` (``max_cycles`` from the env id)."""
     from cliffbot_env import cliff_descent_v0
 
-    kwargs, limit = _scenario_kwargs(spec)
-    kwargs.setdefault("scenario", cliffbot_env.VARIANTS[spec.env_id][0])
-    kwargs["max_cycles"] = limit
+    kwargs = parallel_kwargs(spec)
     if render_mode is not None:
         kwargs["render_mode"] = render_mode
     return cliff_descent_v0.parallel_env(**kwargs)
@@ -202,11 +208,15 @@ class LeanDummyVecEnv(DummyVecEnv):
 
 def make_vec_env(spec: EnvSpec, n_envs: int, vec_env: str = "dummy") -> VecEnv:
     """``n_envs`` team copies as the VecEnv PPO trains on (agent rows for multi-agent)."""
-    if vec_env == "batched":  # the native batched env (train/batched.py)
-        from train.batched import make_batched
-
+    if vec_env == "batched":  # the native batched envs (train/batched.py, train/teambatch.py)
         if spec.frame_stack > 1:
             raise ConfigError("--vec-env batched steps the plain env: no frame_stack")
+        if spec.multi_agent:
+            from train.teambatch import make_team_batched
+
+            return make_team_batched(spec, n_envs)
+        from train.batched import make_batched
+
         return make_batched(n_envs, spec.route, *_scenario_kwargs(spec))
     fns = [functools.partial(make_env, spec) for _ in range(n_envs)]
     if vec_env == "subproc":

@@ -90,16 +90,21 @@ class CliffDescentTeamVectorEnv:
         self._width = width
 
     def reset(
-        self, seeds: Sequence[int | None] | None = None, options: dict[str, Any] | None = None
+        self,
+        seeds: Sequence[int | None] | None = None,
+        options: Sequence[dict[str, Any] | None] | None = None,
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Reset team ``j`` with ``seeds[j]``; every team's observations (and states)."""
-        seeds = [None] * self.num_envs if seeds is None else list(seeds)
-        if len(seeds) != self.num_envs:
-            raise ValueError(f"{len(seeds)} seeds for {self.num_envs} teams")
-        obs = np.empty((self.num_envs, *self._index.shape), np.float32)
+        """Reset team ``j`` with ``seeds[j]`` and ``options[j]``; every team's observations
+        (and states)."""
+        n = self.num_envs
+        seeds = [None] * n if seeds is None else list(seeds)
+        options = [None] * n if options is None else list(options)
+        if len(seeds) != n or len(options) != n:
+            raise ValueError(f"{len(seeds)} seeds and {len(options)} options for {n} teams")
+        obs = np.empty((n, *self._index.shape), np.float32)
         state = self._state_rows() if self.with_state else None
-        for j, (team, seed) in enumerate(zip(self.teams, seeds)):
-            obs[j] = self._reset_team(team, seed, options, state, j)
+        for j, team in enumerate(self.teams):
+            obs[j] = self._reset_team(team, seeds[j], options[j], state, j)
         return obs, state
 
     def step(self, actions: Any) -> TeamBatchStep:
