@@ -53,7 +53,7 @@ class BatchedTeamVecEnv(VecEnv):
         self.batch = CliffDescentTeamVectorEnv(n_envs, with_state=L.state_dim > 0, **kwargs)
         self.n_agents = len(L.agents)
         self._template = np.zeros((self.n_agents, L.row_dim), np.float32)
-        self._template[:, : L.n_indicator] = np.stack(proto._onehots)
+        self._template[:, : L.n_indicator] = np.stack([L.indicator_row(a) for a in L.agents])
         self._joint = tuple(np.array(ix, np.intp) for ix in zip(*joint_action_map()))
         self._parts = [len(AGENT_ACTION_COLS[a]) for a in L.agents]
         self._controllers: list[Any] = []

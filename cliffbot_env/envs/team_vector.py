@@ -88,6 +88,7 @@ class CliffDescentTeamVectorEnv:
         self._block = n_agents * N_SENSORS  # the readings part of the radio block
         self._src = np.zeros((num_envs, width + self._block + n_agents * n_agents), np.float32)
         self._width = width
+        self._clean = np.ones(num_envs, np.bool_)  # each team's episode has the clean link
 
     def reset(
         self,
@@ -143,6 +144,7 @@ class CliffDescentTeamVectorEnv:
     ) -> np.ndarray:
         """Reset one team (its own ``reset``); its observations, its state into ``state[j]``."""
         observations, _ = team.reset(seed=seed, options=options)
+        self._clean[j] = team.clean_radio  # the radio is drawn per episode
         if state is not None:
             state[j] = team.state()
         return np.stack([observations[a] for a in self.possible_agents])
@@ -153,7 +155,7 @@ class CliffDescentTeamVectorEnv:
         readings and zero ages (what the team env's clean index reads)."""
         src, width, block = self._src, self._width, self._block
         src[:, :width] = core_obs
-        clean = np.array([t.clean_radio for t in self.teams], np.bool_)
+        clean = self._clean
         if clean.any():
             readings = core_obs[clean, :N_SENSORS]
             src[clean, width : width + block] = np.tile(readings, (1, len(self.possible_agents)))
