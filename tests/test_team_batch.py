@@ -24,8 +24,9 @@ from train.envs import EnvSpec, make_vec_env  # noqa: E402
 RADIO = {"randomize": {"radio_latency_s": [0.0, 0.3], "radio_dropout": [0.0, 0.3]}}
 
 
-def _compare(spec: EnvSpec, n: int, steps: int, seed: int) -> int:
-    """Step both VecEnvs with the same actions; every part equal. Returns episodes ended."""
+def _compare(spec: EnvSpec, n: int, steps: int, seed: int, driven: bool = False) -> int:
+    """Step both VecEnvs with the same actions; every part equal. Returns episodes ended.
+    ``driven``: the rappeller drives at full speed down the slope (into the rocks)."""
     dummy, batched = make_vec_env(spec, n, "dummy"), make_vec_env(spec, n, "batched")
     for venv in (dummy, batched):
         venv.seed(seed)
@@ -35,9 +36,12 @@ def _compare(spec: EnvSpec, n: int, steps: int, seed: int) -> int:
     shape = (steps, *batched.action_space.shape)
     rng = np.random.default_rng(seed)
     acts = rng.uniform(-1.2, 1.2, (shape[0], batched.num_envs, shape[1])).astype(np.float32)
-    ends = 0
+    if driven:  # row 3 j + 2 is team j's rappeller: (x, y) drive
+        acts[:, 2::3, 0], acts[:, 2::3, 1] = 1.0, 0.0
+    ends = contacts = 0
     for t, a in enumerate(acts):
         want, got = dummy.step(a), batched.step(a)
+        contacts += sum(not team.sim._body_stale for team in batched.venv.batch.teams)
         for k in range(3):  # rows, rewards, dones
             assert want[k].dtype == got[k].dtype, f"step {t}: part {k}"
             assert np.array_equal(want[k], got[k]), f"step {t}: part {k}"
@@ -56,6 +60,7 @@ def _compare(spec: EnvSpec, n: int, steps: int, seed: int) -> int:
     assert states[0] == states[1]  # the generators drew the same numbers
     dummy.close()
     batched.close()
+    assert contacts > 0 or not driven  # chipmunk resolved rock contacts in the batch
     return ends
 
 
@@ -72,6 +77,12 @@ def test_batched_team_vec_env_matches_the_dummy_path(route: str) -> None:
     kwargs, n, steps, seed = ROUTES[route]
     ends = _compare(EnvSpec(route, "CliffDescent-v0", env_kwargs=kwargs), n, steps, seed)
     assert ends >= 2 * n  # every copy finished episodes and was reset
+
+
+def test_rock_contacts_match() -> None:
+    """Teams near the rocks step through chipmunk (``contact_substeps``) in the batch."""
+    spec = EnvSpec("mappo", "CliffDescent-v0", "rock_field", {**RADIO, "max_episode_steps": 150})
+    assert _compare(spec, 2, 320, 1, driven=True) >= 2
 
 
 def test_episodes_that_end_before_the_step_limit_match() -> None:

@@ -190,7 +190,7 @@ class BatchedTeamVecEnv(VecEnv):
     ) -> list[Any]:
         """``get_rng_state`` / ``set_rng_state`` / ``set_scenario`` (the trainer's access,
         as :class:`TeamRowsEnv` gives it), else the team env's own method."""
-        out = []
+        out: list[Any] = []
         for i in self._teams(indices):
             team = self.batch.teams[i]
             if method_name == "get_rng_state":
