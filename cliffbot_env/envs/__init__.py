@@ -2,7 +2,9 @@
 
 ``CliffDescentEnv`` is the Gymnasium env of the whole team; ``CliffDescentTeamEnv`` (in
 :mod:`cliffbot_env.envs.team`, needs pettingzoo) is the three-agent PettingZoo ParallelEnv,
-usually made through :mod:`cliffbot_env.cliff_descent_v0`.
+usually made through :mod:`cliffbot_env.cliff_descent_v0`. :mod:`cliffbot_env.envs.vector`
+steps N Gymnasium teams' physics in one kernel call, :mod:`cliffbot_env.envs.team_vector`
+N PettingZoo teams through it (arrays of every robot's observation).
 """
 
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
