@@ -55,6 +55,7 @@ END = "tests/test_episode_end.py"
 WORLD = "cliffbot_env/sim/world.py"
 KERNEL = "cliffbot_env/sim/kernel.py"
 PRE = "tests/test_presets.py"
+TB = "tests/test_team_batch.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------------ statistics (eval/)
@@ -381,6 +382,24 @@ MUTATIONS: tuple[Mutation, ...] = (
         'label, scen, where, paper_ref, ("behavior-paper",)',
         'label, scen, where, high_ref, ("behavior-paper",)',
         (f"{PRE}::test_report_compares_with_both_controllers_and_normalises_by_ours",),
+    ),
+    # ------------------------------------------------------------------ the team batch
+    Mutation(
+        "team batch: every team's radio read as the clean link",
+        "cliffbot_env/envs/team_vector.py",
+        "        clean = self._clean\n",
+        "        clean = np.ones(self.num_envs, np.bool_)\n",
+        (f"{TB}::test_team_vector_env_follows_the_team_env", f"{TB}::test_rock_contacts_match"),
+    ),
+    Mutation(
+        "team batch: the terminal observation a view of the reset row",
+        "cliffbot_env/envs/team_vector.py",
+        "            out.final_obs[j] = obs[j].copy()\n",
+        "            out.final_obs[j] = obs[j]\n",
+        (
+            f"{TB}::test_team_vector_env_follows_the_team_env",
+            f"{TB}::test_episodes_that_end_before_the_step_limit_match",
+        ),
     ),
 )
 
