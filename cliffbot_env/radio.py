@@ -124,6 +124,9 @@ class Radio:
         self._owned = np.zeros((self.n, width), np.uint8)  # [s, c]: sender s owns channel c
         for s, cols in enumerate(self.owners):
             self._owned[s, cols] = 1
+        counts = self._owned.sum(axis=0)
+        # each channel's one owner (then a receiver's channels are one gather), else None
+        self._owner = np.argmax(self._owned, axis=0) if (counts == 1).all() else None
         self._all_links = self._columns(self._links)  # the columns every receiver gets
         self.cycle = 0
         self.known = np.zeros((self.n, 0), dtype=np.float32)
@@ -156,13 +159,18 @@ class Radio:
         while self._pending and self._pending[0][0] <= t:
             _, sent, values, delivered = self._pending.popleft()
             columns = self._all_links if delivered is self._links else self._columns(delivered)
-            width = columns.shape[1]
-            np.copyto(self.known[:, :width], values[:width], where=columns)
+            known, width = self.known, columns.shape[1]
+            if width == known.shape[1]:
+                np.copyto(known, values, where=columns)
+            else:  # the owners leave the last channels out
+                np.copyto(known[:, :width], values[:width], where=columns)
             self.sent_at[delivered.T] = sent
 
     def _columns(self, delivered: np.ndarray) -> np.ndarray:
         """``[r, c]``: whether receiver ``r`` gets channel ``c`` of a broadcast whose links
         are ``delivered[s, r]`` (each sender's own channels over each link that holds)."""
+        if self._owner is not None:
+            return delivered[self._owner].T
         return (delivered.T.astype(np.uint8) @ self._owned) > 0
 
     def ages(self) -> np.ndarray:

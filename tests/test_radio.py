@@ -16,7 +16,7 @@ pytest.importorskip("pettingzoo")
 
 from cliffbot_env import cliff_descent_v0  # noqa: E402
 from cliffbot_env.layout import AGENT_SENSOR_COLS, AGENTS  # noqa: E402
-from cliffbot_env.radio import RadioConfig  # noqa: E402
+from cliffbot_env.radio import Radio, RadioConfig  # noqa: E402
 from cliffbot_env.scenario import (  # noqa: E402
     RadioLink,
     ScenarioError,
@@ -208,3 +208,35 @@ def test_training_draws_radio_faults_through_env_kwargs() -> None:
         drawn.add((config.latency_s, config.dropout))
     assert len(drawn) == 8
     assert env.unwrapped.scenario.randomize is None  # a drawn, concrete episode
+
+
+@pytest.mark.parametrize(
+    "config", [RadioConfig(latency_s=0.25, dropout=0.4), RadioConfig(rate_hz=3.0, dropout=0.7)]
+)
+def test_each_link_delivers_its_sender_s_channels_as_the_model_says(config: RadioConfig) -> None:
+    """The radio against the model written out link by link: each broadcast is due
+    ``delay`` cycles later; receiver ``r`` takes sender ``s``'s channels and their send time
+    only over a link that held (the dropout draws are the radio's own)."""
+    owners = [AGENT_SENSOR_COLS[a] for a in AGENTS]
+    radio = Radio(config, owners)
+    rng = np.random.default_rng(0)
+    readings = rng.normal(size=(300, 22)).astype(np.float32)
+    radio.reset(readings[0], seed=4, reseed=True)
+    draws = np.random.default_rng(np.random.SeedSequence(4).spawn(1)[0])  # the radio's stream
+    known = np.repeat(readings[0][None], 3, axis=0)
+    sent_at = np.zeros((3, 3), np.int64)
+    pending = []
+    for t in range(1, len(readings)):
+        radio.step(readings[t])
+        if t % config.period == 0:
+            held = draws.random((3, 3)) >= config.dropout
+            pending.append((t + config.delay, t, readings[t], held))
+        while pending and pending[0][0] <= t:
+            _, sent, values, held = pending.pop(0)
+            for s, cols in enumerate(owners):
+                for r in range(3):
+                    if r != s and held[s, r]:
+                        known[r, list(cols)] = values[list(cols)]
+                        sent_at[r, s] = sent
+        assert np.array_equal(radio.known, known), t
+        assert np.array_equal(radio.sent_at, sent_at), t
