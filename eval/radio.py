@@ -454,7 +454,8 @@ def section(
     lines = [
         f"Decentralised: every robot acts on its own observation and the team state received "
         f"over the radio (PettingZoo env). Paired episodes: the same seeds under every "
-        f"condition. Over {where}; each cell: success [Wilson 95%]; final error IQM "
+        f"condition. Over {where}; each cell: success [95%: Wilson, or for training runs a "
+        "two-level bootstrap over runs and episodes]; final error IQM "
         "[stratified bootstrap 95%]. The other tables hold each `SCENARIO@CONDITION` as a "
         "scenario of its own (*All scenarios* pools the conditions).",
         "",

@@ -1,11 +1,13 @@
 """From ``episodes.jsonl`` rows to ``summary.json`` and the tables of ``report.md``.
 
 :func:`summarize` computes, per policy and scenario and aggregated over scenarios: the success
-rate with its Wilson interval; the IQM of the final error (m and %) and of the return with
-stratified-bootstrap intervals; the probability of improvement over the behavior controller on
-paired episodes (return, final error), over ours (``behavior``) and over the paper's as
-published (``behavior-paper``); the normalised score (random = 0, ``behavior`` = 1); failure
-counts and the paper's other metrics. :func:`markdown` writes the report around the tables.
+rate with its Wilson interval (for a policy given as several training runs, a two-level
+bootstrap over the runs and their episodes); the IQM of the final error (m and %) and of the
+return with stratified-bootstrap intervals; the probability of improvement over the behavior
+controller on paired episodes (return, final error), over ours (``behavior``) and over the
+paper's as published (``behavior-paper``); the normalised score (random = 0, ``behavior`` =
+1); failure counts and the paper's other metrics. :func:`markdown` writes the report around
+the tables.
 """
 
 from __future__ import annotations
@@ -153,6 +155,16 @@ def summarize(
             }
         return poi
 
+    def success_ci(label: str, cell_rows: list[dict], where: str) -> Any:
+        """Wilson for one policy; for a group of training runs the two-level bootstrap (runs,
+        then each run's episodes), which spans the spread between the runs."""
+        members = next(g.members for g in groups if g.label == label)
+        wins = sum(bool(r["success"]) for r in cell_rows)
+        if len(members) < 2:
+            return stats.wilson_interval(wins, len(cell_rows))
+        per_run = [[float(r["success"]) for r in cell_rows if r["policy"] == m] for m in members]
+        return stats.seed_bootstrap_rate(per_run, _seed(seed, label, where, "success"))
+
     def cell(label: str, scen: Sequence[str], where: str) -> dict[str, Any]:
         cell_rows = [r for s in scen for r in by.get((label, s), [])]
         n = len(cell_rows)
@@ -162,7 +174,7 @@ def summarize(
             "runs": next(len(g.members) for g in groups if g.label == label),
             "successes": wins,
             "success_rate": wins / n if n else None,
-            "success_ci95": _interval(stats.wilson_interval(wins, n)),
+            "success_ci95": _interval(success_ci(label, cell_rows, where)),
         }
         for key in ("final_error_m", "final_error_pct", "return"):
             strata = [_values(by.get((label, s), []), key) for s in scen]
@@ -433,7 +445,8 @@ def controller_notes(summary: dict[str, Any]) -> list[str]:
 METHOD = """\
 - **Paired episodes.** Episode *i* of a scenario resets with seed `{seed} + i` for every policy:
   the same cliff, start, waypoints and sensor noise. Rows: `episodes.jsonl`.
-- **Success rate**: Wilson score 95% interval (`scipy.stats.binomtest(...).proportion_ci`).
+- **Success rate**: Wilson score 95% interval (`scipy.stats.binomtest(...).proportion_ci`); for a
+  policy given as several training runs, a two-level bootstrap (runs, then each run's episodes).
 - **IQM**: the interquartile mean, `scipy.stats.trim_mean(x, 0.25)`; its 95% interval is a
   stratified percentile bootstrap (`scipy.stats.bootstrap`, {resamples} resamples, each scenario
   resampled on its own: rliable's method). For a policy with several training runs, every run

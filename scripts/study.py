@@ -9,8 +9,8 @@ seeds; ``summary.json``) and the sweep's benchmark (``eval/summary.json``,
 ``eval/episodes.jsonl``). Every number and every verdict on the page is computed here from
 those files: success per test family with 95% intervals (learned routes: all training seeds
 pooled, the interval a two-level bootstrap over seeds and episodes,
-:func:`train.stats.seed_bootstrap_rate`; scripted: Wilson), final error, the probability of
-improvement over the controller on paired episodes, wins and losses (disjoint intervals), the
+:func:`train.stats.seed_bootstrap_rate`, as the benchmark's summary computes it; scripted:
+Wilson), final error, the probability of improvement over the controller on paired episodes, wins and losses (disjoint intervals), the
 training curves and the time each route needs to reach the controller's validation success.
 """
 
@@ -30,7 +30,6 @@ sys.path.insert(0, str(REPO))
 from eval.output import atomic_write  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
-from train.stats import seed_bootstrap_rate  # noqa: E402
 
 CONTROLLER = "behavior"
 ROLE_ACTORS = ("ppo-roles", "residual-roles")  # routes with one actor per robot type
@@ -127,7 +126,7 @@ def family_table(ev: Path) -> tuple[list[str], dict[str, dict[str, dict[str, Any
         for fam, cell in per_family.items():
             per_member = list(outcomes[(group, fam)].values())
             learned = len(summary["members"][group]) > 1
-            ci = seed_bootstrap_rate(per_member) if learned else tuple(cell["success_ci95"])
+            ci = tuple(cell["success_ci95"])  # learned: two-level (eval.report.summarize)
             seed_rates = [sum(m) / len(m) for m in per_member]
             imp = cell.get("improvement_over_behavior") or {}
             out[name][fam] = {
@@ -406,9 +405,9 @@ RADIO_HEAD = [
     "## Decentralised over the radio: learned roles against the decentralised controller",
     "",
     "Each robot acts on its own observation and the team state received over the radio;",
-    "learned routes pool their training seeds (Wilson intervals over the pooled episodes, which",
-    "understate the spread between seeds: see the two-level intervals above for the central",
-    "runs). Every benchmark below runs the decentralised controller on the same paired episodes.",
+    "learned routes pool their training seeds (success intervals: the two-level bootstrap over",
+    "seeds and episodes, as above). Every benchmark below runs the decentralised controller on",
+    "the same paired episodes.",
     "",
 ]
 

@@ -350,3 +350,26 @@ def test_summary_on_constructed_episodes() -> None:
         assert summary["per_scenario"]["behavior"][s]["normalized_score"]["iqm"] == pytest.approx(1)
         assert summary["per_scenario"]["random"][s]["normalized_score"]["iqm"] == pytest.approx(0)
     assert summary["aggregate"]["behavior"]["improvement_over_behavior"] is None
+
+
+def test_success_interval_of_training_runs_spans_their_spread() -> None:
+    """Two runs of one route, one solving all 16 episodes and one none: the two-level bootstrap
+    resamples the runs, so a resample holds both runs (mean 1/2, probability 1/2) or one run
+    twice (0 or 1, probability 1/4 each): its 95% interval is [0, 1]. Wilson over the 32
+    pooled episodes would claim about [0.34, 0.66]."""
+
+    def row(policy: str, seed: int, ok: bool) -> dict:
+        r = dict.fromkeys(ROW_KEYS, 0.0)
+        r.update(policy=policy, scenario="a", seed=seed, success=ok, failure_reason=None)
+        r.update(tether_catches=0, catches_freed=0)
+        return r
+
+    episodes = [row(m, k, m == "run0") for m in ("run0", "run1") for k in range(16)]
+    episodes += [row("behavior", k, True) for k in range(16)]
+    groups = [PolicyGroup("behavior", "behavior", ("behavior",)),
+              PolicyGroup("route", "route", ("run0", "run1"))]  # fmt: skip
+    cell = summarize(episodes, groups, ["a"], seed=1)["aggregate"]["route"]
+    assert cell["success_rate"] == 0.5 and cell["success_ci95"] == [0.0, 1.0]
+    mine = [r for r in episodes if r["policy"] == "behavior"]
+    one = summarize(mine, groups[:1], ["a"], seed=1)["aggregate"]["behavior"]
+    assert one["success_ci95"] == pytest.approx(list(stats.wilson_interval(16, 16)))
