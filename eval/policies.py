@@ -373,9 +373,11 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
     if kind in LEARNED or kind == SB3:
         learned = loaded(member)
         if kind == "residual":
+            from train.hyperparams import residual_actions
             from train.residual import ResidualPolicy
 
-            return ResidualPolicy(lambda x: learned.predict(x)[0], scenario)
+            actions = residual_actions(learned.config)
+            return ResidualPolicy(lambda x: learned.predict(x)[0], scenario, actions=actions)
         if kind == "residual-roles":
             from train.residual import ResidualPolicy, roles_correction
 

@@ -97,3 +97,71 @@ def test_cli_trains_and_evaluates_a_residual_run(tmp_path) -> None:
     assert group.kind == "residual"
     with pytest.raises(ValueError, match="use residual:"):
         check_learned(f"ppo:{run}")
+
+
+DRIVE = ("drive_x", "drive_y", "winch_l", "winch_r")  # the rappeller and the winches
+
+
+def test_a_correction_of_some_entries_changes_only_those() -> None:
+    """With ``residual_actions``, the learner outputs 4 numbers and the team acts on the
+    controller's action with those 4 entries corrected (hand-placed: columns 0-3 of the 8)."""
+    env = ResidualEnv(_env(), actions=DRIVE)
+    assert env.action_space.shape == (4,)
+    obs, _ = env.reset(seed=5)
+    plain = _env()
+    raw, _ = plain.reset(seed=5)
+    ctrl = ControllerPolicy(plain.unwrapped.base_scenario, preset="behavior")
+    ctrl.begin(0, 5)
+    a = ctrl.act(raw[None], [0])[0]
+    corr = np.array([0.25, -0.5, 0.125, 0.75], np.float32)
+    expected = np.clip(a + np.array([0.25, -0.5, 0.125, 0.75, 0, 0, 0, 0], np.float32), -1, 1)
+    after, *_ = env.step(corr)
+    raw, *_ = plain.step(expected)
+    np.testing.assert_array_equal(after[:N_OBS], raw)
+    # the benchmark's policy places the same 4 numbers in the same columns
+    policy = ResidualPolicy(lambda x: np.tile(corr, (len(x), 1)), plain.unwrapped.base_scenario,
+                            actions=DRIVE)  # fmt: skip
+    policy.begin(0, 5)
+    first, _ = _env().reset(seed=5)
+    np.testing.assert_array_equal(policy.act(first[None], [0])[0], expected)
+
+
+def test_residual_actions_are_checked() -> None:
+    from train.config import ConfigError, check_hyperparams
+
+    hp = check_hyperparams({"residual_actions": ["winch_r", "drive_x"]}, "residual", "cfg")
+    assert hp["residual_actions"] == ["drive_x", "winch_r"]  # in the action's order
+    with pytest.raises(ConfigError, match="unknown action 'winch'"):
+        check_hyperparams({"residual_actions": ["winch"]}, "residual", "cfg")
+    with pytest.raises(ConfigError, match="applies only to residual"):
+        check_hyperparams({"residual_actions": ["drive_x"]}, "ppo", "cfg")
+    with pytest.raises(ConfigError, match="twice"):
+        check_hyperparams({"residual_actions": ["drive_x", "drive_x"]}, "residual", "cfg")
+
+
+@pytest.mark.slow
+def test_a_run_with_residual_actions_is_benchmarked_with_them(tmp_path) -> None:
+    from cliffbot_env.scenario import make_scenario
+    from eval.policies import make_policy
+    from train.cli import main as train_main
+
+    run = tmp_path / "run"
+    args = ["--algo", "residual", "--scenario", "train", "-n", "1024", "--n-envs", "2"]
+    args += [
+        "--hparams",
+        "n_steps=512",
+        "batch_size=256",
+        "n_epochs=1",
+        "residual_actions=[winch_r]",
+    ]
+    args += ["--eval-freq", "0", "--eval-episodes", "1", "--out", str(run)]
+    assert train_main(args) == 0
+    policy = make_policy(f"residual:{run}", make_scenario("train"))
+    assert policy.actions == ("winch_r",)
+    env = _env()
+    obs, _ = env.reset(seed=3)
+    ctrl = ControllerPolicy(env.unwrapped.base_scenario, preset="behavior")
+    ctrl.begin(0, 3)
+    policy.begin(0, 3)
+    a, c = policy.act(obs[None], [0])[0], ctrl.act(obs[None], [0])[0]
+    np.testing.assert_array_equal(np.delete(a, 3), np.delete(c, 3))  # winch_r is column 3

@@ -111,6 +111,19 @@ def _choice(*options: str) -> Check:
     return check
 
 
+def _action_names(v: Any) -> list[str]:
+    from cliffbot_env.layout import ACTION_NAMES
+
+    if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+        raise ValueError("must be a non-empty list of action names")
+    for name in v:
+        if name not in ACTION_NAMES:
+            raise ValueError(f"has unknown action {name!r}{suggest(name, ACTION_NAMES)}")
+    if len(set(v)) != len(v):
+        raise ValueError("names an action twice")
+    return [n for n in ACTION_NAMES if n in v]  # in the action's order
+
+
 def _layers(v: Any) -> list[int]:
     if not isinstance(v, list) or not all(
         isinstance(x, int) and not isinstance(x, bool) and x > 0 for x in v
@@ -209,6 +222,11 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
     "ortho_init": (_bool, None, "orthogonal initialisation"),
     "log_std_init": (_number(-20.0, 2.0), None, "initial log std of the Gaussian"),
     "frame_stack": (_positive_int, ("ppo",), "observe the last k observations (train/memory.py)"),
+    "residual_actions": (
+        _action_names,
+        ("residual",),
+        "the action entries the correction changes (default all)",
+    ),
     # multi-agent
     "indicator": (_choice("type", "agent"), MULTI_AGENT, "one-hot of the robot type or id"),
     "value_norm": (_bool, MULTI_AGENT, "MAPPO value normalisation (running mean/std)"),

@@ -39,6 +39,7 @@ class EnvSpec:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     indicator: str = "type"
     frame_stack: int = 1  # the last k observations (train/memory.py)
+    residual_actions: tuple[str, ...] | None = None  # what the correction changes (None: all)
 
     @property
     def multi_agent(self) -> bool:
@@ -153,7 +154,7 @@ def make_learner(spec: EnvSpec) -> gym.Env:
     if spec.route == "residual":
         from train.residual import ResidualEnv
 
-        return ResidualEnv(make_single(spec))
+        return ResidualEnv(make_single(spec), actions=spec.residual_actions)
     if spec.frame_stack > 1:
         from train.memory import FrameStack
 

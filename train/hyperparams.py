@@ -31,7 +31,14 @@ def spec_of(cfg: dict[str, Any]) -> EnvSpec:
         env_kwargs=dict(cfg.get("env_kwargs") or {}),
         indicator=cfg["hyperparams"].get("indicator", "type"),
         frame_stack=cfg["hyperparams"].get("frame_stack", 1),
+        residual_actions=residual_actions(cfg),
     )
+
+
+def residual_actions(cfg: dict[str, Any]) -> tuple[str, ...] | None:
+    """The action entries a ``residual`` run's correction changes (``None``: all of them)."""
+    names = cfg["hyperparams"].get("residual_actions")
+    return tuple(names) if names else None
 
 
 def _schedule(value: float | str) -> Any:

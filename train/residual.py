@@ -37,7 +37,7 @@ from gymnasium import spaces
 
 from baselines import ControllerPolicy
 from baselines.decentralised import DecentralisedController
-from cliffbot_env.layout import AGENT_ACTION_COLS, N_ACTIONS, N_OBS, observation_names
+from cliffbot_env.layout import ACT, AGENT_ACTION_COLS, N_ACTIONS, N_OBS, observation_names
 
 PRESET = "behavior"  # the controller preset the correction is learned on
 
@@ -52,19 +52,37 @@ def compose(ctrl: np.ndarray, correction: np.ndarray) -> np.ndarray:
     return np.clip(np.asarray(ctrl, np.float32) + correction, -1.0, 1.0).astype(np.float32)
 
 
+def spread(correction: np.ndarray, actions: Sequence[str] | None) -> np.ndarray:
+    """A correction of the entries ``actions`` names (all when ``None``) as a full one: zero on
+    the entries it does not change (last axis)."""
+    correction = np.asarray(correction, np.float32)
+    if actions is None:
+        return correction
+    full = np.zeros((*correction.shape[:-1], N_ACTIONS), np.float32)
+    full[..., [ACT[name] for name in actions]] = correction
+    return full
+
+
 class ResidualEnv(gym.Wrapper):
     """``CliffDescent-v0`` as the residual learner sees it (observation + controller action in,
-    correction out)."""
+    correction out). ``actions``: the entries the correction changes, in action order (the
+    hyperparameter ``residual_actions``); ``None``, all 8."""
 
-    def __init__(self, env: gym.Env, preset: str = PRESET) -> None:
+    def __init__(
+        self, env: gym.Env, preset: str = PRESET, actions: Sequence[str] | None = None
+    ) -> None:
         super().__init__(env)
         self.controller = ControllerPolicy(env.unwrapped.base_scenario, preset=preset)
+        self.actions = None if actions is None else tuple(actions)
         box = env.observation_space
         assert isinstance(box, spaces.Box)
         ones = np.ones(N_ACTIONS, np.float32)
         self.observation_space = spaces.Box(
             np.concatenate([box.low, -ones]), np.concatenate([box.high, ones]), dtype=np.float32
         )
+        if self.actions is not None:
+            k = len(self.actions)
+            self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
         self._ctrl = np.zeros(N_ACTIONS, np.float32)
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
@@ -79,7 +97,8 @@ class ResidualEnv(gym.Wrapper):
 
     def step(self, action: Any) -> tuple:
         """Apply the correction to the controller's action on the last observation."""
-        obs, reward, terminated, truncated, info = self.env.step(compose(self._ctrl, action))
+        correction = spread(action, self.actions)
+        obs, reward, terminated, truncated, info = self.env.step(compose(self._ctrl, correction))
         return self._observe(obs), reward, terminated, truncated, info
 
 
@@ -91,13 +110,21 @@ class ResidualPolicy:
         correction: maps a batch of augmented observations to a batch of corrections (the
             learned policy's deterministic ``predict``).
         scenario: the a priori scenario the controller is built for.
+        preset: the controller's preset.
+        actions: the entries the correction changes (the run's ``residual_actions``; ``None``:
+            all).
     """
 
     def __init__(
-        self, correction: Callable[[np.ndarray], np.ndarray], scenario: Any, preset: str = PRESET
+        self,
+        correction: Callable[[np.ndarray], np.ndarray],
+        scenario: Any,
+        preset: str = PRESET,
+        actions: Sequence[str] | None = None,
     ) -> None:
         self.correction = correction
         self.controller = ControllerPolicy(scenario, preset=preset)
+        self.actions = None if actions is None else tuple(actions)
 
     def begin(self, slot: int, seed: int) -> None:
         """A fresh controller for the episode in ``slot``."""
@@ -106,7 +133,7 @@ class ResidualPolicy:
     def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
         """The composed actions of the batch."""
         ctrl = self.controller.act(obs, slots)
-        correction = np.asarray(self.correction(augment(obs, ctrl)), np.float32)
+        correction = spread(self.correction(augment(obs, ctrl)), self.actions)
         return compose(ctrl, correction.reshape(ctrl.shape))
 
 

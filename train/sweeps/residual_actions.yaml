@@ -1,0 +1,20 @@
+# Does the residual do better when its correction leaves the anchors' drives alone?
+# `residual` whose learned correction changes the rappeller's drive and the two winches only
+# (`residual_actions`), five seeds, the study's budget, family, curriculum and selection,
+# against the study's own `residual` runs (the same config correcting all 8 entries).
+#
+# Why these four, set before any run from the train family alone: the controller keeps the
+# anchors still except to relieve a caught line, and on the curriculum's widened train family
+# (x4, validation seeds 10,000 + i) the study's shipped residual lets the anchors fall twice as
+# often as the controller (6 vs 3 of 60 episodes); its most common failure there, a line gone
+# slack while the rappeller stands short of the waypoint (scripts/failures.py), needs the drive
+# and the winches. The decision is taken on validation only (scripts/residual_actions.py).
+#
+#   cliffbot sweep train/sweeps/residual_actions.yaml --out runs/residual_actions
+routes: [residual]
+seeds: 5                      # 0..4
+env: CliffDescent-v0
+scenarios: [train]
+timesteps: 500000             # team steps per run, as the study's
+hparams: {residual_actions: [drive_x, drive_y, winch_l, winch_r]}
+train: {eval_freq: 50000, eval_episodes: 20, save_freq: 100000}
