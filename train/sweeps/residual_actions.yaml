@@ -8,7 +8,13 @@
 # (x4, validation seeds 10,000 + i) the study's shipped residual lets the anchors fall twice as
 # often as the controller (6 vs 3 of 60 episodes); its most common failure there, a line gone
 # slack while the rappeller stands short of the waypoint (scripts/failures.py), needs the drive
-# and the winches. The decision is taken on validation only (scripts/residual_actions.py).
+# and the winches.
+#
+# The decision rule, fixed before the runs (the curriculum's): the route's config takes
+# `residual_actions` if the selected policies (best/) win on 30 validation seeds of the train
+# family widened x2 (disjoint 95% intervals, five seeds pooled by the two-level bootstrap) and
+# do not lose on the train family's own 20 validation seeds. Test families never enter it;
+# scripts/residual_actions.py computes the decision and reports the test families beside it.
 #
 #   cliffbot sweep train/sweeps/residual_actions.yaml --out runs/residual_actions
 routes: [residual]
