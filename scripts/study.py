@@ -10,8 +10,9 @@ seeds; ``summary.json``) and the sweep's benchmark (``eval/summary.json``,
 those files: success per test family with 95% intervals (learned routes: all training seeds
 pooled, the interval a two-level bootstrap over seeds and episodes,
 :func:`train.stats.seed_bootstrap_rate`, as the benchmark's summary computes it; scripted:
-Wilson), final error, the probability of improvement over the controller on paired episodes, wins and losses (disjoint intervals), the
-training curves and the time each route needs to reach the controller's validation success.
+Wilson), final error, the probability of improvement over the controller on paired episodes,
+wins and losses (disjoint intervals), the training curves and the time each route needs to
+reach the controller's validation success.
 """
 
 from __future__ import annotations

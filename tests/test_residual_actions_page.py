@@ -1,0 +1,102 @@
+"""``scripts/residual_actions.py``: its cells and decision on run folders and benchmark summaries
+built so the answer is known."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from conftest import REPO
+
+_spec = importlib.util.spec_from_file_location(
+    "residual_actions_page", REPO / "scripts" / "residual_actions.py"
+)
+assert _spec is not None and _spec.loader is not None
+page = importlib.util.module_from_spec(_spec)
+sys.modules["residual_actions_page"] = page
+_spec.loader.exec_module(page)
+
+ACTIONS = ["drive_x", "drive_y", "winch_l", "winch_r"]
+
+
+def _runs(root: Path, wins: list[int], actions: list[str] | None) -> list[str]:
+    """One residual run per seed; seed i's best/ succeeds on ``wins[i]`` of 20 episodes."""
+    members = []
+    for seed, w in enumerate(wins):
+        d = root / f"residual_s{seed}"
+        (d / "best").mkdir(parents=True)
+        hp = {"residual_actions": actions} if actions else {}
+        cfg = {"algo": "residual", "seed": seed, "hyperparams": hp}
+        (d / "config.yaml").write_text(json.dumps(cfg))
+        eps = [{"success": i < w, "final_error_m": 0.1} for i in range(20)]
+        (d / "best" / "eval.json").write_text(json.dumps({"per_episode": eps}))
+        ctrl = [{"success": i < 18, "final_error_m": 0.1} for i in range(20)]
+        (d / "controller.json").write_text(json.dumps({"per_episode": ctrl}))
+        members.append(f"residual:{d}")
+    return members
+
+
+def _summary(folder: Path, cells: dict[str, dict[str, tuple[float, float, float]]], members):
+    """A benchmark summary: per label, per scenario ``(rate, lo, hi)``."""
+    folder.mkdir(parents=True)
+    per = {
+        label: {
+            s: {"success_rate": r, "success_ci95": [lo, hi], "final_error_m": {"iqm": 0.1}}
+            for s, (r, lo, hi) in by.items()
+        }  # fmt: skip
+        for label, by in cells.items()
+    }
+    summary = {"policies": list(cells), "members": members, "per_scenario": per}
+    (folder / "summary.json").write_text(json.dumps(summary))
+
+
+@pytest.mark.parametrize(
+    ("variant_x2", "variant_val", "takes"),
+    [
+        ((0.9, 0.85, 0.95), [16, 16, 16, 16, 16], True),  # wins wide, ties own: takes it
+        ((0.9, 0.75, 0.95), [16, 16, 16, 16, 16], False),  # ties wide (0.75 < base's 0.8)
+        ((0.9, 0.85, 0.95), [2, 2, 2, 2, 2], False),  # wins wide but loses on its own seeds
+    ],
+)
+def test_decision_follows_the_rule(tmp_path, variant_x2, variant_val, takes) -> None:
+    study, sweep = tmp_path / "study", tmp_path / "sweep"
+    base = _runs(study, [16, 17, 16, 17, 16], None)
+    variant = _runs(sweep, variant_val, ACTIONS)
+    members = {"behavior": ["behavior"], "residual:a": base, "residual:b": variant}
+    x2 = {"behavior": {"train_x2": (0.7, 0.5, 0.8)}, "residual:a": {"train_x2": (0.7, 0.6, 0.8)},
+          "residual:b": {"train_x2": variant_x2}}  # fmt: skip
+    _summary(sweep / "eval_x2", x2, members)
+    test = {"behavior": {"rock": (0.4, 0.3, 0.6), "nominal": (1.0, 0.9, 1.0)},
+            "residual:a": {"rock": (0.4, 0.3, 0.5), "nominal": (1.0, 1.0, 1.0)},
+            "residual:b": {"rock": (0.8, 0.7, 0.9), "nominal": (1.0, 1.0, 1.0)}}  # fmt: skip
+    _summary(sweep / "eval_test", test, members)
+    text = page.page(study, sweep, "cmd")
+    assert ("takes `residual_actions`." in text) is takes
+    assert ("keeps correcting all 8 entries." in text) is not takes
+    # the controller's validation level: 18 of 20 (Wilson), from the runs' controller.json
+    assert "| `behavior` | 90% [70, 97]; 0.1 m | 70% [50, 80]; 0.1 m |" in text
+    assert "| `residual` | 82% [" in text  # 82 of 100 pooled
+    assert (
+        "* `rock`: `residual+residual_actions` wins against the controller and wins against "
+        "`residual`; `residual` ties against the controller." in text
+    )
+    assert "* `nominal`: `residual+residual_actions` ties against the controller" in text
+
+
+def test_the_study_must_be_the_base(tmp_path) -> None:
+    _runs(tmp_path / "study", [10] * 5, ACTIONS)
+    _runs(tmp_path / "sweep", [10] * 5, ACTIONS)
+    with pytest.raises(SystemExit, match="must be the base"):
+        page.page(tmp_path / "study", tmp_path / "sweep", "cmd")
+
+
+def test_validation_pools_the_seeds_with_the_two_level_bootstrap(tmp_path) -> None:
+    """Seeds solving 0, 20, 0, 20, 20 of 20: the runs resampled are 5 draws of a 3-in-5 coin,
+    whose mean is at most 1/5 with probability 0.087 and 5/5 with 0.078 (episodes within a
+    constant run change nothing): the 95% interval is [0.2, 1.0], not Wilson's [0.50, 0.69]."""
+    _runs(tmp_path, [0, 20, 0, 20, 20], None)
+    cell = page.validation(tmp_path)
+    assert cell["rate"] == 0.6 and cell["ci"] == pytest.approx((0.2, 1.0))
