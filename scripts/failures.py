@@ -1,13 +1,17 @@
 """Where and why the behavior controller fails: its episodes of the test families, classified.
 
-    python scripts/failures.py                     # the full suite, 30 seeds (about 3 min)
-    python scripts/failures.py --families rock_corners --episodes 10 --out /tmp/f.md
+    python scripts/failures.py                     # the full suite, 30 seeds (about 1 min)
+    python scripts/failures.py --scenarios rock_corners --episodes 10 --out /tmp/f.md
+    python scripts/failures.py --scenarios runs/x/train_x2.yaml --seed 10000 \
+        --policies behavior 'residual:runs/study/residual_s*' --out /tmp/f.md
 
-Runs ``behavior`` on the benchmark's episodes (``cliffbot eval --suite full``: seeds
-100,000 + i) and reads, at the end of each failed episode, the ground truth (``info``) beside
-what the controller believed (its own position estimate, from its last command). Each failure
-gets one mechanism (:func:`classify`); the page counts them per family. Every number and label
-below is computed from the episodes, with the thresholds of this module.
+Runs each policy (``cliffbot eval`` specs; a seed glob pools its runs) on the benchmark's
+episodes (default: ``--suite full``, seeds 100,000 + i) and reads, at the end of each failed
+episode, the ground truth (``info``) beside what the controller believed: its own position
+estimate from its last command, for the controller and for the residual routes, which run
+one inside (other policies have none, so "believes it arrived" cannot be told there). Each
+failure gets one mechanism (:func:`classify`); the page counts them per scenario and policy.
+Every number and label is computed from the episodes, with the thresholds of this module.
 """
 
 from __future__ import annotations
@@ -67,25 +71,37 @@ def classify(ep: dict[str, Any]) -> str:
     return "still_moving"
 
 
-def episode(scenario: Any, seed: int) -> dict[str, Any]:
-    """One ``behavior`` episode of ``scenario`` (a ``Scenario`` or preset name) from
-    ``reset(seed=seed)``: the fields :func:`classify` reads, its name and seed."""
-    from baselines import BehaviorController
+def _believed(policy: Any) -> tuple[float, float]:
+    """The position the policy's controller believes (its last command's estimate); ``nan``
+    for a policy that runs no controller."""
+    slots = getattr(getattr(policy, "controller", policy), "slots", None)
+    if not slots:
+        return (math.nan, math.nan)
+    estimate = slots[0].last_commands[0].estimate
+    return (estimate.x, estimate.y)
+
+
+def episode(scenario: Any, seed: int, member: str = "behavior") -> dict[str, Any]:
+    """One episode of the policy ``member`` (a ``cliffbot eval`` spec of one policy) on
+    ``scenario`` (a ``Scenario``, preset or family name) from ``reset(seed=seed)``: the fields
+    :func:`classify` reads, the scenario's name and the seed."""
     from cliffbot_env.envs.cliff_descent import CliffDescentEnv
     from cliffbot_env.layout import OBS
     from cliffbot_env.scenario import make_scenario
     from cliffbot_env.sim import CONTROL_DT
+    from eval.policies import make_policy
 
     scenario = make_scenario(scenario)
     env = CliffDescentEnv(scenario=scenario)  # as the benchmark runs it
-    controller = BehaviorController(scenario)
+    policy = make_policy(member, scenario)
     obs, info = env.reset(seed=seed)
+    policy.begin(0, seed)
     window = int(round(WINDOW_S / CONTROL_DT))
     trail = [info["position"]]
     while True:
-        action, _ = controller.predict(obs)
+        action = policy.act(obs[None], [0])[0]
         waypoint = (float(obs[OBS["waypoint_x"]]), float(obs[OBS["waypoint_y"]]))
-        estimate = controller.last_commands[0].estimate
+        estimate = _believed(policy)
         obs, _, terminated, truncated, info = env.step(action)
         trail = [*trail[-window:], info["position"]]
         if terminated or truncated:
@@ -96,7 +112,7 @@ def episode(scenario: Any, seed: int) -> dict[str, Any]:
         "seed": seed,
         "is_success": bool(info["is_success"]),
         "failure_reason": info["failure_reason"],
-        "estimate_to_waypoint": math.dist((estimate.x, estimate.y), waypoint),
+        "estimate_to_waypoint": math.dist(estimate, waypoint),
         "true_to_waypoint": math.dist(info["position"], waypoint),
         "moved": math.dist(trail[0], trail[-1]),
         "tensions": tuple(info["tension_n"]),
@@ -104,70 +120,85 @@ def episode(scenario: Any, seed: int) -> dict[str, Any]:
     }
 
 
-def page(rows: list[dict[str, Any]], command: str) -> str:
-    """The Markdown page: per family, the episodes of each mechanism."""
+def page(rows: list[dict[str, Any]], command: str, seed: int = DEFAULT_SEED) -> str:
+    """The Markdown page: per scenario and policy, the episodes of each mechanism; per
+    policy, its most common one; then every failed episode."""
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
     families = list(dict.fromkeys(r["family"] for r in rows))
     labels = Counter(classify(r) for r in rows)
     others = sorted(k for k in labels if k != "success" and k not in MECHANISMS)
     order = ["success", *MECHANISMS, *others]
-    per = {f: Counter(classify(r) for r in rows if r["family"] == f) for f in families}
-    body = [[f, str(sum(per[f].values())), *(str(per[f][k]) for k in order)] for f in families]
-    total = [["all", str(len(rows)), *(str(labels[k]) for k in order)]]
-    failed = [r for r in rows if not r["is_success"]]
-    top = Counter(classify(r) for r in failed).most_common(1)
+
+    def line(where: str, who: str, mine: list[dict[str, Any]]) -> list[str]:
+        count = Counter(classify(r) for r in mine)
+        return [where, f"`{who}`", str(len(mine)), *(str(count[k]) for k in order)]
+
+    body = [
+        line(f, p, [r for r in rows if r["family"] == f and r["policy"] == p])
+        for f in families
+        for p in policies
+    ]
+    body += [line("all", p, [r for r in rows if r["policy"] == p]) for p in policies]
+    title = "Where the controller fails" if policies == ["behavior"] else "Why episodes fail"
     lines = [
-        "# Where the controller fails",
+        f"# {title}",
         "",
         f"Generated by `{command}`; every number below is computed from the episodes. Do not "
         "edit by hand.",
         "",
-        "The behavior controller (`behavior`) on the benchmark's episodes of each test family "
-        f"(seeds {DEFAULT_SEED:,} + i, as `cliffbot eval --suite full`). At the end of each "
-        "failed episode the ground truth is read beside the controller's own position estimate "
-        "(its last command), and the failure gets one mechanism:",
+        f"Each policy on the same episodes of each scenario (seeds {seed:,} + i, as "
+        "`cliffbot eval`; a policy given as several training runs pools them). At the end of "
+        "each failed episode the ground truth is read beside the position estimate of the "
+        "controller the policy runs (the controller's own; inside a residual route, the one "
+        "it corrects; other policies have none), and the failure gets one mechanism:",
         "",
         *(f"* `{k}`: {v}." for k, v in MECHANISMS.items()),
         "* any other label: the env's failure reason (the episode ended early).",
         "",
-        table(["family", "episodes", *(f"`{k}`" for k in order)], body + total),
+        table(["scenario", "policy", "episodes", *(f"`{k}`" for k in order)], body),
         "",
     ]
-    if top:
+    for p in policies:
+        failed = [r for r in rows if r["policy"] == p and not r["is_success"]]
+        top = Counter(classify(r) for r in failed).most_common(1)
+        if not top:
+            lines.append(f"* `{p}`: no episode failed.")
+            continue
         name, count = top[0]
-        lines.append(
-            f"The most common mechanism: `{name}`, {count} of {len(failed)} failures "
-            f"({100.0 * count / len(failed):.0f}%)."
-        )
         slack = [r for r in failed if classify(r) == "believes_arrived_slack"]
-        slipping = sum(r["wheel_slip"] for r in slack)
         lines.append(
-            f"Of the {len(slack)} `believes_arrived_slack` failures, {slipping} end with the "
-            "rappeller's wheels slipping (the encoders then read the commanded speed, not the "
+            f"* `{p}`: the most common mechanism is `{name}`, {count} of {len(failed)} "
+            f"failures ({100.0 * count / len(failed):.0f}%); of its {len(slack)} "
+            f"`believes_arrived_slack` failures, {sum(r['wheel_slip'] for r in slack)} end "
+            "with the wheels slipping (the encoders then read the commanded speed, not the "
             "body's)."
         )
-    else:
-        lines.append("No episode failed.")
+    failed = [r for r in rows if not r["is_success"]]
     lines += ["", "Failed episodes:", ""]
     lines.append(
         table(
             [
-                "family",
+                "scenario",
+                "policy",
                 "seed",
                 "mechanism",
                 "estimate to waypoint m",
                 "true to waypoint m",
                 f"moved in last {WINDOW_S:g} s, m",
                 "tensions N",
+                "wheels slip",
             ],  # fmt: skip
             [
                 [
                     r["family"],
+                    f"`{r['member']}`",
                     str(r["seed"]),
                     f"`{classify(r)}`",
                     f"{r['estimate_to_waypoint']:.2f}",
                     f"{r['true_to_waypoint']:.2f}",
                     f"{r['moved']:.2f}",
                     ", ".join(f"{t:.0f}" for t in r["tensions"]),
+                    "yes" if r["wheel_slip"] else "no",
                 ]  # fmt: skip
                 for r in failed
             ],
@@ -178,17 +209,28 @@ def page(rows: list[dict[str, Any]], command: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--families", nargs="+", default=list(SUITES["full"]))
+    p.add_argument("--scenarios", nargs="+", default=list(SUITES["full"]),
+                   help="families, presets or YAML files (default: the full suite)")  # fmt: skip
+    p.add_argument("--policies", nargs="+", default=["behavior"], help="cliffbot eval specs")
     p.add_argument("--episodes", type=int, default=30)
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="episode i resets with seed + i")
     p.add_argument("--out", default=str(REPO / "docs" / "failures.md"))
     a = p.parse_args(argv)
-    from cliffbot_env.families import family
+    from cliffbot_env.scenario import make_scenario
+    from eval.policies import parse_policies
 
-    seeds = [DEFAULT_SEED + i for i in range(a.episodes)]
-    rows = [episode(family(f), seed) for f in a.families for seed in seeds]
+    groups = parse_policies(a.policies)
+    seeds = [a.seed + i for i in range(a.episodes)]
+    rows = [
+        {**episode(scenario, seed, member), "policy": g.label, "member": member}
+        for scenario in (make_scenario(s) for s in a.scenarios)
+        for g in groups
+        for member in g.members
+        for seed in seeds
+    ]
     args = sys.argv[1:] if argv is None else argv
     command = " ".join(["python scripts/failures.py", *args])
-    atomic_write(Path(a.out), page(rows, command))
+    atomic_write(Path(a.out), page(rows, command, a.seed))
     print(f"{len(rows)} episodes -> {a.out}")
     return 0
 
