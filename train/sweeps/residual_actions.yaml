@@ -6,9 +6,13 @@
 # Why these four, set before any run from the train family alone: the controller keeps the
 # anchors still except to relieve a caught line, and on the curriculum's widened train family
 # (x4, validation seeds 10,000 + i) the study's shipped residual lets the anchors fall twice as
-# often as the controller (6 vs 3 of 60 episodes); its most common failure there, a line gone
-# slack while the rappeller stands short of the waypoint (scripts/failures.py), needs the drive
-# and the winches.
+# often as the controller (6 vs 3 of 60 episodes); the controller's most common failure there,
+# a line gone slack while the rappeller stands short of the waypoint, needs the drive and the
+# winches. From:
+#   python scripts/curriculum.py widen train 4 runs/residual_actions/train_x4.yaml
+#   python scripts/failures.py --scenarios runs/residual_actions/train_x4.yaml --seed 10000 \
+#       --episodes 60 --policies behavior residual:train/pretrained/residual_train \
+#       --out runs/residual_actions/failures_x4_shipped.md
 #
 # The decision rule, fixed before the runs (the curriculum's): the route's config takes
 # `residual_actions` if the selected policies (best/) win on 30 validation seeds of the train
