@@ -94,7 +94,9 @@ class BatchedTeamVecEnv(VecEnv):
         assert self._actions is not None, "step_async first"
         acts = self._actions
         if self._controllers:  # the controller's action plus the correction, clipped
-            acts = np.clip(self._ctrl + acts, -1.0, 1.0).astype(np.float32)
+            from train.residual import compose
+
+            acts = compose(self._ctrl, acts)
         out = self.batch.step(acts[:, self._joint[0], self._joint[1]])
         ended = out.terminated | out.truncated
         final = {}
