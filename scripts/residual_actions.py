@@ -164,7 +164,7 @@ def page(study: Path, sweep: Path, command: str) -> str:
         "(10,000 + i) and on 30 validation seeds of the train family widened x2 (`python "
         "scripts/curriculum.py widen train 2`); never a training seed, no test family.",
         "",
-        table(["policy", "train (validation)", wide_name], body),
+        table(["policy", "train (validation)", Path(wide_name).stem + " (validation)"], body),
         "",
         f"Decision (computed, the rule fixed before the runs): {sentence}",
         "",

@@ -66,8 +66,9 @@ def test_decision_follows_the_rule(tmp_path, variant_x2, variant_val, takes) -> 
     base = _runs(study, [16, 17, 16, 17, 16], None)
     variant = _runs(sweep, variant_val, ACTIONS)
     members = {"behavior": ["behavior"], "residual:a": base, "residual:b": variant}
-    x2 = {"behavior": {"train_x2": (0.7, 0.5, 0.8)}, "residual:a": {"train_x2": (0.7, 0.6, 0.8)},
-          "residual:b": {"train_x2": variant_x2}}  # fmt: skip
+    wide = "runs/x/train_x2.yaml"  # a YAML scenario's label is its path
+    x2 = {"behavior": {wide: (0.7, 0.5, 0.8)}, "residual:a": {wide: (0.7, 0.6, 0.8)},
+          "residual:b": {wide: variant_x2}}  # fmt: skip
     _summary(sweep / "eval_x2", x2, members)
     test = {"behavior": {"rock": (0.4, 0.3, 0.6), "nominal": (1.0, 0.9, 1.0)},
             "residual:a": {"rock": (0.4, 0.3, 0.5), "nominal": (1.0, 1.0, 1.0)},
@@ -77,6 +78,7 @@ def test_decision_follows_the_rule(tmp_path, variant_x2, variant_val, takes) -> 
     assert ("takes `residual_actions`." in text) is takes
     assert ("keeps correcting all 8 entries." in text) is not takes
     # the controller's validation level: 18 of 20 (Wilson), from the runs' controller.json
+    assert "| policy | train (validation) | train_x2 (validation) |" in text
     assert "| `behavior` | 90% [70, 97]; 0.1 m | 70% [50, 80]; 0.1 m |" in text
     assert "| `residual` | 82% [" in text  # 82 of 100 pooled
     assert (
