@@ -111,6 +111,15 @@ def benchmark(folder: Path) -> dict[str, dict[str, dict[str, Any]]]:
     return out
 
 
+def commits(*sweeps: Path) -> list[str]:
+    """The code commits the ``residual`` runs of the sweep folders trained on (short)."""
+    found = set()
+    for sweep in sweeps:
+        for v in sweep.glob(f"{ROUTE}_s*/versions.json"):
+            found.add(str(json.loads(v.read_text()).get("git_commit") or "unknown")[:10])
+    return sorted(found) or ["unknown"]
+
+
 def verdict(a: dict[str, Any], b: dict[str, Any]) -> str:
     """``a`` against ``b``: ``wins``/``loses`` with disjoint success intervals, else ``ties``."""
     return "wins" if a["ci"][0] > b["ci"][1] else "loses" if a["ci"][1] < b["ci"][0] else "ties"
@@ -154,9 +163,11 @@ def page(study: Path, sweep: Path, command: str) -> str:
         f"`residual` on the train family, seeds {', '.join(map(str, variant['seeds']))}, the "
         "study's config, budget, curriculum and selection, its correction changing the "
         "rappeller's drive and the two winches only (`train/sweeps/residual_actions.yaml`), "
-        f"against the study's `residual` runs (seeds {', '.join(map(str, base['seeds']))}), "
-        "whose correction changes all 8 action entries. Cells: success [95% interval]; final "
-        "error IQM. Learned: the training seeds pooled, two-level bootstrap; controller: Wilson.",
+        f"against runs of the study's `residual` config (seeds "
+        f"{', '.join(map(str, base['seeds']))}, from the study folder given), whose correction "
+        f"changes all 8 action entries. Trained on commit(s) {', '.join(commits(study, sweep))} "
+        "(the runs' `versions.json`). Cells: success [95% interval]; final error IQM. "
+        "Learned: the training seeds pooled, two-level bootstrap; controller: Wilson.",
         "",
         "## Validation (decides)",
         "",
