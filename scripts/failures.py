@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
 import sys
 from collections import Counter
 from pathlib import Path
@@ -229,7 +230,7 @@ def main(argv: list[str] | None = None) -> int:
         for seed in seeds
     ]
     args = sys.argv[1:] if argv is None else argv
-    command = " ".join(["python scripts/failures.py", *args])
+    command = shlex.join(["python", "scripts/failures.py", *args])  # quoted as typed
     atomic_write(Path(a.out), page(rows, command, a.seed))
     print(f"{len(rows)} episodes -> {a.out}")
     return 0

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -207,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=REPO / "docs" / "residual_actions.md")
     a = p.parse_args(argv)
     args = sys.argv[1:] if argv is None else argv
-    command = " ".join(["python scripts/residual_actions.py", *args])
+    command = shlex.join(["python", "scripts/residual_actions.py", *args])  # quoted as typed
     atomic_write(a.out, page(a.study, a.sweep, command))
     print(f"wrote {a.out}")
     return 0
