@@ -33,8 +33,8 @@ lint: $(STAMP)
 typecheck: $(STAMP)  ## mypy on the env and the controller (settings in pyproject.toml)
 	$(PY) -m mypy
 
-test: lint typecheck  ## lint, type check, then the whole test suite (doctests included)
-	$(PY) -m pytest -q
+test: lint typecheck  ## lint, type check, then the whole test suite (doctests included), on both cores
+	$(PY) -m pytest -q -n 2
 
 mutants: $(STAMP)  ## targeted bugs (scripts/mutants.py): each must fail its named tests; not in `make test`
 	$(PY) scripts/mutants.py
