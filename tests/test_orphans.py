@@ -24,7 +24,11 @@ pytestmark = [
     pytest.mark.slow,
     pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc"),
 ]
-GRACE_S = 8.0  # a training run saves a checkpoint before it exits
+# How long the children may take to end after the command is killed. They stop cleanly (a
+# training run saves a checkpoint): about 4 s of CPU for the eval pool on a quiet machine,
+# 11-14 s with three busy processes beside it on two cores (measured 2026-12-23). The bug
+# guarded against is children that never end; the wait stops as soon as all are gone.
+GRACE_S = 30.0
 
 
 def kill_and_check(argv: list[str], ready, at_least: int) -> None:
