@@ -54,23 +54,30 @@ def test_batched_is_not_for_the_central_residual_route() -> None:
 
 
 @pytest.mark.slow
-def test_ppo_trains_through_the_batched_env(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
+@pytest.mark.parametrize(("algo", "n"), [("ppo", 2048), ("mappo", 1024)])
+def test_trains_through_the_batched_env(
+    algo: str,
+    n: int,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture,
 ) -> None:
-    from train import batched, cli
+    """``cliffbot train --algo ALGO --vec-env batched`` (the central team's batch for ppo, the
+    PettingZoo teams' for mappo): every team step through the batch, a checkpoint saved and
+    the run finished."""
+    from train import batched, cli, teambatch
 
+    cls = {"ppo": batched.BatchedVecEnv, "mappo": teambatch.BatchedTeamVecEnv}[algo]
     steps = []
-    step_wait = batched.BatchedVecEnv.step_wait
-    monkeypatch.setattr(
-        batched.BatchedVecEnv, "step_wait", lambda self: steps.append(1) or step_wait(self)
-    )
+    step_wait = cls.step_wait
+    monkeypatch.setattr(cls, "step_wait", lambda self: steps.append(1) or step_wait(self))
     run = tmp_path / "run"
     args = [a if a != "1" else "4" for a in TINY[:2]] + TINY[2:]  # four team copies
     code = cli.main(
-        ["--algo", "ppo", "-n", "2048", *args, "--vec-env", "batched", "--out", str(run)]
+        ["--algo", algo, "-n", str(n), *args, "--vec-env", "batched", "--out", str(run)]
     )
     assert code == 0, capsys.readouterr().err
     summary = json.loads((run / "summary.json").read_text())
-    assert summary["team_steps"] == 2048 and len(steps) == 2048 // 4  # all through the batch
+    assert summary["team_steps"] == n and len(steps) == n // 4  # all through the batch
     assert 0.0 < summary["env_time_fraction"] < 1.0
     assert (run / "final" / "model.pt").is_file()

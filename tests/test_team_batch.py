@@ -7,8 +7,6 @@ latency and dropout drawn per episode (residual-roles' training config)."""
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -130,31 +128,3 @@ def test_team_vector_env_follows_the_team_env(radio: bool) -> None:
             assert np.array_equal(out.state[j], want_state), f"step {t}, team {j}"
     assert ends >= 2 * n
     assert radio == any(not team.clean_radio for team in venv.teams)
-
-
-@pytest.mark.slow
-def test_mappo_trains_through_the_batched_team_env(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
-) -> None:
-    """``cliffbot train --algo mappo --vec-env batched``: every team step through the batch,
-    a checkpoint and its generator states saved and the run finished."""
-    from tests.test_train import TINY
-    from train import cli, teambatch
-
-    steps = []
-    step_wait = teambatch.BatchedTeamVecEnv.step_wait
-    monkeypatch.setattr(
-        teambatch.BatchedTeamVecEnv,
-        "step_wait",
-        lambda self: steps.append(1) or step_wait(self),
-    )
-    run = tmp_path / "run"
-    args = [a if a != "1" else "4" for a in TINY[:2]] + TINY[2:]  # four team copies
-    code = cli.main(
-        ["--algo", "mappo", "-n", "1024", *args, "--vec-env", "batched", "--out", str(run)]
-    )
-    assert code == 0, capsys.readouterr().err
-    summary = json.loads((run / "summary.json").read_text())
-    assert summary["team_steps"] == 1024 and len(steps) == 1024 // 4  # all through the batch
-    assert 0.0 < summary["env_time_fraction"] < 1.0
-    assert (run / "final" / "model.pt").is_file()
