@@ -18,7 +18,7 @@ PettingZoo env, once per radio condition (:mod:`eval.radio`). Output folder ``--
 ``run.json``                 the configuration (a different one in the same folder is refused)
 ``episodes.jsonl``           one row per episode (:data:`eval.episodes.ROW_KEYS`), sorted
 ``trajectories.jsonl``       per-step position, tensions, anchors of the recorded episodes
-``summary.json``             the statistics (:func:`eval.report.summarize`) and the timing
+``summary.json``             the statistics (:func:`eval.summary.summarize`) and the timing
 ``report.md``                tables, plots (``plots/*.png``), links to videos (``videos/*.gif``)
 ``report.html``              the same as one HTML file with the plots inline (``eval.html``)
 ``*.partial.jsonl``          episodes finished so far; Ctrl-C keeps them and a rerun resumes
@@ -50,6 +50,7 @@ from eval.output import Output, append_to, atomic_write, dumps, read_jsonl, row_
 from eval.policies import PolicyGroup, parse_policies, step_cost
 from eval.policies import usage as policy_usage
 from eval.radio import DECENTRALISED, Condition
+from eval.summary import repeated_warnings, summarize
 from train.folder_lock import hold
 
 PROG = "cliffbot eval"
@@ -464,7 +465,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         else distinct_episodes(s, seeds)
         for label, s in scenarios
     }
-    summary = report.summarize(final_rows, groups, labels, seed=args.seed, distinct=distinct)
+    summary = summarize(final_rows, groups, labels, seed=args.seed, distinct=distinct)
     sections = []
     if conditions:
         text, numbers = radio.section(
@@ -472,7 +473,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         sections.append(("Per radio condition (decentralised)", text))
         summary["radio"] = numbers
-    for line in report.repeated_warnings(summary):
+    for line in repeated_warnings(summary):
         print(f"{PROG}: warning: {line}", file=sys.stderr)
     plot_files = (
         []

@@ -49,6 +49,7 @@ from cliffbot_env.runner import BatchPolicy
 from cliffbot_env.scenario import Scenario
 from eval import report
 from eval.policies import CONTROLLERS, PolicyGroup, parse_options, split_spec
+from eval.summary import bootstrap_seed, summarize
 from train import stats
 
 CLEAN, SCENARIO = "clean", "scenario"
@@ -334,13 +335,13 @@ def condition_cells(
     seed: int,
     distinct: Mapping[str, int] | None,
 ) -> dict[str, dict[str, Any]]:
-    """Per condition, per policy: :func:`eval.report.summarize`'s cell over every scenario
+    """Per condition, per policy: :func:`eval.summary.summarize`'s cell over every scenario
     under that condition (stratified by scenario; training seeds pooled)."""
     out: dict[str, dict[str, Any]] = {}
     for c in conditions:
         labels = [label(s, c) for s in scenarios]
         mine = [r for r in rows if r["scenario"] in labels]
-        sub = report.summarize(mine, groups, labels, seed=seed, distinct=distinct)
+        sub = summarize(mine, groups, labels, seed=seed, distinct=distinct)
         out[c.label] = sub["aggregate"]
     return out
 
@@ -387,7 +388,7 @@ def degradation(
                 strata.append(stats.improvement(a, b, higher_is_better=False))
                 ties = ties and all(x == y for x, y in pairs)
         p, ci = stats.probability_of_improvement(
-            strata, report._seed(seed, g.label, condition.label, "radio")
+            strata, bootstrap_seed(seed, g.label, condition.label, "radio")
         )
         if not strata or not math.isfinite(p):
             verdict = "not compared"

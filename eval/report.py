@@ -1,275 +1,18 @@
-"""From ``episodes.jsonl`` rows to ``summary.json`` and the tables of ``report.md``.
-
-:func:`summarize` computes, per policy and scenario and aggregated over scenarios: the success
-rate with its Wilson interval (for a policy given as several training runs, a two-level
-bootstrap over the runs and their episodes); the IQM of the final error (m and %) and of the
-return with stratified-bootstrap intervals; the probability of improvement over the behavior
-controller on paired episodes (return, final error), over ours (``behavior``) and over the
-paper's as published (``behavior-paper``); the normalised score (random = 0, ``behavior`` =
-1); failure counts and the paper's other metrics. :func:`markdown` writes the report around
-the tables.
+"""The tables of ``report.md`` from ``summary.json`` (:func:`eval.summary.summarize`), and
+:func:`markdown`, the report around them.
 """
 
 from __future__ import annotations
 
 import math
-import zlib
-from collections import Counter
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
-import numpy as np
-
 from baselines.params import DEPARTURES
+from eval.summary import repeated_warnings
 from train import stats
 
-MEAN_METRICS = (
-    "max_deviation_m", "time_s", "slack_time_s", "anchor_slip_m", "winch_energy_j",
-    "peak_tension_ratio",
-)  # fmt: skip
-SUM_METRICS = ("tether_catches", "catches_freed")
 
-
-def _seed(base: int, *parts: str) -> int:
-    """A bootstrap seed that depends only on the run's seed and what is estimated."""
-    return (base * 1_000_003 + zlib.crc32("|".join(parts).encode())) % 2**32
-
-
-def _num(x: float) -> float | None:
-    return float(x) if x is not None and math.isfinite(x) else None
-
-
-def _interval(ci: tuple[float, float]) -> list[float | None]:
-    return [_num(ci[0]), _num(ci[1])]
-
-
-def _values(rows: Sequence[dict], key: str) -> np.ndarray:
-    return np.array([np.nan if r[key] is None else r[key] for r in rows], np.float64)
-
-
-def references(groups: Sequence[Any]) -> tuple[str | None, str | None]:
-    """Labels of the normalisation references: (random, behavior), ``None`` where absent.
-
-    The plain ``behavior`` spec is preferred over a behavior with options.
-    """
-    behaviors = [g.label for g in groups if g.kind == "behavior"]
-    high = "behavior" if "behavior" in behaviors else (behaviors[0] if behaviors else None)
-    randoms = [g.label for g in groups if g.kind == "random"]
-    return (randoms[0] if randoms else None), high
-
-
-def paper_reference(groups: Sequence[Any]) -> str | None:
-    """Label of the paper's controller as published (``behavior-paper``), ``None`` if absent.
-
-    The plain spec is preferred over one with options. It is a second reference for the
-    probability of improvement only: normalised scores keep ``behavior`` = 1.
-    """
-    papers = [g.label for g in groups if g.kind == "behavior-paper"]
-    return "behavior-paper" if "behavior-paper" in papers else (papers[0] if papers else None)
-
-
-def summarize(
-    rows: Sequence[dict],
-    groups: Sequence[Any],
-    scenarios: Sequence[str],
-    seed: int = 0,
-    distinct: Mapping[str, int] | None = None,
-) -> dict[str, Any]:
-    """Statistics of the benchmark (``summary.json``).
-
-    Args:
-        rows: the episodes (``episodes.jsonl`` rows).
-        groups: the :class:`eval.policies.PolicyGroup` s, in report order.
-        scenarios: the scenario labels, in report order.
-        seed: the run's seed (bootstrap intervals are seeded from it).
-        distinct: per scenario, how many distinct episodes its seeds give
-            (:func:`eval.benchmark.distinct_episodes`). A scenario with fewer distinct episodes
-            than seeds is *repeated*: no interval is computed over it (nor over an aggregate
-            that holds it), since its repeats are not independent samples.
-    """
-    member_of = {m: g.label for g in groups for m in g.members}
-    by: dict[tuple[str, str], list[dict]] = {}
-    for r in rows:
-        by.setdefault((member_of[r["policy"]], r["scenario"]), []).append(r)
-    low_ref, high_ref = references(groups)
-    n_seeds = {s: len({r["seed"] for r in rows if r["scenario"] == s}) for s in scenarios}
-    repeated = {s for s in scenarios if distinct is not None and distinct[s] < n_seeds[s]}
-
-    def solved(label: str, s: str) -> set[int]:
-        """Seeds that more than half of the policy's runs solve."""
-        wins: dict[int, list[bool]] = {}
-        for r in by.get((label, s), []):
-            wins.setdefault(r["seed"], []).append(bool(r["success"]))
-        return {k for k, v in wins.items() if sum(v) > len(v) / 2}
-
-    paper_ref = paper_reference(groups)
-
-    # normalisation references: IQM of the reference policies' returns, per scenario
-    refs: dict[str, tuple[float, float]] = {}
-    if low_ref and high_ref:
-        for s in scenarios:
-            lo = stats.iqm(_values(by.get((low_ref, s), []), "return"))
-            hi = stats.iqm(_values(by.get((high_ref, s), []), "return"))
-            refs[s] = (lo, hi)
-
-    def normalized(label: str, s: str) -> np.ndarray:
-        if s not in refs:
-            return np.array([])
-        return stats.normalize(_values(by.get((label, s), []), "return"), *refs[s])
-
-    def pairs(label: str, s: str, key: str, higher: bool, against: str) -> np.ndarray:
-        if label == against:
-            return np.array([])
-        ref = {r["seed"]: r[key] for r in by.get((against, s), [])}
-        mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]
-        mine = [(a, b) for a, b in mine if a is not None and b is not None]
-        if not mine:
-            return np.array([])
-        a, b = zip(*mine)
-        return stats.improvement(a, b, higher_is_better=higher)
-
-    def improvement(
-        label: str, scen: Sequence[str], where: str, against: str | None, tag: tuple[str, ...]
-    ) -> dict[str, Any] | None:
-        """Probability that ``label`` beats ``against`` (paired and unpaired), or ``None``."""
-        if against is None or label == against:
-            return None
-        poi = {}
-        for key, higher in (("return", True), ("final_error_m", False)):
-            strata = [pairs(label, s, key, higher, against) for s in scen]
-            point, ci = stats.probability_of_improvement(
-                strata, _seed(seed, label, where, key, *tag)
-            )
-            samples = [
-                (_values(by.get((label, s), []), key), _values(by.get((against, s), []), key))
-                for s in scen
-            ]
-            u_point, u_ci = stats.probability_of_improvement_unpaired(
-                samples, _seed(seed, label, where, key, "unpaired", *tag), higher
-            )
-            poi[key] = {
-                "p": _num(point),
-                "ci95": _interval(ci),
-                "unpaired_p": _num(u_point),
-                "unpaired_ci95": _interval(u_ci),
-            }
-        return poi
-
-    def success_ci(label: str, cell_rows: list[dict], where: str) -> Any:
-        """Wilson for one policy; for a group of training runs the two-level bootstrap (runs,
-        then each run's episodes), which spans the spread between the runs."""
-        members = next(g.members for g in groups if g.label == label)
-        wins = sum(bool(r["success"]) for r in cell_rows)
-        if len(members) < 2:
-            return stats.wilson_interval(wins, len(cell_rows))
-        per_run = [[float(r["success"]) for r in cell_rows if r["policy"] == m] for m in members]
-        return stats.seed_bootstrap_rate(per_run, _seed(seed, label, where, "success"))
-
-    def cell(label: str, scen: Sequence[str], where: str) -> dict[str, Any]:
-        cell_rows = [r for s in scen for r in by.get((label, s), [])]
-        n = len(cell_rows)
-        wins = sum(bool(r["success"]) for r in cell_rows)
-        out: dict[str, Any] = {
-            "episodes": n,
-            "runs": next(len(g.members) for g in groups if g.label == label),
-            "successes": wins,
-            "success_rate": wins / n if n else None,
-            "success_ci95": _interval(success_ci(label, cell_rows, where)),
-        }
-        for key in ("final_error_m", "final_error_pct", "return"):
-            strata = [_values(by.get((label, s), []), key) for s in scen]
-            point, ci = stats.iqm_ci(strata, _seed(seed, label, where, key))
-            flat = np.concatenate(strata) if strata else np.array([])
-            flat = flat[np.isfinite(flat)]
-            out[key] = {
-                "iqm": _num(point),
-                "ci95": _interval(ci),
-                "mean": _num(float(flat.mean())) if flat.size else None,
-                "median": _num(float(np.median(flat))) if flat.size else None,
-            }
-        if refs:
-            strata = [normalized(label, s) for s in scen]
-            point, ci = stats.iqm_ci(strata, _seed(seed, label, where, "normalized"))
-            out["normalized_score"] = {"iqm": _num(point), "ci95": _interval(ci)}
-        else:
-            out["normalized_score"] = None
-        out["improvement_over_behavior"] = improvement(label, scen, where, high_ref, ())
-        out["improvement_over_behavior_paper"] = improvement(
-            label, scen, where, paper_ref, ("behavior-paper",)
-        )
-        out["failures"] = dict(
-            sorted(Counter(r["failure_reason"] or "none" for r in cell_rows).items())
-        )
-        out["means"] = {
-            k: _num(float(np.nanmean(_values(cell_rows, k)))) if n else None for k in MEAN_METRICS
-        }
-        out["peak_tension_ratio_max"] = (
-            _num(float(np.nanmax(_values(cell_rows, "peak_tension_ratio")))) if n else None
-        )
-        out["totals"] = {k: int(sum(r[k] for r in cell_rows)) for k in SUM_METRICS}
-        out["seeds"] = sum(n_seeds[s] for s in scen)
-        out["distinct_episodes"] = sum(distinct[s] for s in scen) if distinct is not None else None
-        out["repeated"] = any(s in repeated for s in scen)
-        if out["repeated"]:
-            _drop_intervals(out)
-        out["vs_behavior"] = None
-        if high_ref is not None and label != high_ref:
-            mine = {(s, k) for s in scen for k in solved(label, s)}
-            ref = {(s, k) for s in scen for k in solved(high_ref, s)}
-            only, ref_only = mine - ref, ref - mine
-            one = where != "all"  # the seeds per scenario; their counts in the aggregate
-            out["vs_behavior"] = {
-                "only_this": sorted(k for _, k in only) if one else len(only),
-                "only_behavior": sorted(k for _, k in ref_only) if one else len(ref_only),
-            }
-        return out
-
-    labels = [g.label for g in groups]
-    per = {p: {s: cell(p, [s], s) for s in scenarios} for p in labels}
-    # One scenario: "All scenarios" is that scenario's cell (one computation, one interval).
-    one = len(scenarios) == 1
-    agg = {p: per[p][scenarios[0]] if one else cell(p, scenarios, "all") for p in labels}
-    return {
-        "policies": labels,
-        "members": {g.label: list(g.members) for g in groups},
-        "scenarios": list(scenarios),
-        "references": {"random": low_ref, "behavior": high_ref, "behavior-paper": paper_ref},
-        "normalization": {
-            s: {"random": _num(lo), "behavior": _num(hi)} for s, (lo, hi) in refs.items()
-        },
-        "aggregate": agg,
-        "per_scenario": per,
-    }
-
-
-def _drop_intervals(cell: dict[str, Any]) -> None:
-    """Blank every interval of a cell (repeated episodes are not independent samples)."""
-    none = [None, None]
-    cell["success_ci95"] = none
-    for key in ("final_error_m", "final_error_pct", "return"):
-        cell[key]["ci95"] = none
-    if cell["normalized_score"]:
-        cell["normalized_score"]["ci95"] = none
-    for value in (cell["improvement_over_behavior"] or {}).values():
-        value["ci95"] = value["unpaired_ci95"] = none
-
-
-def repeated_warnings(summary: dict[str, Any]) -> list[str]:
-    """One line per scenario whose seeds repeat episodes (no interval is printed for it)."""
-    first = summary["policies"][0]
-    out = []
-    for s in summary["scenarios"]:
-        c = summary["per_scenario"][first][s]
-        if c["repeated"]:
-            d = c["distinct_episodes"]
-            out.append(
-                f"`{s}` gives {d} distinct episode{'' if d == 1 else 's'} over {c['seeds']} "
-                "seeds: no interval is printed over its repeated episodes"
-            )
-    return out
-
-
-# ----------------------------------------------------------------------------- markdown
 def _f(x: float | None, digits: int = 3) -> str:
     if x is None or not math.isfinite(x):
         return "–"
@@ -408,7 +151,7 @@ def controller_notes(summary: dict[str, Any]) -> list[str]:
     ``behavior-paper`` and, when both ran, how they compare in this run.
 
     Args:
-        summary: :func:`summarize`'s output.
+        summary: :func:`eval.summary.summarize`'s output.
     """
     agg = summary["aggregate"]
     ours, paper = summary["references"]["behavior"], summary["references"].get("behavior-paper")
@@ -485,7 +228,7 @@ def markdown(
     """The whole ``report.md``.
 
     Args:
-        summary: :func:`summarize`'s output.
+        summary: :func:`eval.summary.summarize`'s output.
         meta: ``command``, ``seed``, ``episodes``, timing (``wall_s``, ``run_episodes``,
             ``episodes_per_s``, ``steps_per_s``, ``workers``, ``resumed``), ``notes``.
         plots: ``(title, relative png path)``.

@@ -103,24 +103,24 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "report: pairing by seed reversed",
-        "eval/report.py",
-        'mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]',
-        'mine = [(r[key], ref[r["seed"]]) for r in by.get((label, s), []) if r["seed"] in ref]\n'
+        "eval/summary.py",
+        'for r in self.by.get((label, s), []) if r["seed"] in ref]',
+        'for r in self.by.get((label, s), []) if r["seed"] in ref]\n'
         "        mine = [(a, b) for (a, _), (_, b) in zip(mine, mine[::-1])]",
         (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
     ),
     Mutation(
         "report: policy and reference swapped in the pairing",
-        "eval/report.py",
+        "eval/summary.py",
         "return stats.improvement(a, b, higher_is_better=higher)",
         "return stats.improvement(b, a, higher_is_better=higher)",
         (f"{ST}::test_probability_of_improvement_pairs_episodes_by_seed",),
     ),
     Mutation(
         "report: normalisation references from the mean",
-        "eval/report.py",
-        'lo = stats.iqm(_values(by.get((low_ref, s), []), "return"))',
-        'lo = float(np.nanmean(_values(by.get((low_ref, s), []), "return")))',
+        "eval/summary.py",
+        'lo = stats.iqm(self.values(self.low_ref, s, "return"))',
+        'lo = float(np.nanmean(self.values(self.low_ref, s, "return")))',
         (f"{ST}::test_normalisation_references_are_the_iqm_not_the_mean",),
     ),
     Mutation(
@@ -378,9 +378,9 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "report: improvement over behavior-paper measured against behavior",
-        "eval/report.py",
-        'label, scen, where, paper_ref, ("behavior-paper",)',
-        'label, scen, where, high_ref, ("behavior-paper",)',
+        "eval/summary.py",
+        'label, scen, where, self.paper_ref, ("behavior-paper",)',
+        'label, scen, where, self.high_ref, ("behavior-paper",)',
         (f"{PRE}::test_report_compares_with_both_controllers_and_normalises_by_ours",),
     ),
     # ------------------------------------------------------------------ the team batch

@@ -127,7 +127,7 @@ def family_table(ev: Path) -> tuple[list[str], dict[str, dict[str, dict[str, Any
         for fam, cell in per_family.items():
             per_member = list(outcomes[(group, fam)].values())
             learned = len(summary["members"][group]) > 1
-            ci = tuple(cell["success_ci95"])  # learned: two-level (eval.report.summarize)
+            ci = tuple(cell["success_ci95"])  # learned: two-level (eval.summary.summarize)
             seed_rates = [sum(m) / len(m) for m in per_member]
             imp = cell.get("improvement_over_behavior") or {}
             out[name][fam] = {

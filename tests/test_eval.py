@@ -21,7 +21,7 @@ from conftest import REPO, subprocess_env
 from eval.benchmark import main
 from eval.episodes import ROW_KEYS
 from eval.policies import PolicyGroup
-from eval.report import summarize
+from eval.summary import summarize
 from train import stats
 
 TINY = [

@@ -29,6 +29,7 @@ from cliffbot_env.randomize import static_check
 from cliffbot_env.scenario import ScenarioError, make_scenario, sample, scenario_from_dict
 from eval import report
 from eval.benchmark import SUITES, distinct_episodes
+from eval.summary import repeated_warnings, summarize
 
 SEEDS = range(100_000, 100_050)  # the benchmark's first 50 seeds
 
@@ -353,14 +354,14 @@ GROUPS = [_Group("behavior", "behavior"), _Group("other", "ppo")]
 
 def test_the_report_prints_no_interval_over_repeated_episodes() -> None:
     rows = _rows("same", 10) + _rows("fresh", 10)
-    summary = report.summarize(rows, GROUPS, ["same", "fresh"], distinct={"same": 1, "fresh": 10})
+    summary = summarize(rows, GROUPS, ["same", "fresh"], distinct={"same": 1, "fresh": 10})
     same, fresh = (summary["per_scenario"]["other"][s] for s in ("same", "fresh"))
     assert same["repeated"] and same["success_ci95"] == [None, None]
     assert same["final_error_m"]["ci95"] == [None, None]
     assert same["improvement_over_behavior"]["return"]["ci95"] == [None, None]
     assert not fresh["repeated"] and fresh["success_ci95"][0] is not None
     assert summary["aggregate"]["other"]["success_ci95"] == [None, None]  # holds "same"
-    warnings = report.repeated_warnings(summary)
+    warnings = repeated_warnings(summary)
     assert warnings == [
         "`same` gives 1 distinct episode over 10 seeds: no interval is printed over its "
         "repeated episodes"
@@ -378,13 +379,13 @@ def test_seeds_each_policy_alone_solves() -> None:
     rows = [
         dict(r, success=False) if r["policy"] == "behavior" and r["seed"] == 0 else r for r in rows
     ]
-    summary = report.summarize(rows, GROUPS, ["a"], distinct={"a": 6})
+    summary = summarize(rows, GROUPS, ["a"], distinct={"a": 6})
     vs = summary["per_scenario"]["other"]["a"]["vs_behavior"]
     # other wins the even seeds; behavior all but seed 0
     assert vs == {"only_this": [0], "only_behavior": [1, 3, 5]}
     # with one scenario the aggregate is that scenario's own computation (the same result)
     assert summary["aggregate"]["other"]["vs_behavior"] == vs
-    two = report.summarize(rows + _rows("b", 6), GROUPS, ["a", "b"], distinct={"a": 6, "b": 6})
+    two = summarize(rows + _rows("b", 6), GROUPS, ["a", "b"], distinct={"a": 6, "b": 6})
     # summed over scenarios: a gives 1 and 3, b (behavior wins every seed) 0 and 3
     assert two["aggregate"]["other"]["vs_behavior"] == {"only_this": 1, "only_behavior": 6}
 

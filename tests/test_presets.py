@@ -31,7 +31,8 @@ from eval.benchmark import default_policies
 from eval.episodes import ROW_KEYS
 from eval.paper.common import CONFIGS
 from eval.policies import PolicyGroup, make_policy, parse_policies
-from eval.report import aggregate_table, controller_notes, summarize
+from eval.report import aggregate_table, controller_notes
+from eval.summary import summarize
 
 DEG = math.pi / 180.0
 CONFIG = TeamConfig()  # 10 kg, Earth, F_max 200 N, EA 2e4 N, mobile anchors

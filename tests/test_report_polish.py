@@ -15,7 +15,8 @@ import pytest
 from test_stats import GROUPS, _row
 
 from eval.html import to_html
-from eval.report import aggregate_table, scenario_table, summarize
+from eval.report import aggregate_table, scenario_table
+from eval.summary import summarize
 
 
 # ----------------------------------------------------------------------------- one scenario

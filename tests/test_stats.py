@@ -16,7 +16,7 @@ import scipy.stats
 
 from eval.episodes import ROW_KEYS
 from eval.policies import PolicyGroup
-from eval.report import summarize
+from eval.summary import summarize
 from train import stats
 
 # pooled over two strata: sorted -50, 0, 1, 2, 3, 10, 20, 1000. The 25%-trimmed mean drops two
