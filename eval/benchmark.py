@@ -372,19 +372,86 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.environ[TRUST_ENV] = "1"  # inherited by the worker processes
     t0 = time.perf_counter()
+    plan = _plan(args)
+    command = " ".join([PROG, *(shlex.quote(a) for a in argv)])
+    config = build_config(plan.groups, plan.scenarios, args)
+    _lock = hold(args.out, "--out")  # one writer per folder, held until main returns
+    out = Output(args.out)
+    out.claim(config, command)
+
+    rows = {row_key(r): r for r in read_jsonl([out.episodes, out.partial])}
+    tracks = {row_key(t): t for t in read_jsonl([out.trajectories, out.partial_tracks])}
+    conditions = {k: c for k, (c, _) in plan.radio_of.items()}
+    units = plan_units(plan.groups, plan.scenarios, args, out, conditions)
+    todo = [u for u in units if _needed(u, set(rows), set(tracks), out)]
+    total = sum(len(u.seeds) for u in units)
+    before = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
+    if todo:
+        out.videos.mkdir(parents=True, exist_ok=True)
+    executor = make_executor(args.workers, todo, args.backend, args.address)
+    t_run = time.perf_counter()
+    ran = _execute(
+        executor, todo, out, rows, tracks, _progress(total, before, not args.no_progress)
+    )
+    if ran is None:
+        kept = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
+        print(
+            f"{PROG}: interrupted; {kept} of {total} episodes kept in {out.root}: "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    wall = time.perf_counter() - t_run
+
+    wanted = {(u.policy, u.scenario, s) for u in units for s in u.seeds}
+    final_rows = [rows[k] for k in sorted(wanted)]
+    recorded = {(u.policy, u.scenario, s) for u in units for s in u.record}
+    final_tracks = [tracks[k] for k in sorted(recorded) if k in tracks]
+    atomic_write(out.episodes, dumps(final_rows))
+    atomic_write(out.trajectories, dumps(final_tracks))
+    out.partial.unlink(missing_ok=True)
+    out.partial_tracks.unlink(missing_ok=True)
+
+    timing = {
+        "wall_s": wall,
+        "run_episodes": ran["episodes"],
+        "run_steps": ran["steps"],
+        "episodes_per_s": ran["episodes"] / wall if wall > 0 else 0.0,
+        "steps_per_s": ran["steps"] / wall if wall > 0 else 0.0,
+        "workers": executor.workers if todo else 0,
+        "nodes": len(getattr(executor, "nodes", ())) or (1 if todo else 0),
+        "resumed": before,
+        "cpu_count": os.cpu_count(),
+    }
+    meta = {"command": command, "seed": args.seed, "episodes": args.episodes, "timing": timing}
+    _write_report(plan, final_rows, final_tracks, out, args, meta, t0)
+    print(
+        f"\n{len(final_rows)} episodes; {ran['episodes']} run in {wall:.1f} s "
+        f"({timing['episodes_per_s']:.2f} episodes/s); report: {out.report}"
+    )
+    return 0
+
+
+@dataclasses.dataclass
+class _Plan:
+    """What a run evaluates: the policy groups and the scenarios (labels in report order);
+    with ``--radio``, one scenario per base scenario and condition (``radio_of``: label ->
+    (condition, scenario)) and the base scenarios' labels."""
+
+    groups: list[PolicyGroup]
+    labels: list[str]
+    scenarios: list[tuple[str, Scenario]]
+    conditions: list[Condition]
+    radio_of: dict[str, tuple[Condition, Scenario]]
+    base_labels: list[str]
+
+
+def _plan(args: argparse.Namespace) -> _Plan:
     labels = list(args.scenarios or SUITES[args.suite or "standard"])
     if len(set(labels)) != len(labels):
         raise ValueError("a scenario is listed twice")
     scenarios = [(label, resolve_scenario(label)) for label in labels]
-    conditions, radio_of = [], {}
-    if args.radio:
-        conditions = radio.parse_conditions(args.radio)
-        groups = parse_policies(args.policies or radio.default_policies())
-        radio.check_policies(groups)
-        radio_of = {radio.label(s, c): (c, spec) for s, spec in scenarios for c in conditions}
-        base_labels, labels = labels, list(radio_of)
-        scenarios = [(name, spec) for name, (_, spec) in radio_of.items()]
-    else:
+    if not args.radio:
         for label, spec in scenarios:
             if radio.has_radio_faults(spec):
                 raise ValueError(
@@ -393,25 +460,26 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "--radio scenario"
                 )
         groups = parse_policies(args.policies or default_policies())
-    command = " ".join([PROG, *(shlex.quote(a) for a in argv)])
-    config = build_config(groups, scenarios, args)
-    _lock = hold(args.out, "--out")  # one writer per folder, held until main returns
-    out = Output(args.out)
-    out.claim(config, command)
+        return _Plan(groups, labels, scenarios, [], {}, labels)
+    conditions = radio.parse_conditions(args.radio)
+    groups = parse_policies(args.policies or radio.default_policies())
+    radio.check_policies(groups)
+    radio_of = {radio.label(s, c): (c, spec) for s, spec in scenarios for c in conditions}
+    scenarios = [(name, spec) for name, (_, spec) in radio_of.items()]
+    return _Plan(groups, list(radio_of), scenarios, conditions, radio_of, labels)
 
-    rows = {row_key(r): r for r in read_jsonl([out.episodes, out.partial])}
-    tracks = {row_key(t): t for t in read_jsonl([out.trajectories, out.partial_tracks])}
-    units = plan_units(groups, scenarios, args, out, {k: c for k, (c, _) in radio_of.items()})
-    todo = [u for u in units if _needed(u, set(rows), set(tracks), out)]
-    total = sum(len(u.seeds) for u in units)
-    before = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
-    if todo:
-        out.videos.mkdir(parents=True, exist_ok=True)
-    executor = make_executor(args.workers, todo, args.backend, args.address)
-    bar = _progress(total, before, not args.no_progress)
+
+def _execute(
+    executor: Any,
+    todo: list[Unit],
+    out: Output,
+    rows: dict[Any, dict],
+    tracks: dict[Any, dict],
+    bar: Any,
+) -> dict[str, int] | None:
+    """Run the units, appending each new episode to the partial files as it ends (``rows``
+    and ``tracks`` updated); the episodes and steps run, or ``None`` if interrupted."""
     ran = {"episodes": 0, "steps": 0}
-    t_run = time.perf_counter()
-
     with append_to(out.partial) as fh_rows, append_to(out.partial_tracks) as fh_tracks:
 
         def on_episode(ep: Episode) -> None:
@@ -436,40 +504,36 @@ def main(argv: Sequence[str] | None = None) -> int:
             with _stop_on_signals() as stop:
                 executor.run(todo, on_episode)
         except KeyboardInterrupt:
+            return None
+        finally:
             if bar is not None:
                 bar.close()
-            kept = sum(1 for u in units for s in u.seeds if (u.policy, u.scenario, s) in rows)
-            print(
-                f"{PROG}: interrupted; {kept} of {total} episodes kept in {out.root}: "
-                "run the same command again to resume",
-                file=sys.stderr,
-            )
-            return 130
-    if bar is not None:
-        bar.close()
-    wall = time.perf_counter() - t_run
+    return ran
 
-    wanted = {(u.policy, u.scenario, s) for u in units for s in u.seeds}
-    final_rows = [rows[k] for k in sorted(wanted)]
-    recorded = {(u.policy, u.scenario, s) for u in units for s in u.record}
-    final_tracks = [tracks[k] for k in sorted(recorded) if k in tracks]
-    atomic_write(out.episodes, dumps(final_rows))
-    atomic_write(out.trajectories, dumps(final_tracks))
-    out.partial.unlink(missing_ok=True)
-    out.partial_tracks.unlink(missing_ok=True)
 
+def _write_report(
+    plan: _Plan,
+    final_rows: list[dict[str, Any]],
+    final_tracks: list[dict[str, Any]],
+    out: Output,
+    args: argparse.Namespace,
+    meta: dict[str, Any],
+    t0: float,
+) -> None:
+    """``summary.json``, ``report.md``, ``report.html`` and the plots; prints the table."""
+    groups, labels = plan.groups, plan.labels
     seeds = [args.seed + i for i in range(args.episodes)]
     distinct = {
         label: len(seeds)
-        if label in radio_of and radio_of[label][0].drops(s)
+        if label in plan.radio_of and plan.radio_of[label][0].drops(s)
         else distinct_episodes(s, seeds)
-        for label, s in scenarios
+        for label, s in plan.scenarios
     }
     summary = summarize(final_rows, groups, labels, seed=args.seed, distinct=distinct)
     sections = []
-    if conditions:
+    if plan.conditions:
         text, numbers = radio.section(
-            final_rows, groups, base_labels, conditions, args.seed, distinct
+            final_rows, groups, plan.base_labels, plan.conditions, args.seed, distinct
         )
         sections.append(("Per radio condition (decentralised)", text))
         summary["radio"] = numbers
@@ -487,35 +551,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         for s in (args.seed + i for i in range(min(args.video, args.episodes)))
         if (out.videos / video_name(slug(g.label), slug(label), s)).exists()
     ]
-    timing = {
-        "wall_s": wall,
-        "run_episodes": ran["episodes"],
-        "run_steps": ran["steps"],
-        "episodes_per_s": ran["episodes"] / wall if wall > 0 else 0.0,
-        "steps_per_s": ran["steps"] / wall if wall > 0 else 0.0,
-        "workers": executor.workers if todo else 0,
-        "nodes": len(getattr(executor, "nodes", ())) or (1 if todo else 0),
-        "resumed": before,
-        "cpu_count": os.cpu_count(),
-    }
-    timing["total_s"] = time.perf_counter() - t0
-    meta = {
-        "command": command,
-        "seed": args.seed,
-        "episodes": args.episodes,
-        "timing": timing,
-    }
+    meta["timing"]["total_s"] = time.perf_counter() - t0
     text = report.markdown(summary, meta, plot_files, videos, sections)
-    timing["total_s"] = time.perf_counter() - t0
+    meta["timing"]["total_s"] = time.perf_counter() - t0
     atomic_write(out.summary, json.dumps({**summary, "run": meta}, indent=1) + "\n")
     atomic_write(out.report, text)
     atomic_write(out.root / "report.html", to_html(text, out.root))  # one file, images inline
     print(sections[0][1] if sections else report.aggregate_table(summary))
-    print(
-        f"\n{len(final_rows)} episodes; {ran['episodes']} run in {wall:.1f} s "
-        f"({timing['episodes_per_s']:.2f} episodes/s); report: {out.report}"
-    )
-    return 0
 
 
 def _plots(
