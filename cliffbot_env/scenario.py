@@ -205,8 +205,8 @@ class Randomization:
     """Ranges sampled on every reset (``None``: keep the scenario's value).
 
     Ranges are ``(low, high)``, drawn uniformly; counts are ``n`` or ``(low, high)``, drawn
-    uniformly among the integers. What each field draws (see :func:`sample` and
-    :mod:`cliffbot_env.randomize` for how):
+    uniformly among the integers. What each field draws (see :mod:`cliffbot_env.randomize` for
+    how: :func:`~cliffbot_env.randomize.sample`):
 
     * ``slope_deg`` shifts every segment of the profile; ``slope_breaks`` adds that many breaks
       at ``slope_break_x`` (m), each changing the angle by ``slope_break_deg`` (+ steeper: a
@@ -583,67 +583,3 @@ def get_preset(name: str) -> Scenario:
     if name not in PRESETS:
         raise ScenarioError(f"unknown scenario {name!r}{_suggest(name, PRESETS)}")
     return PRESETS[name]()
-
-
-def sample(s: Scenario, rng: Any) -> Scenario:
-    """A concrete scenario drawn from ``s.randomize`` with the generator ``rng`` (numpy).
-
-    Without randomisation ``s`` itself is returned. Waypoints are drawn down the face, sorted by
-    ``x``, each leg at least 0.5 m long and each waypoint clear of the rocks by the rappeller's
-    radius, the waypoint tolerance and 5 cm (redrawn up to 50 times). The fields added later
-    (slope breaks, the team, rocks, bumps, sensor ranges) draw after these, in that order, and
-    only when set, so a scenario that does not use them draws what it drew before.
-    """
-    r = s.randomize
-    if r is None:
-        return s
-    u = rng.uniform
-    changes: dict[str, Any] = {"randomize": None}
-    if r.slope_deg is not None:
-        shift = u(*r.slope_deg) - s.slope[0][1]
-        changes["slope"] = tuple((x0, min(90.0, max(1.0, d + shift))) for x0, d in s.slope)
-    width = u(*r.width) if r.width is not None else s.width
-    changes["width"] = width
-    sx = u(*r.start_x) if r.start_x is not None else s.start[0]
-    sy = width * u(*r.start_y_frac) if r.start_y_frac is not None else min(s.start[1], width)
-    changes["start"] = (sx, sy)
-    if r.waypoints is not None:
-        lo, hi = (r.waypoints, r.waypoints) if isinstance(r.waypoints, int) else r.waypoints
-        count = int(rng.integers(lo, hi + 1))
-        clearance = s.rappeller.radius + s.waypoint_tolerance + 0.05
-        for _try in range(50):  # redraw until legs are >= 0.5 m and waypoints clear of rocks
-            points = sorted((u(*r.waypoint_x), width * u(*r.waypoint_y_frac)) for _ in range(count))
-            legs = zip([(sx, sy), *points], points)
-            clear = all(
-                _distance_to_polygon(p, rock.vertices) > clearance
-                for p in points
-                for rock in s.rocks
-            )
-            if clear and all(math.dist(a, b) >= 0.5 for a, b in legs):
-                break
-        changes["waypoints"] = tuple(points)
-    if r.traction_mu is not None:
-        changes["rappeller"] = dataclasses.replace(s.rappeller, traction_mu=u(*r.traction_mu))
-    if r.phi_bias_deg is not None:
-        noise = dict(s.noise)
-        for name in ("phi_anchor_l", "phi_anchor_r", "phi_rappeller_l", "phi_rappeller_r"):
-            bias = math.radians(u(*r.phi_bias_deg))
-            noise[name] = dataclasses.replace(noise.get(name, _NO_NOISE), bias=bias)
-        changes["noise"] = tuple(noise.items())
-    from cliffbot_env import randomize  # it builds on this module
-
-    return randomize.draw_more(dataclasses.replace(s, **changes), r, rng)
-
-
-def _distance_to_polygon(p: Point, vertices: tuple[Point, ...]) -> float:
-    """Distance from ``p`` to a convex polygon (either winding), 0 inside."""
-    (px, py), edges = p, list(zip(vertices, vertices[1:] + vertices[:1]))
-    sides = [(bx - ax) * (py - ay) - (by - ay) * (px - ax) for (ax, ay), (bx, by) in edges]
-    if all(c >= 0.0 for c in sides) or all(c <= 0.0 for c in sides):
-        return 0.0
-    best = math.inf
-    for (ax, ay), (bx, by) in edges:
-        dx, dy = bx - ax, by - ay
-        t = max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy or 1.0)))
-        best = min(best, math.hypot(px - ax - t * dx, py - ay - t * dy))
-    return best

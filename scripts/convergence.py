@@ -26,7 +26,8 @@ import time
 
 import numpy as np
 
-from cliffbot_env.scenario import make_scenario, sample
+from cliffbot_env.randomize import sample
+from cliffbot_env.scenario import make_scenario
 from cliffbot_env.sim import Sim
 
 SCALE = np.array([0.1, 0.1, 0.2, 0.2, 0.1, 0.1, 0.1, 0.1])

@@ -25,8 +25,8 @@ from matplotlib.path import Path as MplPath
 
 from cliffbot_env import families
 from cliffbot_env.envs import CliffDescentEnv
-from cliffbot_env.randomize import static_check
-from cliffbot_env.scenario import ScenarioError, make_scenario, sample, scenario_from_dict
+from cliffbot_env.randomize import sample, static_check
+from cliffbot_env.scenario import ScenarioError, make_scenario, scenario_from_dict
 from eval import report
 from eval.benchmark import SUITES, distinct_episodes
 from eval.summary import repeated_warnings, summarize
@@ -214,7 +214,7 @@ DRAW_SCRIPT = """
 import dataclasses, json, sys
 from gymnasium.utils import seeding
 from cliffbot_env import families
-from cliffbot_env.scenario import sample
+from cliffbot_env.randomize import sample
 out = {}
 for name in families.names():
     base = families.family(name)

@@ -13,7 +13,8 @@ import pytest
 from cliffbot_env import Scenario, make_scenario
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.presets import PRESETS
-from cliffbot_env.scenario import GRAVITY, Noise, Rappeller, get_preset, sample, scenario_from_dict
+from cliffbot_env.randomize import sample
+from cliffbot_env.scenario import GRAVITY, Noise, Rappeller, get_preset, scenario_from_dict
 
 pytestmark = pytest.mark.filterwarnings("error")
 

@@ -116,7 +116,8 @@ def test_breaking_decision_converges() -> None:
 
 def test_rock_field_snatch_converges() -> None:
     """The rock field's catch: the line slides off a corner's slack and snatches."""
-    from cliffbot_env.scenario import make_scenario, sample
+    from cliffbot_env.randomize import sample
+    from cliffbot_env.scenario import make_scenario
 
     base = sample(make_scenario("rock_field"), np.random.default_rng(0))
     peaks = {}

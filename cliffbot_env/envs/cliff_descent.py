@@ -15,7 +15,8 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from cliffbot_env.layout import N_ACTIONS
-from cliffbot_env.scenario import Scenario, make_scenario, sample, scenario_from_dict
+from cliffbot_env.randomize import sample
+from cliffbot_env.scenario import Scenario, make_scenario, scenario_from_dict
 from cliffbot_env.sensors import SensorSuite, sensor_bounds, workspace_reach
 from cliffbot_env.sim import Sim
 from cliffbot_env.task import Task, check_info_format, tensor_info
