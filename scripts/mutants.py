@@ -52,8 +52,8 @@ ACT = "tests/test_actuators.py"
 SNATCH = "tests/test_snatch.py"
 WRAP = "tests/test_wrapping.py"
 END = "tests/test_episode_end.py"
-WORLD = "cliffbot_env/sim/world.py"
 KERNEL = "cliffbot_env/sim/kernel.py"
+BEGIN = "cliffbot_env/sim/begin.py"
 PRE = "tests/test_presets.py"
 TB = "tests/test_team_batch.py"
 
@@ -215,16 +215,16 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------------ rolling resistance
     Mutation(
         "physics: rolling resistance x3",
-        "cliffbot_env/sim/world.py",
-        "froll = -rp.rolling_mu * load if v_cmd else 0.0",
-        "froll = -3.0 * rp.rolling_mu * load if v_cmd else 0.0",
+        BEGIN,
+        "froll = -pr[kn.P_ROLLING_MU] * load if v_cmd else 0.0",
+        "froll = -3.0 * pr[kn.P_ROLLING_MU] * load if v_cmd else 0.0",
         (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
     ),
     Mutation(
         "physics: rolling resistance pushes",
-        "cliffbot_env/sim/world.py",
-        "froll = -rp.rolling_mu * load if v_cmd else 0.0",
-        "froll = rp.rolling_mu * load if v_cmd else 0.0",
+        BEGIN,
+        "froll = -pr[kn.P_ROLLING_MU] * load if v_cmd else 0.0",
+        "froll = pr[kn.P_ROLLING_MU] * load if v_cmd else 0.0",
         (f"{ROLL}::test_climb_or_stall_uphill", f"{ROLL}::test_hold_or_run_away_downhill"),
     ),
     # ------------------------------------------------------------------ shipped policies
@@ -300,16 +300,16 @@ MUTATIONS: tuple[Mutation, ...] = (
     ),
     Mutation(
         "physics: no snatch substeps",
-        WORLD,
-        "        if fine <= n:\n            return n\n",
-        "        if True:\n            return n\n",
+        BEGIN,
+        "    if fine <= n:\n        return n\n",
+        "    if True:\n        return n\n",
         (f"{SNATCH}::test_breaking_decision_converges",),
     ),
     Mutation(
         "physics: no substep floor for stiff lines",
-        WORLD,
-        "        if stable > n:\n",
-        "        if False:\n",
+        BEGIN,
+        "    if stable > n:\n",
+        "    if False:\n",
         (f"{ACT}::test_substep_counts_that_were_unstable_are_now_stable",),
     ),
     Mutation(

@@ -126,3 +126,21 @@ def test_direct_chipmunk_substeps_equal_pymunk_api_substeps() -> None:
             compared += 1
             assert (tuple(body.position), tuple(body.velocity)) == (sim.pos, sim.vel)
     assert compared >= 3
+
+
+def test_compiled_remainder_is_pythons_math_remainder() -> None:
+    """The steering's angle wrap (``begin.remainder``, from ``fmod``) is ``math.remainder``
+    bit for bit, compiled and interpreted: random angles, the ties at odd multiples of
+    ``tau / 2`` (to the even quotient), zeros and the values next to the ties."""
+    import math
+
+    from cliffbot_env.sim.begin import remainder
+
+    rng = np.random.default_rng(0)
+    xs = [*rng.uniform(-4 * math.tau, 4 * math.tau, 20000).tolist(), 0.0, -0.0]
+    for tie in (math.pi, -math.pi, 3 * math.pi, -3 * math.pi, 5 * math.pi, math.tau):
+        xs += [tie, math.nextafter(tie, math.inf), math.nextafter(tie, -math.inf)]
+    for x in xs:
+        want = math.remainder(x, math.tau)
+        for got in (remainder(x, math.tau), remainder.py_func(x, math.tau)):
+            assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), x

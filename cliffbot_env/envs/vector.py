@@ -38,6 +38,7 @@ from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.sensors import noise_rows, observe_rows, used_up
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
+from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
 
 
@@ -163,24 +164,23 @@ class CliffDescentVectorEnv(VectorEnv):
         """
         n_env, envs = self.num_envs, self.envs
         done = [False] * n_env if skip is None else skip
-        self._bind()
+        sims = self._bind()
         state, params, counts = self._rows
-        contact = []
         for j in range(n_env):
             if done[j]:
                 counts[j] = 0  # resets instead: the kernel skips its row
                 continue
-            n, near = _sim(envs[j]).begin_step(*envs[j].commands(rows[j]))
-            if near:  # pymunk resolves its contacts below; the free substeps skip it
-                contact.append((j, n))
+            sims[j].command(*envs[j].commands(rows[j]))
+        begin(state, params, counts)
+        # pymunk resolves the contacts of the teams near a rock; the free substeps skip them
+        contact = [j for j in range(n_env) if not done[j] and sims[j].contact_next()]
         kn.prepare(state, params, counts)
         if contact:
             free = counts.copy()
-            for j, _ in contact:
-                free[j] = 0
+            free[contact] = 0
             kn.advance(state, params, free, True)
-            for j, n in contact:
-                _sim(envs[j]).contact_substeps(n)
+            for j in contact:
+                sims[j].contact_substeps(int(counts[j]))
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
@@ -190,7 +190,7 @@ class CliffDescentVectorEnv(VectorEnv):
         for j, env in enumerate(envs):
             if done[j]:
                 continue
-            _sim(env).end_step()
+            sims[j].end_step()
             reward[j], terms[j], terminated[j], truncated[j] = env.score()
             task[j] = env.task_values()
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
@@ -203,11 +203,12 @@ class CliffDescentVectorEnv(VectorEnv):
         """Every team's kernel rows (state, parameters, substeps) as of the last step."""
         return self._rows
 
-    def _bind(self) -> None:
+    def _bind(self) -> list[Sim]:
         """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
-        made a new sim and sensor suite, or a snapshot replaced them)."""
+        made a new sim and sensor suite, or a snapshot replaced them); the teams' sims."""
         state, params, counts = self._rows
         noise, bound = self._noise, self._bound
+        sims = []
         for j, env in enumerate(self.envs):
             sim, sensors = _sim(env), env.sensors
             held = bound[j]
@@ -215,6 +216,8 @@ class CliffDescentVectorEnv(VectorEnv):
                 sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
                 sensors.bind(tuple(a[j : j + 1] for a in noise))
                 bound[j] = (sim, sensors)
+            sims.append(sim)
+        return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without

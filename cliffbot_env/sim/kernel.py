@@ -13,8 +13,9 @@ gives the same floating-point results as the same code run by the interpreter.
 
 A control step of every team ``j`` with ``n[j] > 0`` substeps: :func:`prepare` (the substep,
 winch and anchor command ramps, tether gains, from the step's wheel, heading and command
-columns that :meth:`Sim.begin_step` wrote), :func:`advance` or, for a team near a rock,
-:func:`contact_advance`, then :func:`finish` (load cells, breaks, ringing, encoders, clock).
+columns that :func:`cliffbot_env.sim.begin.begin` wrote), :func:`advance` or, for a team
+near a rock, :func:`contact_advance`, then :func:`finish` (load cells, breaks, ringing,
+encoders, clock).
 ``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
 rappeller is integrated here with pymunk's semi-implicit Euler update (position first, then
 velocity), bit for bit; without it each call runs one substep's forces and leaves the total
@@ -53,7 +54,9 @@ S_SIN, S_COS = S_STEER + 7, S_STEER + 8  # sin, cos of the slope at the rappelle
 N_STATE = S_STEER + 9
 
 # ---- parameter columns: this step's (P_EXT_X to P_HM, the Q_ gains and ramp), then the
-# episode's (from P_MOTOR on, and the tethers' geometry, written when their wraps change)
+# episode's (from P_MOTOR on, and the tethers' geometry, written when their wraps change),
+# then those of the start of a step (cliffbot_env.sim.begin; last, so that the columns
+# sensors.py compiled in stay where they were)
 P_EXT_X, P_EXT_Y, P_INV_ALONG, P_INV_ACROSS = 0, 1, 2, 3  # slope and bump force; 1 / grip
 P_ROLL, P_V_CMD, P_UX, P_UY = 4, 5, 6, 7  # rolling; wheel speed command, heading
 P_WINCH_L, P_WINCH_R, P_ANCHOR_L, P_ANCHOR_R = 8, 9, 10, 12  # commands (anchors: vx, vy)
@@ -67,9 +70,13 @@ P_TETHER = 34
 Q_LIVE, Q_WRAPPED, Q_SX, Q_SY, Q_CX, Q_CY = 0, 1, 2, 3, 4, 5  # support, first corner
 Q_FIXED_LENGTH, Q_K, Q_B, Q_DWS = 6, 7, 8, 9  # corner-to-corner length; gains; winch ramp
 Q_STRIDE = 10
-N_PARAMS = P_TETHER + 2 * Q_STRIDE
-N_INPUTS = P_H  # the columns Python writes each step (wheels, heading, commands)
-
+P_DRIVE_X, P_DRIVE_Y, P_BUMP_X, P_BUMP_Y = 54, 55, 56, 57  # drive command; bump per load
+P_SUBSTEPS, P_FINE, P_TURN, P_TOP_SPEED = 58, 59, 60, 61  # least and snatch substeps; steering
+P_MG, P_GRAVITY, P_ENDS_ACCEL, P_BUMPY = 62, 63, 64, 65  # weight; the ends' accelerations
+P_TRACTION_MU, P_LATERAL_MU, P_ROLLING_MU = 66, 67, 68  # the wheels' friction
+N_PARAMS = 69
+if P_TETHER + 2 * Q_STRIDE != P_DRIVE_X:
+    raise ImportError("cliffbot: the kernel's parameter columns overlap")
 
 norm = njit(cache=True)(geometry.norm)  # the length of (x, y), as the Python code computes it
 

@@ -24,10 +24,10 @@ Model (paper section 5.1; docs/physics.md), with the paper's misprints corrected
 
 Forces are ours, computed every substep by the compiled kernel of
 :mod:`cliffbot_env.sim.kernel` (the hot loop, and the step's constants and load cells; the
-state lives in the kernel's rows, and this class computes the step's substep count, steering
-and slope forces, keeps Python copies of the state and the tether wraps); pymunk integrates
-the rappeller and
-resolves its contacts with the rocks. In a control step where no rock is within reach, no
+state lives in the kernel's rows) and of :mod:`cliffbot_env.sim.begin` (the step's substep
+count, steering and slope forces); this class writes the commands, keeps Python copies of the
+state and the tether wraps; pymunk integrates the rappeller and resolves its contacts with the
+rocks. In a control step where no rock is within reach, no
 contact can occur and the kernel applies pymunk's own semi-implicit Euler update inline (the
 same floating-point operations, bit for bit; a test holds it to pymunk) on ``pos`` and ``vel``,
 and the body is brought up to date before pymunk next steps (:meth:`Sim.sync_body`): the solver
@@ -35,7 +35,7 @@ is skipped only when it has nothing to solve. The anchors
 collide with nothing, so they are integrated here. Slope and bump forces are evaluated once per
 control step (the rappeller moves about 1 cm in one). A step runs ``substeps`` substeps, more
 where the stiffest line needs them to stay stable, and ``snatch_substeps`` where a slack line
-may go taut (:meth:`Sim._substeps_for_step`; docs/physics.md gives the figures).
+may go taut (:func:`cliffbot_env.sim.begin.substeps`; docs/physics.md gives the figures).
 """
 
 from __future__ import annotations
@@ -49,15 +49,12 @@ from cliffbot_env.geometry import norm
 from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import chipmunk
 from cliffbot_env.sim import kernel as kn
+from cliffbot_env.sim.begin import begin
 from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
 from cliffbot_env.sim.tether_path import TetherPath
 
 CONTROL_DT = kn.CONTROL_DT  # s, the paper's 10 Hz
 SLACK_TENSION = 0.5  # N, below this a tether counts as slack
-# Largest omega h (omega = sqrt(k / m), h the substep) at which the linearly implicit tether
-# update returns no energy to a pushed rappeller (measured: 0% up to 0.73, 19% at 0.79).
-STABLE_OMEGA_H = 0.75
-_NO_GRIP = 1e150  # inverse friction limit of frictionless wheels (finite: 0 * it is 0)
 _T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
 _SIN, _COS = kn.S_SIN, kn.S_COS
 _ROW_LAYOUT = (kn.S_TETHER, kn.T_STRIDE, kn.T_SLIP, kn.T_PEAK, kn.T_BROKEN, kn.T_TENSION,
@@ -81,7 +78,7 @@ class Sim:
         self._st, self._pr = self._rows[0][0], self._rows[1][0]
         s = self.scenario = scenario
         r, a = s.rappeller, s.anchor
-        self.n_sub = s.substeps  # the least substeps of a step (see _substeps_for_step)
+        self.n_sub = s.substeps  # the least substeps of a step (see begin.substeps)
         self.h = CONTROL_DT / s.substeps  # the longest substep (s)
         self._mg = r.mass * s.gravity
         self._turn = r.steer_rate * CONTROL_DT
@@ -152,20 +149,19 @@ class Sim:
         and the slope at the rappeller in it (for the inclinometer)."""
         st = self._st
         (px, py, vx, vy, _, _, motoring, braking, _, _, _,
-         _, s0, l0, w0, a0x, a0y, v0x, v0y, slip0, _, _, peak0, _, _, _, _, b0, f0, _, _,
-         _, s1, l1, w1, a1x, a1y, v1x, v1y, slip1, _, _, peak1, _, _, _, _, b1, f1, _, _,
-         steer, ring, time, wheel, slipping, fell, n, _, _) = st.tolist()  # fmt: skip
-        st[_SIN], st[_COS] = self._slope = self.slope_at(px)  # at the rappeller
+         _, _, l0, w0, a0x, a0y, v0x, v0y, slip0, _, _, peak0, _, _, _, _, b0, f0, _, _,
+         _, _, l1, w1, a1x, a1y, v1x, v1y, slip1, _, _, peak1, _, _, _, _, b1, f1, _, _,
+         steer, _, time, wheel, slipping, fell, n, _, _) = st.tolist()  # fmt: skip
+        st[_SIN], st[_COS] = self.slope_at(px)  # at the rappeller
         self._pos, self._vel, self._steer = (px, py), (vx, vy), steer
         self._winch_work = (motoring, braking)  # J: motoring, braking
-        self._stretch, self._length = [s0, s1], [l0, l1]  # m: last substep's stretch; paid out
+        self._length = [l0, l1]  # m paid out
         self.winch_speed = [w0, w1]  # m/s, + pays out
         self.anchor_pos, self.anchor_vel = [[a0x, a0y], [a1x, a1y]], [[v0x, v0y], [v1x, v1y]]
         self.anchor_slip = [slip0, slip1]  # m slid against the commanded motion
         self.tension = [f0, f1]  # N, last step's mean (load cells)
         self.peak_tension = [peak0, peak1]  # N, its substeps' max
         self.broken = [b0 != 0.0, b1 != 0.0]
-        self._ringing = ring  # steps left at snatch_substeps after a line went taut
         self.time = time
         self.substeps_last = int(n)  # substeps of the last control step
         self.wheel_speed = wheel  # m/s, encoder rim speed averaged over the last step
@@ -206,7 +202,7 @@ class Sim:
         self._pos = px, py = (float(value[0]), float(value[1]))
         st = self._st
         st[kn.S_PX], st[kn.S_PY] = px, py
-        st[_SIN], st[_COS] = self._slope = self.slope_at(px)
+        st[_SIN], st[_COS] = self.slope_at(px)
 
     @property
     def vel(self) -> tuple[float, float]:
@@ -327,19 +323,38 @@ class Sim:
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
         anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
     ) -> tuple[int, bool]:  # fmt: skip
-        """The first part of :meth:`step`: this step's substep count (also in the sim's count
-        row), steering, slope and bump forces and commands (in its parameter row), and whether
-        pymunk must resolve contacts. Then :func:`kernel.prepare` derives the rest of the
-        step's constants, :func:`kernel.advance` (with ``free``) or :meth:`contact_substeps`
-        runs the substeps, :func:`kernel.finish` reads the load cells and :meth:`end_step` the
-        wraps; a batched env runs each of the three kernel functions over all its teams."""
+        """The first part of :meth:`step`: :meth:`command`, then
+        :func:`cliffbot_env.sim.begin.begin` on the sim's rows (this step's substep count,
+        steering, slope and bump forces), then :meth:`contact_next`; returns the substep count
+        and whether pymunk must resolve contacts. Then :func:`kernel.prepare` derives the rest
+        of the step's constants, :func:`kernel.advance` (with ``free``) or
+        :meth:`contact_substeps` runs the substeps, :func:`kernel.finish` reads the load cells
+        and :meth:`end_step` the wraps; a batched env runs each of the four compiled functions
+        over all its teams."""
+        self.command(drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+        state, params, counts = self._rows
+        begin(state, params, counts)
+        return int(counts[0]), self.contact_next()
+
+    def command(
+        self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
+        anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
+    ) -> None:  # fmt: skip
+        """Write the step's commands (and, on a bumpy face, the bump force at the rappeller)
+        into the parameter row and mark the sim's count row as stepping, for
+        :func:`cliffbot_env.sim.begin.begin`."""
         if self.scenario is not self._consts_of:
             self._set_constants()
-        n = self._substeps_for_step()
-        v_cmd, ux, uy = self._steering(drive_x, drive_y)
-        self._pr[: kn.N_INPUTS] = (*self._wheel_forces(v_cmd), v_cmd, ux, uy, winch_l, winch_r,
-                                    anchor_lx, anchor_ly, anchor_rx, anchor_ry)  # fmt: skip
-        self._rows[2][0] = n
+        pr = self._pr
+        pr[kn.P_DRIVE_X], pr[kn.P_DRIVE_Y] = drive_x, drive_y
+        pr[kn.P_WINCH_L : kn.P_H] = (winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+        if self._has_bumps:
+            pr[kn.P_BUMP_X], pr[kn.P_BUMP_Y] = self._bumps.force_per_load(*self._pos)
+        self._rows[2][0] = 1  # steps: begin() writes the count
+
+    def contact_next(self) -> bool:
+        """Whether pymunk must resolve contacts in this step (a rock within reach; the body
+        brought up to date then), and the positions the wraps start from."""
         px, py = pos = self._pos
         if self._vertices:
             (a0x, a0y), (a1x, a1y) = self.anchor_pos
@@ -348,7 +363,7 @@ class Sim:
         if contact and self._body_stale:
             self.sync_body()
         self._body_stale = not contact
-        return n, contact
+        return contact
 
     def contact_substeps(self, n: int) -> None:
         """Run the ``n`` substeps of the sim's rows with chipmunk (pymunk's C library)
@@ -372,9 +387,7 @@ class Sim:
         replaced)."""
         s = self._consts_of = self.scenario
         r, t, a = s.rappeller, s.tether, s.anchor
-        self._mass, self._gravity, self._fine = r.mass, s.gravity, s.snatch_substeps
-        self._top_speed, self._has_bumps = r.max_speed, bool(s.bumps)
-        self._ends_accel = t.winch_accel + a.accel
+        self._has_bumps = bool(s.bumps)
         traction = self._traction
         self._pr[kn.P_MOTOR : kn.P_TETHER] = (
             r.motor_force, r.brake_force, r.mass, 1.0 / r.mass, self._lmin, t.max_length,
@@ -382,8 +395,11 @@ class Sim:
             self._ea, self._bz, t.breaking_force,
             t.winch_speed, t.winch_accel * CONTROL_DT, a.max_speed, a.accel * CONTROL_DT,
         )  # fmt: skip
-
-    SNATCH_HORIZON = 2 * CONTROL_DT  # s ahead that a slack line is watched for going taut
+        self._pr[kn.P_SUBSTEPS : kn.N_PARAMS] = (
+            self.n_sub, s.snatch_substeps, self._turn, r.max_speed,
+            self._mg, s.gravity, t.winch_accel + a.accel, self._has_bumps,
+            r.traction_mu, r.lateral_mu, r.rolling_mu,
+        )  # fmt: skip
 
     @property
     def winch_energy(self) -> float:
@@ -394,88 +410,6 @@ class Sim:
     def winch_braking_energy(self) -> float:
         """J absorbed by the winches paying out under tension (braking), e.g. in a descent."""
         return self._winch_work[1]
-
-    def _substeps_for_step(self) -> int:
-        """Substeps of the next control step: ``substeps``, more where the stiffest line needs
-        them to stay stable (``omega h <= STABLE_OMEGA_H``, ``omega = sqrt(k / m)``), and
-        ``snatch_substeps`` while a slack line can go taut within two steps, or rings.
-
-        Two steps: the free fall before a snatch must be integrated finely too, or the line
-        catches a rappeller that fell a little too fast (first order in the substep).
-        """
-        n, fine = self.n_sub, self._fine
-        (l0, l1), (b0, b1) = self.length, self.broken
-        if b0:
-            shortest = math.inf if b1 else l1
-        else:
-            shortest = l0 if b1 or not l1 < l0 else l1
-        lmin = self._lmin
-        stiff = self._ea / (lmin if lmin > shortest else shortest)  # the stiffest line's k
-        stable = math.ceil(CONTROL_DT * math.sqrt(stiff / self._mass) / STABLE_OMEGA_H)
-        if stable > n:
-            n = stable
-        if fine <= n:
-            return n
-        if self._ringing:
-            return fine
-        vx, vy = self.vel
-        speed = norm(vx, vy)
-        # a bound on the line ends' relative acceleration (the wheels only brake a fall)
-        t0, t1 = self.tension
-        acc = self._gravity + (t0 + t1) / self._mass
-        acc += self._ends_accel
-        horizon = self.SNATCH_HORIZON
-        reach = 0.5 * acc * horizon * horizon
-        for i in (0, 1):
-            st = self._stretch[i]
-            if self.broken[i] or st > 0.0:
-                continue
-            ax, ay = self.anchor_vel[i]
-            rel = speed + norm(ax, ay) + abs(self.winch_speed[i])
-            if -st < rel * horizon + reach:
-                return fine
-        return n
-
-    def _steering(self, drive_x: float, drive_y: float) -> tuple[float, float, float]:
-        """Steer toward the commanded direction; the wheel speed and heading ``(v, ux, uy)``.
-
-        The wheels turn at most ``steer_rate`` per step and drive at the commanded speed
-        times the cosine of the remaining steering error (0 while more than 90 deg off).
-        """
-        speed = norm(drive_x, drive_y)
-        top = self._top_speed
-        if speed > top:
-            speed = top
-        steer = self._steer
-        if speed > 1e-9:
-            err = math.remainder(math.atan2(drive_y, drive_x) - steer, math.tau)
-            turn = self._turn
-            turn = err if -turn <= err <= turn else (turn if err > 0.0 else -turn)
-            self.steer = steer = math.remainder(steer + turn, math.tau)  # in the state row
-            cos_e = math.cos(err - turn)
-            return (speed * cos_e if cos_e > 0.0 else 0.0), math.cos(steer), math.sin(steer)
-        return 0.0, math.cos(steer), math.sin(steer)
-
-    def _wheel_forces(self, v_cmd: float) -> tuple[float, ...]:
-        """Slope and bump forces on the rappeller and its wheels' limits for this step.
-
-        Returns ``(ext_x, ext_y, 1 / traction, 1 / lateral, rolling)``: the inverse axes of
-        the friction ellipse ``(F_along / mu_t N)^2 + (F_across / mu_l N)^2 <= 1`` and the
-        rolling resistance (the actuator limits are constants of the episode).
-        """
-        rp = self.scenario.rappeller
-        px = self._pos[0]
-        sin_a, cos_a = self._slope  # at px
-        load = self._mg * cos_a
-        ext_x, ext_y = self._mg * sin_a, 0.0
-        if self._has_bumps:
-            bx, by = self._bumps.force_per_load(px, self._pos[1])
-            ext_x, ext_y = ext_x + load * bx, load * by
-        along, across = rp.traction_mu * load, rp.lateral_mu * load
-        inv_along = 1.0 / along if along > 0.0 else _NO_GRIP
-        inv_across = 1.0 / across if across > 0.0 else _NO_GRIP
-        froll = -rp.rolling_mu * load if v_cmd else 0.0  # rolling wheels, braked ones do not
-        return ext_x, ext_y, inv_along, inv_across, froll
 
     def set_tether_lengths(self, left: float, right: float) -> None:
         """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch
