@@ -34,17 +34,15 @@ for none or ``1 + FAILURE_REASONS.index(reason)``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
-from cliffbot_env.geometry import distance, norm
+from cliffbot_env import task_rows as tr
+from cliffbot_env.geometry import distance
 from cliffbot_env.scenario import Scenario
-from cliffbot_env.sim import SLACK_TENSION, Sim
-
-SIN_STEEP = math.sin(math.radians(30.0))
+from cliffbot_env.sim import Sim
 
 FAILURE_REASONS = ("tether_broken", "anchor_fell", "left_workspace", "unsafe_region", "unstable")
 """The failure names; ``failure_code`` is 0 for none, else 1 + the index here."""
@@ -62,13 +60,6 @@ class Weights:
     anchor_slip: float = 20.0
     time: float = 0.01
     failure: float = 20.0
-
-
-def _seg_distance(px, py, ax, ay, dx, dy, L2) -> float:
-    """Distance of ``(px, py)`` from the segment from ``(ax, ay)`` along ``(dx, dy)``
-    (``L2 = dx * dx + dy * dy``)."""
-    t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
-    return norm(px - ax - t * dx, py - ay - t * dy)
 
 
 TERM_NAMES = tuple(f.name for f in fields(Weights))
@@ -112,20 +103,34 @@ def check_info_format(info_format: str) -> str:
 
 
 class Task:
-    """Waypoint-following task, reward and metrics for one episode."""
+    """Waypoint-following task, reward and metrics for one episode.
+
+    Its state is a row of floats (:mod:`cliffbot_env.task_rows`: the current leg, the running
+    maxima and sums, the step's outcome, the constants and weights), scored by the compiled
+    :func:`cliffbot_env.task_rows.score`; a batched env keeps every team's row in its own
+    array (:meth:`bind`) and scores them all in one call, between :meth:`before_score` and
+    :meth:`after_score` of each team; :meth:`update` is the three for this task alone.
+    """
 
     def __init__(self, s: Scenario, sim: Sim, weights: Weights = Weights()) -> None:
         self.s, self.sim, self.w = s, sim, weights
+        self._rows = np.zeros((1, tr.N_TASK))
+        self._row = k = self._rows[0]
         self.index = 0  # current waypoint
         self.path = (tuple(s.start), *s.waypoints)  # the planned path
         self.planned = sum(distance(a, b) for a, b in zip(self.path, self.path[1:]))
         self._set_leg()
-        self._d = self._distance()
-        self.max_deviation = 0.0
-        self.peak_ratio = 0.0
-        self.slack_time = 0.0
-        self.failure: str | None = None
-        self._slip = 0.0
+        k[tr.K_D] = self._distance()
+        x_max, y_max = s.length + s.margin, s.width + s.margin  # the workspace
+        k[tr.K_TOLERANCE : tr.K_Y_MAX + 1] = (
+            s.waypoint_tolerance,
+            s.tether.f_max,
+            s.tethered,
+            x_max,
+            s.margin,
+            y_max,
+        )
+        k[tr.W_PROGRESS : tr.W_FAILURE + 1] = [getattr(weights, name) for name in TERM_NAMES]
 
     @property
     def done(self) -> bool:
@@ -135,75 +140,85 @@ class Task:
     @property
     def success(self) -> bool:
         """Every waypoint reached and no failure: a failure in the same step wins."""
-        return self.done and self.failure is None
+        return self.done and not self._row[tr.K_FAILURE]
+
+    @property
+    def failure(self) -> str | None:
+        """The failure of the last step scored (``FAILURE_REASONS``), or ``None``."""
+        code = int(self._row[tr.K_FAILURE])
+        return FAILURE_REASONS[code - 1] if code else None
+
+    @property
+    def max_deviation(self) -> float:
+        """m, the largest distance from the planned leg so far."""
+        return float(self._row[tr.K_MAX_DEVIATION])
+
+    @property
+    def peak_ratio(self) -> float:
+        """The largest peak tension over F_max so far."""
+        return float(self._row[tr.K_PEAK_RATIO])
+
+    @property
+    def slack_time(self) -> float:
+        """s spent with a slack tether on a steep slope."""
+        return float(self._row[tr.K_SLACK_TIME])
+
+    def bind(self, rows: np.ndarray) -> None:
+        """Keep the row in ``rows`` from now on (a one-row view of a batch's array; the row is
+        copied there first)."""
+        rows[:] = self._rows
+        self._rows, self._row = rows, rows[0]
+
+    def __getstate__(self) -> dict:
+        d = dict(self.__dict__)
+        d["_rows"] = np.array(self._rows)  # its own copy, not a batch's view
+        del d["_row"]
+        return d
+
+    def __setstate__(self, d: dict) -> None:
+        self.__dict__.update(d)
+        self._row = self._rows[0]
 
     def _set_leg(self) -> None:
         i = min(self.index, len(self.s.waypoints) - 1)
         self.waypoint = self.s.waypoints[i]
-        self._segment = (self.path[i], self.path[i + 1])
-        self._leg = max(distance(*self._segment), 0.1)
-        (ax, ay), (bx, by) = self._segment
+        a, b = self.path[i], self.path[i + 1]
+        (ax, ay), (bx, by) = a, b
         dx, dy = bx - ax, by - ay
-        self._line = (ax, ay, dx, dy, dx * dx + dy * dy)  # for _seg_distance
+        k = self._row
+        k[tr.K_LEG] = max(distance(a, b), 0.1)
+        k[tr.K_AX : tr.K_WY + 1] = (ax, ay, dx, dy, dx * dx + dy * dy, *self.waypoint)
 
     def _distance(self) -> float:
         return distance(self.sim.pos, self.waypoint)
 
     def update(self) -> tuple[float, dict[str, float]]:
         """Score the step just simulated; returns the reward and its terms."""
-        sim, s, w = self.sim, self.s, self.w
-        pos = sim.pos
-        d = distance(pos, self.waypoint)
-        progress = w.progress * (self._d - d) / self._leg
-        deviation = _seg_distance(*pos, *self._line)
-        if deviation > self.max_deviation:
-            self.max_deviation = deviation
-        reach = 0.0
-        if d <= s.waypoint_tolerance:
-            reach = w.reach
+        self.before_score()
+        state, _, counts = self.sim.rows
+        tr.score(state, self._rows, counts)
+        return self.after_score(), self.terms()
+
+    def before_score(self) -> None:
+        """The input of the score that stays Python: whether the rappeller is in an unsafe
+        region (polygons; for scenarios that have them)."""
+        if self.s.unsafe:
+            self._row[tr.K_UNSAFE] = self.sim.in_unsafe_region()
+
+    def after_score(self) -> float:
+        """After :func:`cliffbot_env.task_rows.score`: the next leg after a reach; the reward."""
+        k = self._row
+        if k[tr.K_REACHED]:
             self.index += 1
             if not self.done:
                 self._set_leg()
                 d = self._distance()
-        self._d = d
-        p0, p1 = sim.peak_tension
-        ratio = (p0 if p0 > p1 else p1) / s.tether.f_max
-        if ratio > self.peak_ratio:
-            self.peak_ratio = ratio
-        slack = 0
-        if sim.slope_at(pos[0])[0] > SIN_STEEP:
-            (t0, t1), (b0, b1) = sim.tension, sim.broken
-            slack = (t0 < SLACK_TENSION and not b0) + (t1 < SLACK_TENSION and not b1)
-            if slack:
-                self.slack_time += 0.1
-        s0, s1 = sim.anchor_slip
-        slip = s0 + s1
-        self.failure = self._failure()
-        terms = {
-            "progress": progress,
-            "reach": reach,
-            "tension": -w.tension * max(0.0, ratio - 0.8) / 0.2,
-            "slack": -w.slack * slack,
-            "anchor_slip": -w.anchor_slip * (slip - self._slip),
-            "time": -w.time,
-            "failure": -w.failure if self.failure else 0.0,
-        }
-        self._slip = slip
-        return float(sum(terms.values())), terms
+                k[tr.K_D] = d
+        return float(k[tr.K_REWARD])
 
-    def _failure(self) -> str | None:
-        sim = self.sim
-        if not sim.is_finite():
-            return "unstable"
-        if self.s.tethered and (sim.broken[0] or sim.broken[1]):
-            return "tether_broken"
-        if sim.anchor_fell:
-            return "anchor_fell"
-        if sim.left_workspace():
-            return "left_workspace"
-        if sim.in_unsafe_region():
-            return "unsafe_region"
-        return None
+    def terms(self) -> dict[str, float]:
+        """The reward terms of the last step scored."""
+        return dict(zip(TERM_NAMES, self._row[tr.K_TERMS : tr.K_TERMS + 7].tolist()))
 
     def metrics(self) -> dict:
         """Ground-truth metrics of the episode so far (plain Python values)."""
@@ -222,7 +237,7 @@ class Task:
             "anchor_positions": ((a0x, a0y), (a1x, a1y)),
             "anchor_slip_m": s0 + s1,
             "waypoint_index": self.index,
-            "distance_to_waypoint_m": self._d,
+            "distance_to_waypoint_m": float(self._row[tr.K_D]),
             "final_error_m": final,
             "final_error_pct": 100.0 * final / max(self.planned, 1e-9),
             "max_deviation_m": self.max_deviation,

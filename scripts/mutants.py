@@ -54,6 +54,7 @@ WRAP = "tests/test_wrapping.py"
 END = "tests/test_episode_end.py"
 KERNEL = "cliffbot_env/sim/kernel.py"
 BEGIN = "cliffbot_env/sim/begin.py"
+TASK_ROWS = "cliffbot_env/task_rows.py"
 PRE = "tests/test_presets.py"
 TB = "tests/test_team_batch.py"
 
@@ -133,44 +134,44 @@ MUTATIONS: tuple[Mutation, ...] = (
     # ------------------------------------------------------------------ reward (task.py)
     Mutation(
         "reward: progress sign flipped",
-        "cliffbot_env/task.py",
-        "progress = w.progress * (self._d - d) / self._leg",
-        "progress = w.progress * (d - self._d) / self._leg",
+        TASK_ROWS,
+        "progress = k[W_PROGRESS] * (k[K_D] - d) / k[K_LEG]",
+        "progress = k[W_PROGRESS] * (d - k[K_D]) / k[K_LEG]",
         (f"{RW}::test_progress_is_the_distance_gained_over_the_leg",),
     ),
     Mutation(
         "reward: no failure penalty",
-        "cliffbot_env/task.py",
-        '"failure": -w.failure if self.failure else 0.0,',
-        '"failure": 0.0,',
+        TASK_ROWS,
+        "        -k[W_FAILURE] if failure else 0.0,\n",
+        "        0.0,\n",
         (f"{RW}::test_failure_penalty_once_on_the_step_that_ends_the_episode",),
     ),
     Mutation(
         "reward: tension penalty from 0.7 F_max",
-        "cliffbot_env/task.py",
-        '"tension": -w.tension * max(0.0, ratio - 0.8) / 0.2,',
-        '"tension": -w.tension * max(0.0, ratio - 0.7) / 0.2,',
+        TASK_ROWS,
+        "over = ratio - 0.8",
+        "over = ratio - 0.7",
         (f"{RW}::test_tension_penalty_above_0_8_f_max",),
     ),
     Mutation(
         "reward: slack on every slope",
-        "cliffbot_env/task.py",
+        TASK_ROWS,
         "SIN_STEEP = math.sin(math.radians(30.0))",
         "SIN_STEEP = math.sin(math.radians(10.0))",
         (f"{RW}::test_slack_penalty_per_slack_tether_only_on_steep_slopes",),
     ),
     Mutation(
         "reward: slack counted once for two tethers",
-        "cliffbot_env/task.py",
+        TASK_ROWS,
         "slack = (t0 < SLACK_TENSION and not b0) + (t1 < SLACK_TENSION and not b1)",
         "slack = (t0 < SLACK_TENSION and not b0) or (t1 < SLACK_TENSION and not b1)",
         (f"{RW}::test_slack_penalty_per_slack_tether_only_on_steep_slopes",),
     ),
     Mutation(
         "reward: anchor slip total, not this step's",
-        "cliffbot_env/task.py",
-        '"anchor_slip": -w.anchor_slip * (slip - self._slip),',
-        '"anchor_slip": -w.anchor_slip * slip,',
+        TASK_ROWS,
+        "-k[W_ANCHOR_SLIP] * (slip - k[K_SLIP]),",
+        "-k[W_ANCHOR_SLIP] * slip,",
         (f"{RW}::test_anchor_slip_penalty_is_20_per_metre_slid",),
     ),
     Mutation(

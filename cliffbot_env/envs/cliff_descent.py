@@ -248,12 +248,17 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
 
     def score(self) -> tuple[float, dict[str, float], bool, bool]:
         """The task's part of :meth:`after_physics`: the step's reward, its terms and the end
-        flags (the batched env then observes all its teams at once, :meth:`task_values`)."""
-        self._steps += 1
+        flags (:meth:`Task.update`, then :meth:`scored`)."""
         reward, terms = self.task.update()
+        return reward, terms, *self.scored()
+
+    def scored(self) -> tuple[bool, bool]:
+        """The end flags of the step just scored (the batched env scores all its teams at
+        once, then calls this for each, and observes them at once, :meth:`task_values`)."""
+        self._steps += 1
         terminated = self.task.done or self.task.failure is not None
         truncated = self._steps >= self._budget and not terminated
-        return reward, terms, bool(terminated), bool(truncated)
+        return bool(terminated), bool(truncated)
 
     def task_values(self) -> list[float]:
         """The task's observation values: the current waypoint and the time left."""

@@ -113,7 +113,7 @@ class CliffDescentTeamVectorEnv:
         if self.teams[0].sim is None:
             raise RuntimeError("call reset() before step()")
         rows = _check_actions(actions, self.num_envs)
-        core_obs, reward, _, terminated, truncated = self.cores.advance(rows)
+        core_obs, reward, terminated, truncated = self.cores.advance(rows)
         for j, team in enumerate(self.teams):
             truncated[j] = team.end_cycle(core_obs[j], terminated[j], truncated[j])
         obs = self._observe(core_obs)

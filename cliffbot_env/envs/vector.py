@@ -40,6 +40,7 @@ from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
+from cliffbot_env.task_rows import N_TASK, score
 
 
 class CliffDescentVectorEnv(VectorEnv):
@@ -91,7 +92,8 @@ class CliffDescentVectorEnv(VectorEnv):
         )  # every team's kernel rows (state, parameters, substeps), the kernel's batch
         width = len(self.envs[0].observation_space.low)  # the bounds the suites clip to
         self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
-        self._bound: list[Any] = [None] * num_envs  # the (sim, sensors) each row holds
+        self._task = np.zeros((num_envs, N_TASK))  # every team's task row
+        self._bound: list[Any] = [None] * num_envs  # the (sim, task, sensors) each row holds
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -124,7 +126,7 @@ class CliffDescentVectorEnv(VectorEnv):
         n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         done = self._done.tolist()
-        obs, reward, terms, terminated, truncated = self.advance(rows, done)
+        obs, reward, terminated, truncated = self.advance(rows, done)
         infos: list[dict[str, Any]] = []
         elapsed = self._elapsed
         limit = self.max_episode_steps
@@ -135,7 +137,7 @@ class CliffDescentVectorEnv(VectorEnv):
                 elapsed[j] = 0
                 infos.append(self._team_info(env, info))
                 continue
-            info = env._info(reward[j], terms[j]) if full_info else {}
+            info = env._info(reward[j], env.task.terms()) if full_info else {}
             elapsed[j] += 1
             if limit is not None and elapsed[j] >= limit:
                 truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
@@ -152,15 +154,16 @@ class CliffDescentVectorEnv(VectorEnv):
 
     def advance(
         self, rows: list[list[float]], skip: list[bool] | None = None
-    ) -> tuple[np.ndarray, list[float], list[dict[str, float]], list[bool], list[bool]]:
+    ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
         """The teams' physics, task and observations of one step (what :meth:`step` does
         before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
         :mod:`cliffbot_env.envs.team_vector`).
 
         ``rows``: each team's checked action (Python floats in [-1, 1]); ``skip[j]``: team
         ``j`` does not step (its observation row is zeros, its reward 0). Returns the
-        observations (``(num_envs, 25)`` float32), rewards, reward terms and each team's own
-        end flags (its scenario's time budget; no step limit).
+        observations (``(num_envs, 25)`` float32), rewards and each team's own end flags (its
+        scenario's time budget; no step limit); the reward terms are in each team's task
+        (``Task.terms``).
         """
         n_env, envs = self.num_envs, self.envs
         done = [False] * n_env if skip is None else skip
@@ -185,18 +188,21 @@ class CliffDescentVectorEnv(VectorEnv):
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
         reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
-        terms: list[dict[str, float]] = [{}] * n_env
         task = [_NO_TASK] * n_env
         for j, env in enumerate(envs):
-            if done[j]:
-                continue
-            sims[j].end_step()
-            reward[j], terms[j], terminated[j], truncated[j] = env.score()
-            task[j] = env.task_values()
+            if not done[j]:
+                sims[j].end_step()
+                env.task.before_score()
+        score(state, self._task, counts)  # every team's task (Task.update)
+        for j, env in enumerate(envs):
+            if not done[j]:
+                reward[j] = env.task.after_score()
+                terminated[j], truncated[j] = env.scored()
+                task[j] = env.task_values()
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
-        return obs, reward, terms, terminated, truncated
+        return obs, reward, terminated, truncated
 
     @property
     def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -204,18 +210,20 @@ class CliffDescentVectorEnv(VectorEnv):
         return self._rows
 
     def _bind(self) -> list[Sim]:
-        """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
-        made a new sim and sensor suite, or a snapshot replaced them); the teams' sims."""
+        """Keep each team's kernel, task and noise rows in the batch's arrays (again after a
+        reset made a new sim, task and sensor suite, or a snapshot replaced them); the teams'
+        sims."""
         state, params, counts = self._rows
         noise, bound = self._noise, self._bound
         sims = []
         for j, env in enumerate(self.envs):
-            sim, sensors = _sim(env), env.sensors
+            sim, task, sensors = _sim(env), env.task, env.sensors
             held = bound[j]
-            if held is None or held[0] is not sim or held[1] is not sensors:
+            if held is None or held[0] is not sim or held[1] is not task or held[2] is not sensors:
                 sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
+                task.bind(self._task[j : j + 1])
                 sensors.bind(tuple(a[j : j + 1] for a in noise))
-                bound[j] = (sim, sensors)
+                bound[j] = (sim, task, sensors)
             sims.append(sim)
         return sims
 

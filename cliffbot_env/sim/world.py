@@ -182,6 +182,12 @@ class Sim:
         self._rows = (state, params, counts)
         self._st, self._pr = state[0], params[0]
 
+    @property
+    def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The sim's kernel rows (state, parameters, substeps; views of a batch's arrays when
+        bound)."""
+        return self._rows
+
     def __getstate__(self) -> dict:
         d = dict(self.__dict__)
         d["_rows"] = tuple(np.array(a) for a in self._rows)  # own copies, not a batch's views
