@@ -40,7 +40,7 @@ from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
-from cliffbot_env.task_rows import N_TASK, score
+from cliffbot_env.task_rows import K_FAILURE, N_TASK, score
 
 
 class CliffDescentVectorEnv(VectorEnv):
@@ -131,16 +131,20 @@ class CliffDescentVectorEnv(VectorEnv):
         elapsed = self._elapsed
         limit = self.max_episode_steps
         full_info = self.full_info
+        lean = not full_info and not same_step  # the infos from the task rows, below
         for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
             if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
                 elapsed[j] = 0
-                infos.append(self._team_info(env, info))
+                if not lean:
+                    infos.append(self._team_info(env, info))
                 continue
-            info = env._info(reward[j], env.task.terms()) if full_info else {}
             elapsed[j] += 1
             if limit is not None and elapsed[j] >= limit:
                 truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
+            if lean:
+                continue
+            info = env._info(reward[j], env.task.terms()) if full_info else {}
             info = self._team_info(env, info)
             if same_step and (terminated[j] or truncated[j]):
                 final = {"final_obs": obs[j].copy(), "final_info": info}
@@ -150,6 +154,10 @@ class CliffDescentVectorEnv(VectorEnv):
             infos.append(info)
         te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
+        if lean:  # the failure codes of the task rows (0 after a reset); a success is an end
+            codes = self._task[:, K_FAILURE].astype(np.int64)  # without a failure
+            codes[done] = 0
+            return obs, np.array(reward, np.float64), te_a, tr_a, _lean(te_a & (codes == 0), codes)
         return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def advance(
@@ -230,16 +238,12 @@ class CliffDescentVectorEnv(VectorEnv):
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without
         a same-step reset (the same two keys in every team) directly."""
-        n = self.num_envs
         if self.full_info or any(len(info) != 2 for info in infos):
-            return stack_infos(list(enumerate(infos)), n)
-        every = np.ones(n, np.bool_)
-        return {
-            "is_success": np.array([i["is_success"] for i in infos], np.bool_),
-            "_is_success": every,
-            "failure_code": np.array([i["failure_code"] for i in infos], np.int64),
-            "_failure_code": every.copy(),
-        }
+            return stack_infos(list(enumerate(infos)), self.num_envs)
+        return _lean(
+            np.array([i["is_success"] for i in infos], np.bool_),
+            np.array([i["failure_code"] for i in infos], np.int64),
+        )
 
     def _team_info(self, env: CliffDescentEnv, info: dict[str, Any]) -> dict[str, Any]:
         """The team's own info, or with ``full_info=False`` its success and failure code."""
@@ -292,6 +296,13 @@ def stack_infos(infos: list[tuple[int, dict[str, Any]]], n: int) -> dict[str, An
         mask[[j for j, _ in items]] = True
         out[key], out[f"_{key}"] = array, mask
     return out
+
+
+def _lean(success: np.ndarray, codes: np.ndarray) -> dict[str, Any]:
+    """The lean infos (``full_info=False``) of every team, as :func:`stack_infos` folds them."""
+    every = np.ones(len(codes), np.bool_)
+    return {"is_success": success, "_is_success": every, "failure_code": codes,
+            "_failure_code": every.copy()}  # fmt: skip
 
 
 _NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
