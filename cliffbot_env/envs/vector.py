@@ -2,13 +2,14 @@
 
 ``gym.make_vec("CliffDescent-v0", num_envs=N, vectorization_mode="vector_entry_point")``. Each
 team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator) whose
-kernel and sensor-noise rows live in the batch's arrays: the step's constants, the substeps of
-every team away from the rocks, the load cells and the observations run in one call each of
-the compiled functions (:func:`cliffbot_env.sim.kernel.prepare`, ``advance``, ``finish``,
-:func:`cliffbot_env.sensors.observe_rows`: the functions the single env runs on its batch of
-one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance` instead,
-chipmunk resolving its contacts. Each team's substep count, steering, slope forces, wraps and
-task are its own Python (docs/speed.md).
+kernel, task and sensor-noise rows live in the batch's arrays: the step's substep counts and
+steering, its constants, the substeps of every team away from the rocks, the load cells, the
+task's scores and the observations run in one call each of the compiled functions
+(:func:`cliffbot_env.sim.begin.begin`, :func:`cliffbot_env.sim.kernel.prepare`, ``advance``,
+``finish``, :func:`cliffbot_env.task_rows.score`, :func:`cliffbot_env.sensors.observe_rows`:
+the functions the single env runs on its batch of one); a team near a rock runs
+:func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
+Each team's commands, wraps, leg switches and end flags are its own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 

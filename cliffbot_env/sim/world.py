@@ -41,7 +41,6 @@ may go taut (:func:`cliffbot_env.sim.begin.substeps`; docs/physics.md gives the 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pymunk
@@ -62,10 +61,6 @@ _ROW_LAYOUT = (kn.S_TETHER, kn.T_STRIDE, kn.T_SLIP, kn.T_PEAK, kn.T_BROKEN, kn.T
                kn.S_STEER, kn.S_NLAST, kn.N_STATE)  # fmt: skip
 if _ROW_LAYOUT != (11, 20, 8, 11, 16, 17, 51, 57, 60):  # the order Sim._mirror unpacks
     raise ImportError("cliffbot: the kernel's state columns moved; update Sim._mirror")
-_COPIES = ("_pos", "_vel", "_steer", "_winch_work", "_length", "winch_speed", "anchor_pos",
-           "anchor_vel", "anchor_slip", "tension", "peak_tension", "broken", "time",
-           "substeps_last", "wheel_speed", "slipping", "anchor_fell")  # fmt: skip
-"""The attributes :meth:`Sim._mirror` copies from the state row."""
 
 
 class Sim:
@@ -366,12 +361,10 @@ class Sim:
     def contact_next(self) -> bool:
         """Whether pymunk must resolve contacts in this step (a rock within reach; the body
         brought up to date then), and the positions the wraps start from."""
+        px, py = pos = self._pos
         if self._vertices:
-            px, py = pos = self._pos
             (a0x, a0y), (a1x, a1y) = self.anchor_pos
             self._before = (pos, ((a0x, a0y), (a1x, a1y)))  # for the wraps
-        else:  # no rock: the row's position (the Python copies may wait to be refreshed)
-            px, py = self._st[kn.S_PX], self._st[kn.S_PY]
         contact = self._contact_possible(px, py)
         if contact and self._body_stale:
             self.sync_body()
@@ -389,25 +382,11 @@ class Sim:
         )
 
     def end_step(self) -> None:
-        """The last part of :meth:`step`: the slope at the rappeller into the state row (for
-        the inclinometer and the next step), then the tether wraps. The Python copies of the
-        row are refreshed when one of them is next read (:meth:`_mirror`)."""
-        st = self._st
-        st[_SIN], st[_COS] = self.slope_at(st[kn.S_PX])
-        d = self.__dict__
-        for name in _COPIES:
-            d.pop(name, None)
+        """The last part of :meth:`step`: the Python copies of the state row, then the
+        tether wraps."""
+        self._mirror()
         if self._vertices:
             self._update_wraps(*self._before)
-
-    if not TYPE_CHECKING:  # (so that mypy still checks every other attribute)
-
-        def __getattr__(self, name: str) -> Any:
-            """A Python copy of the state row read after a step: refreshed from the row."""
-            if name not in _COPIES:
-                raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-            self._mirror()
-            return self.__dict__[name]
 
     def _set_constants(self) -> None:
         """The parameter columns the scenario fixes for the episode (again if ``scenario`` is
