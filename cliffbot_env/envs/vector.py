@@ -2,13 +2,14 @@
 
 ``gym.make_vec("CliffDescent-v0", num_envs=N, vectorization_mode="vector_entry_point")``. Each
 team is a :class:`CliffDescentEnv` (its scenario draw, task, sensors and generator) whose
-kernel and sensor-noise rows live in the batch's arrays: the step's constants, the substeps of
-every team away from the rocks, the load cells and the observations run in one call each of
-the compiled functions (:func:`cliffbot_env.sim.kernel.prepare`, ``advance``, ``finish``,
-:func:`cliffbot_env.sensors.observe_rows`: the functions the single env runs on its batch of
-one); a team near a rock runs :func:`~cliffbot_env.sim.kernel.contact_advance` instead,
-chipmunk resolving its contacts. Each team's substep count, steering, slope forces, wraps and
-task are its own Python (docs/speed.md).
+kernel, task and sensor-noise rows live in the batch's arrays: the step's substep counts and
+steering, its constants, the substeps of every team away from the rocks, the load cells, the
+task's scores and the observations run in one call each of the compiled functions
+(:func:`cliffbot_env.sim.begin.begin`, :func:`cliffbot_env.sim.kernel.prepare`, ``advance``,
+``finish``, :func:`cliffbot_env.task_rows.score`, :func:`cliffbot_env.sensors.observe_rows`:
+the functions the single env runs on its batch of one); a team near a rock runs
+:func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
+Each team's commands, wraps, leg switches and end flags are its own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -38,7 +39,9 @@ from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.sensors import noise_rows, observe_rows, used_up
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
+from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
+from cliffbot_env.task_rows import K_FAILURE, N_TASK, score
 
 
 class CliffDescentVectorEnv(VectorEnv):
@@ -90,7 +93,8 @@ class CliffDescentVectorEnv(VectorEnv):
         )  # every team's kernel rows (state, parameters, substeps), the kernel's batch
         width = len(self.envs[0].observation_space.low)  # the bounds the suites clip to
         self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
-        self._bound: list[Any] = [None] * num_envs  # the (sim, sensors) each row holds
+        self._task = np.zeros((num_envs, N_TASK))  # every team's task row
+        self._bound: list[Any] = [None] * num_envs  # the (sim, task, sensors) each row holds
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -123,21 +127,25 @@ class CliffDescentVectorEnv(VectorEnv):
         n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         done = self._done.tolist()
-        obs, reward, terms, terminated, truncated = self.advance(rows, done)
+        obs, reward, terminated, truncated = self.advance(rows, done)
         infos: list[dict[str, Any]] = []
         elapsed = self._elapsed
         limit = self.max_episode_steps
         full_info = self.full_info
+        lean = not full_info and not same_step  # the infos from the task rows, below
         for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
             if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
                 elapsed[j] = 0
-                infos.append(self._team_info(env, info))
+                if not lean:
+                    infos.append(self._team_info(env, info))
                 continue
-            info = env._info(reward[j], terms[j]) if full_info else {}
             elapsed[j] += 1
             if limit is not None and elapsed[j] >= limit:
                 truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
+            if lean:
+                continue
+            info = env._info(reward[j], env.task.terms()) if full_info else {}
             info = self._team_info(env, info)
             if same_step and (terminated[j] or truncated[j]):
                 final = {"final_obs": obs[j].copy(), "final_info": info}
@@ -147,88 +155,96 @@ class CliffDescentVectorEnv(VectorEnv):
             infos.append(info)
         te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
+        if lean:  # the failure codes of the task rows (0 after a reset); a success is an end
+            codes = self._task[:, K_FAILURE].astype(np.int64)  # without a failure
+            codes[done] = 0
+            return obs, np.array(reward, np.float64), te_a, tr_a, _lean(te_a & (codes == 0), codes)
         return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def advance(
         self, rows: list[list[float]], skip: list[bool] | None = None
-    ) -> tuple[np.ndarray, list[float], list[dict[str, float]], list[bool], list[bool]]:
+    ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
         """The teams' physics, task and observations of one step (what :meth:`step` does
         before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
         :mod:`cliffbot_env.envs.team_vector`).
 
         ``rows``: each team's checked action (Python floats in [-1, 1]); ``skip[j]``: team
         ``j`` does not step (its observation row is zeros, its reward 0). Returns the
-        observations (``(num_envs, 25)`` float32), rewards, reward terms and each team's own
-        end flags (its scenario's time budget; no step limit).
+        observations (``(num_envs, 25)`` float32), rewards and each team's own end flags (its
+        scenario's time budget; no step limit); the reward terms are in each team's task
+        (``Task.terms``).
         """
         n_env, envs = self.num_envs, self.envs
         done = [False] * n_env if skip is None else skip
-        self._bind()
+        sims = self._bind()
         state, params, counts = self._rows
-        contact = []
         for j in range(n_env):
             if done[j]:
                 counts[j] = 0  # resets instead: the kernel skips its row
                 continue
-            n, near = _sim(envs[j]).begin_step(*envs[j].commands(rows[j]))
-            if near:  # pymunk resolves its contacts below; the free substeps skip it
-                contact.append((j, n))
+            sims[j].command(*envs[j].commands(rows[j]))
+        begin(state, params, counts)
+        # pymunk resolves the contacts of the teams near a rock; the free substeps skip them
+        contact = [j for j in range(n_env) if not done[j] and sims[j].contact_next()]
         kn.prepare(state, params, counts)
         if contact:
             free = counts.copy()
-            for j, _ in contact:
-                free[j] = 0
+            free[contact] = 0
             kn.advance(state, params, free, True)
-            for j, n in contact:
-                _sim(envs[j]).contact_substeps(n)
+            for j in contact:
+                sims[j].contact_substeps(int(counts[j]))
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
         reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
-        terms: list[dict[str, float]] = [{}] * n_env
         task = [_NO_TASK] * n_env
         for j, env in enumerate(envs):
-            if done[j]:
-                continue
-            _sim(env).end_step()
-            reward[j], terms[j], terminated[j], truncated[j] = env.score()
-            task[j] = env.task_values()
+            if not done[j]:
+                sims[j].end_step()
+                env.task.before_score()
+        score(state, self._task, counts)  # every team's task (Task.update)
+        for j, env in enumerate(envs):
+            if not done[j]:
+                reward[j] = env.task.after_score()
+                terminated[j], truncated[j] = env.scored()
+                task[j] = env.task_values()
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
-        return obs, reward, terms, terminated, truncated
+        return obs, reward, terminated, truncated
 
     @property
     def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Every team's kernel rows (state, parameters, substeps) as of the last step."""
         return self._rows
 
-    def _bind(self) -> None:
-        """Keep each team's kernel and noise rows in the batch's arrays (again after a reset
-        made a new sim and sensor suite, or a snapshot replaced them)."""
+    def _bind(self) -> list[Sim]:
+        """Keep each team's kernel, task and noise rows in the batch's arrays (again after a
+        reset made a new sim, task and sensor suite, or a snapshot replaced them); the teams'
+        sims."""
         state, params, counts = self._rows
         noise, bound = self._noise, self._bound
+        sims = []
         for j, env in enumerate(self.envs):
-            sim, sensors = _sim(env), env.sensors
+            sim, task, sensors = _sim(env), env.task, env.sensors
             held = bound[j]
-            if held is None or held[0] is not sim or held[1] is not sensors:
+            if held is None or held[0] is not sim or held[1] is not task or held[2] is not sensors:
                 sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
+                task.bind(self._task[j : j + 1])
                 sensors.bind(tuple(a[j : j + 1] for a in noise))
-                bound[j] = (sim, sensors)
+                bound[j] = (sim, task, sensors)
+            sims.append(sim)
+        return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
         """The teams' infos as :func:`stack_infos` folds them; the lean infos of a step without
         a same-step reset (the same two keys in every team) directly."""
-        n = self.num_envs
         if self.full_info or any(len(info) != 2 for info in infos):
-            return stack_infos(list(enumerate(infos)), n)
-        every = np.ones(n, np.bool_)
-        return {
-            "is_success": np.array([i["is_success"] for i in infos], np.bool_),
-            "_is_success": every,
-            "failure_code": np.array([i["failure_code"] for i in infos], np.int64),
-            "_failure_code": every.copy(),
-        }
+            return stack_infos(list(enumerate(infos)), self.num_envs)
+        return _lean(
+            np.array([i["is_success"] for i in infos], np.bool_),
+            np.array([i["failure_code"] for i in infos], np.int64),
+        )
 
     def _team_info(self, env: CliffDescentEnv, info: dict[str, Any]) -> dict[str, Any]:
         """The team's own info, or with ``full_info=False`` its success and failure code."""
@@ -281,6 +297,13 @@ def stack_infos(infos: list[tuple[int, dict[str, Any]]], n: int) -> dict[str, An
         mask[[j for j, _ in items]] = True
         out[key], out[f"_{key}"] = array, mask
     return out
+
+
+def _lean(success: np.ndarray, codes: np.ndarray) -> dict[str, Any]:
+    """The lean infos (``full_info=False``) of every team, as :func:`stack_infos` folds them."""
+    every = np.ones(len(codes), np.bool_)
+    return {"is_success": success, "_is_success": every, "failure_code": codes,
+            "_failure_code": every.copy()}  # fmt: skip
 
 
 _NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
