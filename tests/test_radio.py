@@ -17,11 +17,11 @@ pytest.importorskip("pettingzoo")
 from cliffbot_env import cliff_descent_v0  # noqa: E402
 from cliffbot_env.layout import AGENT_SENSOR_COLS, AGENTS  # noqa: E402
 from cliffbot_env.radio import Radio, RadioConfig  # noqa: E402
+from cliffbot_env.randomize import sample  # noqa: E402
 from cliffbot_env.scenario import (  # noqa: E402
     RadioLink,
     ScenarioError,
     make_scenario,
-    sample,
     scenario_from_dict,
 )
 

@@ -388,10 +388,7 @@ class Trainer:
     # ------------------------------------------------------------------ rollout hook
     def on_rollout_start(self) -> None:
         """Called after each update: evaluation and checkpoints when due."""
-        if self._clock is None:  # the first rollout of this session: training starts now
-            self._clock = time.perf_counter()
-            self._paused0 = self.eval_time + self.save_time  # before the clock started
-            self._env0 = self.timed.env_time  # SB3's first reset is set-up too
+        first = self._clock is None  # the first rollout of this session
         steps = self.team_steps
         self.env_rng = self.team_venv.env_method("get_rng_state")
         eval_freq, save_freq = self.cfg["eval_freq"], self.cfg["save_freq"]
@@ -410,6 +407,10 @@ class Trainer:
             copy.deepcopy(getattr(self.venv, "obs_rms", None)),
             copy.deepcopy(getattr(self.venv, "ret_rms", None)),
         )
+        if first:  # training starts now, after the session's first evaluation
+            self._clock = time.perf_counter()
+            self._paused0 = self.eval_time + self.save_time  # before the clock started
+            self._env0 = self.timed.env_time  # SB3's first reset is set-up too
 
     def _rewind_rollout(self) -> dict[str, Any] | None:
         """Put the normalisation statistics back to the interrupted rollout's start; returns
