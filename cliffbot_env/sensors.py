@@ -30,6 +30,7 @@ import math
 import numpy as np
 from numba import njit
 
+from cliffbot_env.compiled_cache import keep_fresh
 from cliffbot_env.scenario import SENSOR_NAMES, Scenario
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
@@ -259,3 +260,6 @@ def observe_rows(
             last[j] = x[:n]
             counters[j, _HAS_LAST] = 1
     return out
+
+
+keep_fresh(globals())  # the caches follow the files they compile in (compiled_cache)

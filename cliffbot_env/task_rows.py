@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from cliffbot_env.compiled_cache import keep_fresh
 from cliffbot_env.sim import SLACK_TENSION
 from cliffbot_env.sim import kernel as kn
 
@@ -123,3 +124,6 @@ def _failure(st: np.ndarray, k: np.ndarray) -> int:
     if k[K_UNSAFE]:
         return 4  # unsafe_region
     return 0
+
+
+keep_fresh(globals())  # the caches follow the files they compile in (compiled_cache)

@@ -402,6 +402,17 @@ MUTATIONS: tuple[Mutation, ...] = (
             f"{TB}::test_episodes_that_end_before_the_step_limit_match",
         ),
     ),
+    # ------------------------------------------------------------------ compiled caches
+    Mutation(
+        "cache: a dependent's stale cache kept after a kernel edit",
+        "cliffbot_env/compiled_cache.py",
+        "        for cache in caches:\n            cache.flush()\n",
+        "",
+        (
+            "tests/test_compiled_cache.py::"
+            "test_a_cached_dependent_follows_an_edit_of_the_kernels_columns",
+        ),
+    ),
 )
 
 

@@ -9,7 +9,9 @@ task's scores and the observations run in one call each of the compiled function
 ``finish``, :func:`cliffbot_env.task_rows.score`, :func:`cliffbot_env.sensors.observe_rows`:
 the functions the single env runs on its batch of one); a team near a rock runs
 :func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
-Each team's commands, wraps, leg switches and end flags are its own Python (docs/speed.md).
+The teams' commands are one write over the batch's rows
+(:func:`cliffbot_env.sim.world.command_rows`, as the single env writes its one row); each
+team's bump force, slope, wraps, leg switch and end flags are its own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -40,8 +42,9 @@ from cliffbot_env.sensors import noise_rows, observe_rows, used_up
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
+from cliffbot_env.sim.world import command_rows, commands
 from cliffbot_env.task import failure_code
-from cliffbot_env.task_rows import K_FAILURE, N_TASK, score
+from cliffbot_env.task_rows import K_FAILURE, K_REACHED, K_REWARD, N_TASK, score
 
 
 class CliffDescentVectorEnv(VectorEnv):
@@ -94,7 +97,9 @@ class CliffDescentVectorEnv(VectorEnv):
         width = len(self.envs[0].observation_space.low)  # the bounds the suites clip to
         self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
         self._task = np.zeros((num_envs, N_TASK))  # every team's task row
-        self._bound: list[Any] = [None] * num_envs  # the (sim, task, sensors) each row holds
+        self._bound: list[Any] = [(None,) * 3] * num_envs  # the (sim, task, sensors) each row holds
+        self._sims: list[Any] = [None] * num_envs  # the sims whose rows these are
+        self._rocky: list[int] = []  # the teams whose faces have rocks
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -162,13 +167,13 @@ class CliffDescentVectorEnv(VectorEnv):
         return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def advance(
-        self, rows: list[list[float]], skip: list[bool] | None = None
+        self, rows: np.ndarray, skip: list[bool] | None = None
     ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
         """The teams' physics, task and observations of one step (what :meth:`step` does
         before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
         :mod:`cliffbot_env.envs.team_vector`).
 
-        ``rows``: each team's checked action (Python floats in [-1, 1]); ``skip[j]``: team
+        ``rows``: each team's checked action (``(num_envs, 8)``, in [-1, 1]); ``skip[j]``: team
         ``j`` does not step (its observation row is zeros, its reward 0). Returns the
         observations (``(num_envs, 25)`` float32), rewards and each team's own end flags (its
         scenario's time budget; no step limit); the reward terms are in each team's task
@@ -178,14 +183,11 @@ class CliffDescentVectorEnv(VectorEnv):
         done = [False] * n_env if skip is None else skip
         sims = self._bind()
         state, params, counts = self._rows
-        for j in range(n_env):
-            if done[j]:
-                counts[j] = 0  # resets instead: the kernel skips its row
-                continue
-            sims[j].command(*envs[j].commands(rows[j]))
+        stepping = ~np.array(done, np.bool_)  # a team that resets instead: the kernel skips it
+        command_rows(self._rows, sims, commands(rows, params), stepping)
         begin(state, params, counts)
-        # pymunk resolves the contacts of the teams near a rock; the free substeps skip them
-        contact = [j for j in range(n_env) if not done[j] and sims[j].contact_next()]
+        # pymunk resolves the contacts of the teams near a rock (only a sim with rocks has any)
+        contact = [j for j in self._rocky if not done[j] and sims[j].contact_next()]
         kn.prepare(state, params, counts)
         if contact:
             free = counts.copy()
@@ -196,18 +198,21 @@ class CliffDescentVectorEnv(VectorEnv):
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
-        reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
+        terminated, truncated = [False] * n_env, [False] * n_env
         task = [_NO_TASK] * n_env
         for j, env in enumerate(envs):
             if not done[j]:
                 sims[j].end_step()
                 env.task.before_score()
         score(state, self._task, counts)  # every team's task (Task.update)
+        scored = self._task
+        for j in np.flatnonzero(stepping & (scored[:, K_REACHED] != 0.0)).tolist():
+            envs[j].task.after_score()  # the next leg
         for j, env in enumerate(envs):
             if not done[j]:
-                reward[j] = env.task.after_score()
                 terminated[j], truncated[j] = env.scored()
                 task[j] = env.task_values()
+        reward = np.where(stepping, scored[:, K_REWARD], 0.0).tolist()  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
@@ -223,17 +228,19 @@ class CliffDescentVectorEnv(VectorEnv):
         reset made a new sim, task and sensor suite, or a snapshot replaced them); the teams'
         sims."""
         state, params, counts = self._rows
-        noise, bound = self._noise, self._bound
-        sims = []
+        noise, bound, sims = self._noise, self._bound, self._sims
+        rebound = False
         for j, env in enumerate(self.envs):
-            sim, task, sensors = _sim(env), env.task, env.sensors
             held = bound[j]
-            if held is None or held[0] is not sim or held[1] is not task or held[2] is not sensors:
-                sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
-                task.bind(self._task[j : j + 1])
-                sensors.bind(tuple(a[j : j + 1] for a in noise))
-                bound[j] = (sim, task, sensors)
-            sims.append(sim)
+            if held[0] is env.sim and held[1] is env.task and held[2] is env.sensors:
+                continue
+            sim, task, sensors = _sim(env), env.task, env.sensors
+            sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
+            task.bind(self._task[j : j + 1])
+            sensors.bind(tuple(a[j : j + 1] for a in noise))
+            bound[j], sims[j], rebound = (sim, task, sensors), sim, True
+        if rebound:
+            self._rocky = [j for j, sim in enumerate(sims) if sim.has_rocks]
         return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
@@ -314,8 +321,8 @@ def _sim(env: CliffDescentEnv) -> Sim:
     return env.sim
 
 
-def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
-    """The actions as rows of Python floats clipped to [-1, 1]; ``ValueError`` on a wrong shape,
+def _check_actions(actions: Any, n_env: int) -> np.ndarray:
+    """The actions as float64 rows clipped to [-1, 1]; ``ValueError`` on a wrong shape,
     a non-numeric array or a NaN or infinity (naming the team and the index)."""
     try:
         a = np.asarray(actions, dtype=np.float64)
@@ -326,4 +333,4 @@ def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
     if not np.isfinite(a).all():
         j, i = map(int, np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
-    return np.clip(a, -1.0, 1.0).tolist()
+    return np.clip(a, -1.0, 1.0)

@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from cliffbot_env.compiled_cache import keep_fresh
 from cliffbot_env.sim import kernel as kn
 
 # Largest omega h (omega = sqrt(k / m), h the substep) at which the linearly implicit tether
@@ -132,3 +133,6 @@ def _wheels(st: np.ndarray, pr: np.ndarray, v_cmd: float) -> None:
     pr[kn.P_INV_ACROSS] = 1.0 / across if across > 0.0 else NO_GRIP
     froll = -pr[kn.P_ROLLING_MU] * load if v_cmd else 0.0  # rolling wheels, braked ones do not
     pr[kn.P_ROLL] = froll
+
+
+keep_fresh(globals())  # the caches follow the files they compile in (compiled_cache)

@@ -31,6 +31,7 @@ import numpy as np
 from numba import njit
 
 from cliffbot_env import geometry
+from cliffbot_env.compiled_cache import keep_fresh
 
 CONTROL_DT = 0.1  # s, the control step (the paper's 10 Hz)
 RING_STEPS = 1  # steps after a line goes taut that still run at the snatch substeps
@@ -350,3 +351,6 @@ def contact_advance(
         body[f], body[f + 1] = fx, fy
         space_step(space, h)
     st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]
+
+
+keep_fresh(globals())  # the caches follow the files they compile in (compiled_cache)

@@ -25,8 +25,8 @@ Model (paper section 5.1; docs/physics.md), with the paper's misprints corrected
 Forces are ours, computed every substep by the compiled kernel of
 :mod:`cliffbot_env.sim.kernel` (the hot loop, and the step's constants and load cells; the
 state lives in the kernel's rows) and of :mod:`cliffbot_env.sim.begin` (the step's substep
-count, steering and slope forces); this class writes the commands, keeps Python copies of the
-state and the tether wraps; pymunk integrates the rappeller and resolves its contacts with the
+count, steering and slope forces); this class writes the commands, reads the state from the
+row and keeps the tether wraps; pymunk integrates the rappeller and resolves its contacts with the
 rocks. In a control step where no rock is within reach, no
 contact can occur and the kernel applies pymunk's own semi-implicit Euler update inline (the
 same floating-point operations, bit for bit; a test holds it to pymunk) on ``pos`` and ``vel``,
@@ -57,10 +57,35 @@ CONTROL_DT = kn.CONTROL_DT  # s, the paper's 10 Hz
 SLACK_TENSION = 0.5  # N, below this a tether counts as slack
 _T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
 _SIN, _COS = kn.S_SIN, kn.S_COS
-_ROW_LAYOUT = (kn.S_TETHER, kn.T_STRIDE, kn.T_SLIP, kn.T_PEAK, kn.T_BROKEN, kn.T_TENSION,
-               kn.S_STEER, kn.S_NLAST, kn.N_STATE)  # fmt: skip
-if _ROW_LAYOUT != (11, 20, 8, 11, 16, 17, 51, 57, 60):  # the order Sim._mirror unpacks
-    raise ImportError("cliffbot: the kernel's state columns moved; update Sim._mirror")
+_COMMANDS = [kn.P_DRIVE_X, kn.P_DRIVE_Y, kn.P_WINCH_L, kn.P_WINCH_R,
+             kn.P_ANCHOR_L, kn.P_ANCHOR_L + 1, kn.P_ANCHOR_R, kn.P_ANCHOR_R + 1]  # fmt: skip
+_TOPS = [kn.P_TOP_SPEED] * 2 + [kn.P_WINCH_TOP] * 2 + [kn.P_ANCHOR_TOP] * 4  # their limits
+_ONE = np.ones(1, np.bool_)  # a sim alone steps
+
+
+def commands(actions: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """The physical commands (:meth:`Sim.step`'s arguments, m/s) of every team's action (the
+    rows of ``actions``, in [-1, 1]): each times its limit in the team's parameter row (the
+    rappeller's top speed, the winches', the anchors')."""
+    return actions * params[:, _TOPS]
+
+
+def command_rows(
+    rows: tuple[np.ndarray, np.ndarray, np.ndarray],
+    sims: list[Sim],
+    commands: np.ndarray,
+    stepping: np.ndarray,
+) -> None:
+    """Write every team's step commands (the rows of ``commands``, in :meth:`Sim.step`'s
+    order) into its parameter row, mark the count rows of the ``stepping`` teams (the others
+    0: :func:`cliffbot_env.sim.begin.begin` and the kernel skip them) and, on a bumpy face,
+    write the bump force at the rappeller (:meth:`Sim.bump`), for ``begin``. ``rows``: the
+    teams' kernel rows (state, parameters, substeps); ``sims``: the sims they hold."""
+    params, counts = rows[1], rows[2]
+    params[:, _COMMANDS] = commands
+    counts[:] = stepping
+    for j in np.flatnonzero(stepping & (params[:, kn.P_BUMPY] != 0.0)).tolist():
+        sims[j].bump()
 
 
 class Sim:
@@ -68,21 +93,21 @@ class Sim:
 
     The state the substeps change lives in the kernel's rows (:mod:`cliffbot_env.sim.kernel`:
     one state row, one parameter row, the substep count); the attributes read by the task,
-    the sensors and the renderer are Python copies of it, refreshed after every step
-    (``pos``, ``vel``, ``length`` and ``steer`` write the row when set). A batched env keeps
-    the rows of all its teams in its own arrays (:meth:`bind`).
+    the infos, the renderer and the controllers (``pos``, ``tension``, ...) read the row
+    when read (Python floats, lists and bools; ``pos``, ``vel``, ``length`` and ``steer``
+    write it when set). A batched env keeps the rows of all its teams in its own arrays
+    (:meth:`bind`).
     """
 
     def __init__(self, scenario: Scenario) -> None:
         self._rows = (np.zeros((1, kn.N_STATE)), np.zeros((1, kn.N_PARAMS)), np.zeros(1, np.int64))
         self._st, self._pr = self._rows[0][0], self._rows[1][0]
-        s = self.scenario = scenario
+        s = self._scenario = scenario
         r, a = s.rappeller, s.anchor
         self.n_sub = s.substeps  # the least substeps of a step (see begin.substeps)
         self.h = CONTROL_DT / s.substeps  # the longest substep (s)
         self._mg = r.mass * s.gravity
         self._turn = r.steer_rate * CONTROL_DT
-        self.time = 0.0
         self._slopes = slope_profile(s)[::-1]
         self._ea, self._lmin = s.tether.ea, s.tether.min_length
         self._bz = 2.0 * s.tether.damping_ratio * math.sqrt(r.mass)  # b = bz sqrt(k)
@@ -93,8 +118,7 @@ class Sim:
         self.space.collision_slop = 0.002
         self.body = pymunk.Body(r.mass, float("inf"))
         self.body.position = s.start
-        self.pos = (float(s.start[0]), float(s.start[1]))  # rappeller state, for readers
-        self.vel = (0.0, 0.0)
+        self.pos = (float(s.start[0]), float(s.start[1]))  # rappeller state, in the row
         self._body_stale = False  # True while the body lags pos/vel (steps with no contact)
         self.space.add(self.body, pymunk.Circle(self.body, r.radius))
         self._vertices: list[tuple[float, float]] = []
@@ -116,9 +140,10 @@ class Sim:
         )
 
         # anchors (index 0 left at y = 0, 1 right at y = w) and winches
-        self.anchor_pos = [[s.anchor_x, 0.0], [s.anchor_x, s.width]]
-        self.anchor_vel = [[0.0, 0.0], [0.0, 0.0]]
-        self.anchor_slip = [0.0, 0.0]  # m slid against the commanded motion
+        st = self._st
+        st[_T0 + kn.T_AX], st[_T0 + kn.T_AY] = s.anchor_x, 0.0
+        st[_T1 + kn.T_AX], st[_T1 + kn.T_AY] = s.anchor_x, s.width
+        st[_T0 + kn.T_BROKEN] = st[_T1 + kn.T_BROKEN] = not s.tethered
         self._traction = a.traction_mu * a.mass * s.gravity
         self.fixed_anchors = a.max_speed == 0.0
         self.paths = [TetherPath(), TetherPath()]
@@ -126,47 +151,17 @@ class Sim:
             hulls = [self._vertices[a:b] for *_, a, b in self._boxes]
             ax, ay = self.anchor_pos[i]
             self.paths[i].lay((ax, ay), self.pos, hulls, self._vertices, self._boxes)
-        self.broken = [not s.tethered, not s.tethered]
         self._winch_force = s.tether.winch_force
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
         self.length = [self._static_length(i) for i in (0, 1)]
         tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
-        st = self._st
         for i, t in ((0, _T0), (1, _T1)):
-            st[t + kn.T_AX], st[t + kn.T_AY] = self.anchor_pos[i]
-            st[t + kn.T_BROKEN] = self.broken[i]
             st[t + kn.T_STRETCH] = self.path_length(i) - self.length[i]  # last substep's
             # last substep's tether force (the implicit predictor): the static tension
             st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension[i]
         st[kn.S_NLAST] = s.substeps
-        self._consts_of: Scenario | None = None  # the scenario _set_constants read
         self._set_constants()
         self._write_paths()
-        self._mirror()
-
-    def _mirror(self) -> None:
-        """Refresh the Python copies of the state row (after a step, or a write to the row),
-        and the slope at the rappeller in it (for the inclinometer)."""
-        st = self._st
-        (px, py, vx, vy, _, _, motoring, braking, _, _, _,
-         _, _, l0, w0, a0x, a0y, v0x, v0y, slip0, _, _, peak0, _, _, _, _, b0, f0, _, _,
-         _, _, l1, w1, a1x, a1y, v1x, v1y, slip1, _, _, peak1, _, _, _, _, b1, f1, _, _,
-         steer, _, time, wheel, slipping, fell, n, _, _) = st.tolist()  # fmt: skip
-        st[_SIN], st[_COS] = self.slope_at(px)  # at the rappeller
-        self._pos, self._vel, self._steer = (px, py), (vx, vy), steer
-        self._winch_work = (motoring, braking)  # J: motoring, braking
-        self._length = [l0, l1]  # m paid out
-        self.winch_speed = [w0, w1]  # m/s, + pays out
-        self.anchor_pos, self.anchor_vel = [[a0x, a0y], [a1x, a1y]], [[v0x, v0y], [v1x, v1y]]
-        self.anchor_slip = [slip0, slip1]  # m slid against the commanded motion
-        self.tension = [f0, f1]  # N, last step's mean (load cells)
-        self.peak_tension = [peak0, peak1]  # N, its substeps' max
-        self.broken = [b0 != 0.0, b1 != 0.0]
-        self.time = time
-        self.substeps_last = int(n)  # substeps of the last control step
-        self.wheel_speed = wheel  # m/s, encoder rim speed averaged over the last step
-        self.slipping = slipping != 0.0
-        self.anchor_fell = fell != 0.0
 
     def _write_paths(self) -> None:
         """The tethers' corners as the kernel reads them (after the wraps change)."""
@@ -199,45 +194,123 @@ class Sim:
         self._st, self._pr = self._rows[0][0], self._rows[1][0]
 
     @property
+    def scenario(self) -> Scenario:
+        """The scenario (replacing it writes its constants into the parameter row)."""
+        return self._scenario
+
+    @scenario.setter
+    def scenario(self, value: Scenario) -> None:
+        self._scenario = value
+        self._set_constants()
+
+    # The state's readers (the task, the infos, the renderer, the controllers) read it from the
+    # row on demand: Python floats, lists and bools, as of the last write to the row.
+    @property
     def pos(self) -> tuple[float, float]:
         """Rappeller position (m)."""
-        return self._pos
+        st = self._st
+        return float(st[kn.S_PX]), float(st[kn.S_PY])
 
     @pos.setter
     def pos(self, value: tuple[float, float]) -> None:
-        self._pos = px, py = (float(value[0]), float(value[1]))
         st = self._st
-        st[kn.S_PX], st[kn.S_PY] = px, py
+        st[kn.S_PX], st[kn.S_PY] = px, _ = (float(value[0]), float(value[1]))
         st[_SIN], st[_COS] = self.slope_at(px)
 
     @property
     def vel(self) -> tuple[float, float]:
         """Rappeller velocity (m/s)."""
-        return self._vel
+        st = self._st
+        return float(st[kn.S_VX]), float(st[kn.S_VY])
 
     @vel.setter
     def vel(self, value: tuple[float, float]) -> None:
         self._st[kn.S_VX], self._st[kn.S_VY] = value
-        self._vel = (float(value[0]), float(value[1]))
 
     @property
     def length(self) -> list[float]:
         """Paid-out tether lengths (m)."""
-        return self._length
+        return self._pair(kn.T_LENGTH)
 
     @length.setter
     def length(self, value: list[float]) -> None:
         self._st[_T0 + kn.T_LENGTH], self._st[_T1 + kn.T_LENGTH] = value
-        self._length = [float(value[0]), float(value[1])]
 
     @property
     def steer(self) -> float:
         """Wheel heading (rad, 0 = down the slope)."""
-        return self._steer
+        return float(self._st[kn.S_STEER])
 
     @steer.setter
     def steer(self, value: float) -> None:
-        self._st[kn.S_STEER] = self._steer = float(value)
+        self._st[kn.S_STEER] = float(value)
+
+    @property
+    def winch_speed(self) -> list[float]:
+        """m/s, + pays out."""
+        return self._pair(kn.T_SPEED)
+
+    @property
+    def anchor_pos(self) -> list[list[float]]:
+        """The anchors' positions (m; 0 the left one, at y = 0)."""
+        st = self._st
+        return [st[t + kn.T_AX : t + kn.T_AY + 1].tolist() for t in (_T0, _T1)]
+
+    @property
+    def anchor_vel(self) -> list[list[float]]:
+        """The anchors' velocities (m/s)."""
+        st = self._st
+        return [st[t + kn.T_AVX : t + kn.T_AVY + 1].tolist() for t in (_T0, _T1)]
+
+    @property
+    def anchor_slip(self) -> list[float]:
+        """m each anchor slid against its commanded motion."""
+        return self._pair(kn.T_SLIP)
+
+    @property
+    def tension(self) -> list[float]:
+        """N, the last step's mean (load cells)."""
+        return self._pair(kn.T_TENSION)
+
+    @property
+    def peak_tension(self) -> list[float]:
+        """N, the last step's substeps' max."""
+        return self._pair(kn.T_PEAK)
+
+    @property
+    def broken(self) -> list[bool]:
+        """Whether each tether has parted."""
+        return [value != 0.0 for value in self._pair(kn.T_BROKEN)]
+
+    @property
+    def time(self) -> float:
+        """s simulated."""
+        return float(self._st[kn.S_TIME])
+
+    @property
+    def substeps_last(self) -> int:
+        """Substeps of the last control step."""
+        return int(self._st[kn.S_NLAST])
+
+    @property
+    def wheel_speed(self) -> float:
+        """m/s, encoder rim speed averaged over the last step."""
+        return float(self._st[kn.S_WHEEL])
+
+    @property
+    def slipping(self) -> bool:
+        """The wheels slipped in the last step."""
+        return float(self._st[kn.S_SLIPPING]) != 0.0
+
+    @property
+    def anchor_fell(self) -> bool:
+        """An anchor went over the edge."""
+        return float(self._st[kn.S_FELL]) != 0.0
+
+    def _pair(self, column: int) -> list[float]:
+        """Both tethers' values of a tether column."""
+        st = self._st
+        return [float(st[_T0 + column]), float(st[_T1 + column])]
 
     # ----------------------------------------------------------------- geometry
     def slope_at(self, x: float) -> tuple[float, float]:
@@ -346,22 +419,28 @@ class Sim:
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
         anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
     ) -> None:  # fmt: skip
-        """Write the step's commands (and, on a bumpy face, the bump force at the rappeller)
-        into the parameter row and mark the sim's count row as stepping, for
-        :func:`cliffbot_env.sim.begin.begin`."""
-        if self.scenario is not self._consts_of:
-            self._set_constants()
+        """Write the step's commands into the parameter row and mark the sim's count row as
+        stepping, for :func:`cliffbot_env.sim.begin.begin` (:func:`command_rows` on the sim's
+        rows)."""
+        cmd = [drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry]
+        command_rows(self._rows, [self], np.array([cmd], np.float64), _ONE)
+
+    def bump(self) -> None:
+        """Write the bump force per load at the rappeller into the parameter row (a bumpy
+        face; :func:`command_rows`)."""
         pr = self._pr
-        pr[kn.P_DRIVE_X], pr[kn.P_DRIVE_Y] = drive_x, drive_y
-        pr[kn.P_WINCH_L : kn.P_H] = (winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
-        if self._has_bumps:
-            pr[kn.P_BUMP_X], pr[kn.P_BUMP_Y] = self._bumps.force_per_load(*self._pos)
-        self._rows[2][0] = 1  # steps: begin() writes the count
+        pr[kn.P_BUMP_X], pr[kn.P_BUMP_Y] = self._bumps.force_per_load(*self.pos)
+
+    @property
+    def has_rocks(self) -> bool:
+        """Whether the face has rocks (without, :meth:`contact_next` is never true: the batched
+        env asks only the sims with rocks)."""
+        return bool(self._vertices)
 
     def contact_next(self) -> bool:
         """Whether pymunk must resolve contacts in this step (a rock within reach; the body
         brought up to date then), and the positions the wraps start from."""
-        px, py = pos = self._pos
+        px, py = pos = self.pos
         if self._vertices:
             (a0x, a0y), (a1x, a1y) = self.anchor_pos
             self._before = (pos, ((a0x, a0y), (a1x, a1y)))  # for the wraps
@@ -382,18 +461,18 @@ class Sim:
         )
 
     def end_step(self) -> None:
-        """The last part of :meth:`step`: the Python copies of the state row, then the
-        tether wraps."""
-        self._mirror()
+        """The last part of :meth:`step`: the slope at the rappeller (for the inclinometer),
+        then the tether wraps."""
+        st = self._st
+        st[_SIN], st[_COS] = self.slope_at(float(st[kn.S_PX]))
         if self._vertices:
             self._update_wraps(*self._before)
 
     def _set_constants(self) -> None:
         """The parameter columns the scenario fixes for the episode (again if ``scenario`` is
         replaced)."""
-        s = self._consts_of = self.scenario
+        s = self._scenario
         r, t, a = s.rappeller, s.tether, s.anchor
-        self._has_bumps = bool(s.bumps)
         traction = self._traction
         self._pr[kn.P_MOTOR : kn.P_TETHER] = (
             r.motor_force, r.brake_force, r.mass, 1.0 / r.mass, self._lmin, t.max_length,
@@ -403,19 +482,19 @@ class Sim:
         )  # fmt: skip
         self._pr[kn.P_SUBSTEPS : kn.N_PARAMS] = (
             self.n_sub, s.snatch_substeps, self._turn, r.max_speed,
-            self._mg, s.gravity, t.winch_accel + a.accel, self._has_bumps,
+            self._mg, s.gravity, t.winch_accel + a.accel, bool(s.bumps),
             r.traction_mu, r.lateral_mu, r.rolling_mu,
         )  # fmt: skip
 
     @property
     def winch_energy(self) -> float:
         """J of work done by the winch motors reeling in under tension (motoring)."""
-        return self._winch_work[0]
+        return float(self._st[kn.S_MOTORING])
 
     @property
     def winch_braking_energy(self) -> float:
         """J absorbed by the winches paying out under tension (braking), e.g. in a descent."""
-        return self._winch_work[1]
+        return float(self._st[kn.S_BRAKING])
 
     def set_tether_lengths(self, left: float, right: float) -> None:
         """Set the paid-out lengths (m), the winches stopped: tensions follow from the stretch
@@ -428,7 +507,6 @@ class Sim:
             st[t + kn.T_STRETCH], st[t + kn.T_SPEED] = stretch, 0.0
             st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension
         st[kn.S_FX] = st[kn.S_FY] = 0.0
-        self._mirror()
 
     def sync_body(self) -> None:
         """Write ``pos`` and ``vel`` to the pymunk body (stale while no contact is possible)."""
