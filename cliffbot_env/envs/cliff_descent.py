@@ -19,7 +19,6 @@ from cliffbot_env.randomize import sample
 from cliffbot_env.scenario import Scenario, make_scenario, scenario_from_dict
 from cliffbot_env.sensors import SensorSuite, sensor_bounds, workspace_reach
 from cliffbot_env.sim import Sim
-from cliffbot_env.sim.world import commands
 from cliffbot_env.task import Task, check_info_format, tensor_info
 
 if TYPE_CHECKING:
@@ -230,10 +229,10 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         return self.after_physics()
 
     def commands(self, a: list[float]) -> tuple[float, ...]:
-        """The physical commands (m/s) of a checked action (Python floats in [-1, 1]; the
-        batched env's :func:`cliffbot_env.sim.world.commands` on this team's row)."""
-        assert self.sim is not None  # after reset()
-        return tuple(commands(np.array([a]), self.sim.rows[1])[0].tolist())
+        """The physical commands (m/s) of a checked action (Python floats in [-1, 1])."""
+        s = self.scenario
+        v, w, u = s.rappeller.max_speed, s.tether.winch_speed, s.anchor.max_speed
+        return v * a[0], v * a[1], w * a[2], w * a[3], u * a[4], u * a[5], u * a[6], u * a[7]
 
     def after_physics(
         self, with_info: bool = True

@@ -9,9 +9,8 @@ task's scores and the observations run in one call each of the compiled function
 ``finish``, :func:`cliffbot_env.task_rows.score`, :func:`cliffbot_env.sensors.observe_rows`:
 the functions the single env runs on its batch of one); a team near a rock runs
 :func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
-The teams' commands are one write over the batch's rows
-(:func:`cliffbot_env.sim.world.command_rows`, as the single env writes its one row); each
-team's bump force, slope, wraps, leg switch and end flags are its own Python (docs/speed.md).
+Each team's commands, slope, wraps, leg switches and end flags are its own Python
+(docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -42,7 +41,6 @@ from cliffbot_env.sensors import noise_rows, observe_rows, used_up
 from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
-from cliffbot_env.sim.world import command_rows, commands
 from cliffbot_env.task import failure_code
 from cliffbot_env.task_rows import K_FAILURE, K_REACHED, K_REWARD, N_TASK, score
 
@@ -137,7 +135,8 @@ class CliffDescentVectorEnv(VectorEnv):
         elapsed = self._elapsed
         limit = self.max_episode_steps
         full_info = self.full_info
-        lean = not full_info and not same_step  # the infos from the task rows, below
+        lean = not full_info  # the infos from the task rows, below
+        final_obs: dict[int, np.ndarray] = {}  # the last observations of a same-step reset
         for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
             if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
@@ -149,6 +148,10 @@ class CliffDescentVectorEnv(VectorEnv):
             if limit is not None and elapsed[j] >= limit:
                 truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
             if lean:
+                if same_step and (terminated[j] or truncated[j]):
+                    final_obs[j] = obs[j].copy()
+                    obs[j], _ = env.reset()  # its task row is the last episode's until _bind
+                    elapsed[j] = 0
                 continue
             info = env._info(reward[j], env.task.terms()) if full_info else {}
             info = self._team_info(env, info)
@@ -162,18 +165,27 @@ class CliffDescentVectorEnv(VectorEnv):
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
         if lean:  # the failure codes of the task rows (0 after a reset); a success is an end
             codes = self._task[:, K_FAILURE].astype(np.int64)  # without a failure
-            codes[done] = 0
-            return obs, np.array(reward, np.float64), te_a, tr_a, _lean(te_a & (codes == 0), codes)
+            success = te_a & (codes == 0)
+            if not same_step:
+                codes[done] = 0
+                return obs, np.array(reward, np.float64), te_a, tr_a, _lean(success, codes)
+            return (
+                obs,
+                np.array(reward, np.float64),
+                te_a,
+                tr_a,
+                _lean_final(success, codes, final_obs),
+            )
         return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def advance(
-        self, rows: np.ndarray, skip: list[bool] | None = None
+        self, rows: list[list[float]], skip: list[bool] | None = None
     ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
         """The teams' physics, task and observations of one step (what :meth:`step` does
         before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
         :mod:`cliffbot_env.envs.team_vector`).
 
-        ``rows``: each team's checked action (``(num_envs, 8)``, in [-1, 1]); ``skip[j]``: team
+        ``rows``: each team's checked action (Python floats in [-1, 1]); ``skip[j]``: team
         ``j`` does not step (its observation row is zeros, its reward 0). Returns the
         observations (``(num_envs, 25)`` float32), rewards and each team's own end flags (its
         scenario's time budget; no step limit); the reward terms are in each team's task
@@ -183,8 +195,11 @@ class CliffDescentVectorEnv(VectorEnv):
         done = [False] * n_env if skip is None else skip
         sims = self._bind()
         state, params, counts = self._rows
-        stepping = ~np.array(done, np.bool_)  # a team that resets instead: the kernel skips it
-        command_rows(self._rows, sims, commands(rows, params), stepping)
+        for j in range(n_env):
+            if done[j]:
+                counts[j] = 0  # resets instead: the kernel skips its row
+                continue
+            sims[j].command(*envs[j].commands(rows[j]))
         begin(state, params, counts)
         # pymunk resolves the contacts of the teams near a rock (only a sim with rocks has any)
         contact = [j for j in self._rocky if not done[j] and sims[j].contact_next()]
@@ -206,6 +221,7 @@ class CliffDescentVectorEnv(VectorEnv):
                 env.task.before_score()
         score(state, self._task, counts)  # every team's task (Task.update)
         scored = self._task
+        stepping = counts > 0
         for j in np.flatnonzero(stepping & (scored[:, K_REACHED] != 0.0)).tolist():
             envs[j].task.after_score()  # the next leg
         for j, env in enumerate(envs):
@@ -313,6 +329,26 @@ def _lean(success: np.ndarray, codes: np.ndarray) -> dict[str, Any]:
             "_failure_code": every.copy()}  # fmt: skip
 
 
+def _lean_final(
+    success: np.ndarray, codes: np.ndarray, final_obs: dict[int, np.ndarray]
+) -> dict[str, Any]:
+    """The lean infos of a same-step autoreset step, as :func:`stack_infos` folds them: the
+    teams that ended (``final_obs``, team to last observation) are reset (no success, code
+    0), their last observation and lean info under ``final_obs`` and ``final_info``."""
+    ended = np.zeros(len(codes), np.bool_)
+    ended[list(final_obs)] = True
+    out = _lean(success & ~ended, np.where(ended, 0, codes))
+    if final_obs:
+        last = np.full(len(codes), None, dtype=object)
+        for j, o in final_obs.items():
+            last[j] = o
+        final = _lean(success & ended, np.where(ended, codes, 0))
+        final["_is_success"], final["_failure_code"] = ended.copy(), ended.copy()
+        out.update(final_obs=last, _final_obs=ended.copy(), final_info=final,
+                   _final_info=ended.copy())  # fmt: skip
+    return out
+
+
 _NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
 
 
@@ -321,8 +357,8 @@ def _sim(env: CliffDescentEnv) -> Sim:
     return env.sim
 
 
-def _check_actions(actions: Any, n_env: int) -> np.ndarray:
-    """The actions as float64 rows clipped to [-1, 1]; ``ValueError`` on a wrong shape,
+def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
+    """The actions as rows of Python floats clipped to [-1, 1]; ``ValueError`` on a wrong shape,
     a non-numeric array or a NaN or infinity (naming the team and the index)."""
     try:
         a = np.asarray(actions, dtype=np.float64)
@@ -333,4 +369,4 @@ def _check_actions(actions: Any, n_env: int) -> np.ndarray:
     if not np.isfinite(a).all():
         j, i = map(int, np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
-    return np.clip(a, -1.0, 1.0)
+    return np.clip(a, -1.0, 1.0).tolist()

@@ -57,35 +57,6 @@ CONTROL_DT = kn.CONTROL_DT  # s, the paper's 10 Hz
 SLACK_TENSION = 0.5  # N, below this a tether counts as slack
 _T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
 _SIN, _COS = kn.S_SIN, kn.S_COS
-_COMMANDS = [kn.P_DRIVE_X, kn.P_DRIVE_Y, kn.P_WINCH_L, kn.P_WINCH_R,
-             kn.P_ANCHOR_L, kn.P_ANCHOR_L + 1, kn.P_ANCHOR_R, kn.P_ANCHOR_R + 1]  # fmt: skip
-_TOPS = [kn.P_TOP_SPEED] * 2 + [kn.P_WINCH_TOP] * 2 + [kn.P_ANCHOR_TOP] * 4  # their limits
-_ONE = np.ones(1, np.bool_)  # a sim alone steps
-
-
-def commands(actions: np.ndarray, params: np.ndarray) -> np.ndarray:
-    """The physical commands (:meth:`Sim.step`'s arguments, m/s) of every team's action (the
-    rows of ``actions``, in [-1, 1]): each times its limit in the team's parameter row (the
-    rappeller's top speed, the winches', the anchors')."""
-    return actions * params[:, _TOPS]
-
-
-def command_rows(
-    rows: tuple[np.ndarray, np.ndarray, np.ndarray],
-    sims: list[Sim],
-    commands: np.ndarray,
-    stepping: np.ndarray,
-) -> None:
-    """Write every team's step commands (the rows of ``commands``, in :meth:`Sim.step`'s
-    order) into its parameter row, mark the count rows of the ``stepping`` teams (the others
-    0: :func:`cliffbot_env.sim.begin.begin` and the kernel skip them) and, on a bumpy face,
-    write the bump force at the rappeller (:meth:`Sim.bump`), for ``begin``. ``rows``: the
-    teams' kernel rows (state, parameters, substeps); ``sims``: the sims they hold."""
-    params, counts = rows[1], rows[2]
-    params[:, _COMMANDS] = commands
-    counts[:] = stepping
-    for j in np.flatnonzero(stepping & (params[:, kn.P_BUMPY] != 0.0)).tolist():
-        sims[j].bump()
 
 
 class Sim:
@@ -419,17 +390,15 @@ class Sim:
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
         anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
     ) -> None:  # fmt: skip
-        """Write the step's commands into the parameter row and mark the sim's count row as
-        stepping, for :func:`cliffbot_env.sim.begin.begin` (:func:`command_rows` on the sim's
-        rows)."""
-        cmd = [drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry]
-        command_rows(self._rows, [self], np.array([cmd], np.float64), _ONE)
-
-    def bump(self) -> None:
-        """Write the bump force per load at the rappeller into the parameter row (a bumpy
-        face; :func:`command_rows`)."""
+        """Write the step's commands (and, on a bumpy face, the bump force at the rappeller)
+        into the parameter row and mark the sim's count row as stepping, for
+        :func:`cliffbot_env.sim.begin.begin`."""
         pr = self._pr
-        pr[kn.P_BUMP_X], pr[kn.P_BUMP_Y] = self._bumps.force_per_load(*self.pos)
+        pr[kn.P_DRIVE_X], pr[kn.P_DRIVE_Y] = drive_x, drive_y
+        pr[kn.P_WINCH_L : kn.P_H] = (winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+        if self._has_bumps:
+            pr[kn.P_BUMP_X], pr[kn.P_BUMP_Y] = self._bumps.force_per_load(*self.pos)
+        self._rows[2][0] = 1  # steps: begin() writes the count
 
     @property
     def has_rocks(self) -> bool:
@@ -473,6 +442,7 @@ class Sim:
         replaced)."""
         s = self._scenario
         r, t, a = s.rappeller, s.tether, s.anchor
+        self._has_bumps = bool(s.bumps)
         traction = self._traction
         self._pr[kn.P_MOTOR : kn.P_TETHER] = (
             r.motor_force, r.brake_force, r.mass, 1.0 / r.mass, self._lmin, t.max_length,
@@ -482,7 +452,7 @@ class Sim:
         )  # fmt: skip
         self._pr[kn.P_SUBSTEPS : kn.N_PARAMS] = (
             self.n_sub, s.snatch_substeps, self._turn, r.max_speed,
-            self._mg, s.gravity, t.winch_accel + a.accel, bool(s.bumps),
+            self._mg, s.gravity, t.winch_accel + a.accel, self._has_bumps,
             r.traction_mu, r.lateral_mu, r.rolling_mu,
         )  # fmt: skip
 
