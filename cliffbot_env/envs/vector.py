@@ -9,7 +9,8 @@ task's scores and the observations run in one call each of the compiled function
 ``finish``, :func:`cliffbot_env.task_rows.score`, :func:`cliffbot_env.sensors.observe_rows`:
 the functions the single env runs on its batch of one); a team near a rock runs
 :func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
-Each team's commands, wraps, leg switches and end flags are its own Python (docs/speed.md).
+Each team's commands, slope, wraps, leg switches and end flags are its own Python
+(docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -41,7 +42,7 @@ from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
-from cliffbot_env.task_rows import K_FAILURE, N_TASK, score
+from cliffbot_env.task_rows import K_FAILURE, K_REACHED, K_REWARD, N_TASK, score
 
 
 class CliffDescentVectorEnv(VectorEnv):
@@ -94,7 +95,9 @@ class CliffDescentVectorEnv(VectorEnv):
         width = len(self.envs[0].observation_space.low)  # the bounds the suites clip to
         self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
         self._task = np.zeros((num_envs, N_TASK))  # every team's task row
-        self._bound: list[Any] = [None] * num_envs  # the (sim, task, sensors) each row holds
+        self._bound: list[Any] = [(None,) * 3] * num_envs  # the (sim, task, sensors) each row holds
+        self._sims: list[Any] = [None] * num_envs  # the sims whose rows these are
+        self._rocky: list[int] = []  # the teams whose faces have rocks
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -132,7 +135,8 @@ class CliffDescentVectorEnv(VectorEnv):
         elapsed = self._elapsed
         limit = self.max_episode_steps
         full_info = self.full_info
-        lean = not full_info and not same_step  # the infos from the task rows, below
+        lean = not full_info  # the infos from the task rows, below
+        final_obs: dict[int, np.ndarray] = {}  # the last observations of a same-step reset
         for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
             if done[j]:  # next-step autoreset: this step resets the team
                 obs[j], info = env.reset()
@@ -144,6 +148,10 @@ class CliffDescentVectorEnv(VectorEnv):
             if limit is not None and elapsed[j] >= limit:
                 truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
             if lean:
+                if same_step and (terminated[j] or truncated[j]):
+                    final_obs[j] = obs[j].copy()
+                    obs[j], _ = env.reset()  # its task row is the last episode's until _bind
+                    elapsed[j] = 0
                 continue
             info = env._info(reward[j], env.task.terms()) if full_info else {}
             info = self._team_info(env, info)
@@ -157,8 +165,17 @@ class CliffDescentVectorEnv(VectorEnv):
         self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
         if lean:  # the failure codes of the task rows (0 after a reset); a success is an end
             codes = self._task[:, K_FAILURE].astype(np.int64)  # without a failure
-            codes[done] = 0
-            return obs, np.array(reward, np.float64), te_a, tr_a, _lean(te_a & (codes == 0), codes)
+            success = te_a & (codes == 0)
+            if not same_step:
+                codes[done] = 0
+                return obs, np.array(reward, np.float64), te_a, tr_a, _lean(success, codes)
+            return (
+                obs,
+                np.array(reward, np.float64),
+                te_a,
+                tr_a,
+                _lean_final(success, codes, final_obs),
+            )
         return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def advance(
@@ -184,8 +201,8 @@ class CliffDescentVectorEnv(VectorEnv):
                 continue
             sims[j].command(*envs[j].commands(rows[j]))
         begin(state, params, counts)
-        # pymunk resolves the contacts of the teams near a rock; the free substeps skip them
-        contact = [j for j in range(n_env) if not done[j] and sims[j].contact_next()]
+        # pymunk resolves the contacts of the teams near a rock (only a sim with rocks has any)
+        contact = [j for j in self._rocky if not done[j] and sims[j].contact_next()]
         kn.prepare(state, params, counts)
         if contact:
             free = counts.copy()
@@ -196,18 +213,22 @@ class CliffDescentVectorEnv(VectorEnv):
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
-        reward, terminated, truncated = [0.0] * n_env, [False] * n_env, [False] * n_env
+        terminated, truncated = [False] * n_env, [False] * n_env
         task = [_NO_TASK] * n_env
         for j, env in enumerate(envs):
             if not done[j]:
                 sims[j].end_step()
                 env.task.before_score()
         score(state, self._task, counts)  # every team's task (Task.update)
+        scored = self._task
+        stepping = counts > 0
+        for j in np.flatnonzero(stepping & (scored[:, K_REACHED] != 0.0)).tolist():
+            envs[j].task.after_score()  # the next leg
         for j, env in enumerate(envs):
             if not done[j]:
-                reward[j] = env.task.after_score()
                 terminated[j], truncated[j] = env.scored()
                 task[j] = env.task_values()
+        reward = np.where(stepping, scored[:, K_REWARD], 0.0).tolist()  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, np.array(task), *self._noise)
@@ -223,17 +244,19 @@ class CliffDescentVectorEnv(VectorEnv):
         reset made a new sim, task and sensor suite, or a snapshot replaced them); the teams'
         sims."""
         state, params, counts = self._rows
-        noise, bound = self._noise, self._bound
-        sims = []
+        noise, bound, sims = self._noise, self._bound, self._sims
+        rebound = False
         for j, env in enumerate(self.envs):
-            sim, task, sensors = _sim(env), env.task, env.sensors
             held = bound[j]
-            if held is None or held[0] is not sim or held[1] is not task or held[2] is not sensors:
-                sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
-                task.bind(self._task[j : j + 1])
-                sensors.bind(tuple(a[j : j + 1] for a in noise))
-                bound[j] = (sim, task, sensors)
-            sims.append(sim)
+            if held[0] is env.sim and held[1] is env.task and held[2] is env.sensors:
+                continue
+            sim, task, sensors = _sim(env), env.task, env.sensors
+            sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
+            task.bind(self._task[j : j + 1])
+            sensors.bind(tuple(a[j : j + 1] for a in noise))
+            bound[j], sims[j], rebound = (sim, task, sensors), sim, True
+        if rebound:
+            self._rocky = [j for j, sim in enumerate(sims) if sim.has_rocks]
         return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
@@ -304,6 +327,26 @@ def _lean(success: np.ndarray, codes: np.ndarray) -> dict[str, Any]:
     every = np.ones(len(codes), np.bool_)
     return {"is_success": success, "_is_success": every, "failure_code": codes,
             "_failure_code": every.copy()}  # fmt: skip
+
+
+def _lean_final(
+    success: np.ndarray, codes: np.ndarray, final_obs: dict[int, np.ndarray]
+) -> dict[str, Any]:
+    """The lean infos of a same-step autoreset step, as :func:`stack_infos` folds them: the
+    teams that ended (``final_obs``, team to last observation) are reset (no success, code
+    0), their last observation and lean info under ``final_obs`` and ``final_info``."""
+    ended = np.zeros(len(codes), np.bool_)
+    ended[list(final_obs)] = True
+    out = _lean(success & ~ended, np.where(ended, 0, codes))
+    if final_obs:
+        last = np.full(len(codes), None, dtype=object)
+        for j, o in final_obs.items():
+            last[j] = o
+        final = _lean(success & ended, np.where(ended, codes, 0))
+        final["_is_success"], final["_failure_code"] = ended.copy(), ended.copy()
+        out.update(final_obs=last, _final_obs=ended.copy(), final_info=final,
+                   _final_info=ended.copy())  # fmt: skip
+    return out
 
 
 _NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
