@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import cliffbot_env
 
 # the readings of a state row whose columns all differ: a moved column changes them
@@ -35,6 +37,7 @@ def _copy(root: Path) -> Path:
     return root / "cliffbot_env" / "sim" / "kernel.py"
 
 
+@pytest.mark.slow  # about 40 s: three fresh processes compile the sensors
 def test_a_cached_dependent_follows_an_edit_of_the_kernels_columns(tmp_path: Path) -> None:
     """sensors.py compiles in kernel.py's column numbers; numba's cache checks only
     sensors.py: after an edit of kernel.py alone, the readings must follow the edit."""
