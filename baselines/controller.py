@@ -181,6 +181,10 @@ class ControllerPolicy:
             [self.slots[s].predict(o, episode_start=start)[0] for s, o in zip(slots, obs)]
         )
 
+    def commands(self, slots: Sequence[int]) -> list[TeamCommand]:
+        """Each slot's command of its last :meth:`act` (mode, estimate, target, catches)."""
+        return [self.slots[s].last_commands[0] for s in slots]
+
 
 def rollout(policy: BehaviorController, env: gym.Env, seed: int) -> dict:
     """One episode of ``policy`` on ``env`` from ``reset(seed=seed)`` (``env`` is left open).

@@ -373,11 +373,16 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
     if kind in LEARNED or kind == SB3:
         learned = loaded(member)
         if kind == "residual":
-            from train.hyperparams import residual_actions
+            from train.hyperparams import spec_of
             from train.residual import ResidualPolicy
 
-            actions = residual_actions(learned.config)
-            return ResidualPolicy(lambda x: learned.predict(x)[0], scenario, actions=actions)
+            spec = spec_of(learned.config)
+            return ResidualPolicy(
+                lambda x: learned.predict(x)[0],
+                scenario,
+                actions=spec.residual_actions,
+                context=spec.residual_context,
+            )
         if kind == "residual-roles":
             from train.residual import ResidualPolicy, roles_correction
 

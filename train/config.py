@@ -227,6 +227,11 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
         ("residual",),
         "the action entries the correction changes (default all)",
     ),
+    "residual_context": (
+        _bool,
+        ("residual",),
+        "also observe the controller's belief, sub-goal, catches and mode (train/residual.py)",
+    ),
     # multi-agent
     "indicator": (_choice("type", "agent"), MULTI_AGENT, "one-hot of the robot type or id"),
     "value_norm": (_bool, MULTI_AGENT, "MAPPO value normalisation (running mean/std)"),

@@ -40,6 +40,7 @@ class EnvSpec:
     indicator: str = "type"
     frame_stack: int = 1  # the last k observations (train/memory.py)
     residual_actions: tuple[str, ...] | None = None  # what the correction changes (None: all)
+    residual_context: bool = False  # the correction also sees the controller's view
 
     @property
     def multi_agent(self) -> bool:
@@ -160,7 +161,9 @@ def make_learner(spec: EnvSpec) -> gym.Env:
     if spec.route == "residual":
         from train.residual import ResidualEnv
 
-        return ResidualEnv(make_single(spec), actions=spec.residual_actions)
+        return ResidualEnv(
+            make_single(spec), actions=spec.residual_actions, context=spec.residual_context
+        )
     if spec.frame_stack > 1:
         from train.memory import FrameStack
 

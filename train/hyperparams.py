@@ -32,6 +32,7 @@ def spec_of(cfg: dict[str, Any]) -> EnvSpec:
         indicator=cfg["hyperparams"].get("indicator", "type"),
         frame_stack=cfg["hyperparams"].get("frame_stack", 1),
         residual_actions=residual_actions(cfg),
+        residual_context=bool(cfg["hyperparams"].get("residual_context", False)),
     )
 
 

@@ -37,14 +37,56 @@ from gymnasium import spaces
 
 from baselines import ControllerPolicy
 from baselines.decentralised import DecentralisedController
-from cliffbot_env.layout import ACT, AGENT_ACTION_COLS, N_ACTIONS, N_OBS, observation_names
+from cliffbot_env.layout import ACT, AGENT_ACTION_COLS, N_ACTIONS, N_OBS, OBS, observation_names
 
 PRESET = "behavior"  # the controller preset the correction is learned on
+MODES = ("fusion", "haul", "singularity", "abort")  # the controller's arbitration winners
+#: the controller's view that ``residual_context`` appends (after its action): where it
+#: believes the rappeller is relative to the waypoint, the point it pursues relative to that
+#: belief, each line's payout less the straight distance from its anchor to the belief (a slack
+#: or caught line reads long), which lines it believes caught, whether it is dead reckoning,
+#: and its arbitration mode (one-hot)
+CONTEXT_NAMES = (
+    "belief_to_waypoint_x", "belief_to_waypoint_y", "target_x", "target_y",
+    "excess_l", "excess_r", "caught_l", "caught_r", "dead_reckoning",
+    *(f"mode_{m}" for m in MODES),
+)  # fmt: skip
+N_CONTEXT = len(CONTEXT_NAMES)
 
 
-def augment(obs: np.ndarray, ctrl: np.ndarray) -> np.ndarray:
-    """The learner's observation: ``obs`` followed by the controller's action (last axis)."""
-    return np.concatenate([np.asarray(obs, np.float32), np.asarray(ctrl, np.float32)], axis=-1)
+def augment(obs: np.ndarray, ctrl: np.ndarray, context: np.ndarray | None = None) -> np.ndarray:
+    """The learner's observation: ``obs``, the controller's action and (``residual_context``)
+    the controller's view, concatenated on the last axis."""
+    parts = [obs, ctrl] if context is None else [obs, ctrl, context]
+    return np.concatenate([np.asarray(p, np.float32) for p in parts], axis=-1)
+
+
+def context_rows(obs: np.ndarray, commands: Sequence[Any]) -> np.ndarray:
+    """The :data:`CONTEXT_NAMES` values ``(n, N_CONTEXT)`` of a batch of observations and the
+    controller's :class:`baselines.waypoint_navigation.TeamCommand` on each."""
+    return np.stack([_context(o, c) for o, c in zip(obs, commands)])
+
+
+def _context(obs: np.ndarray, command: Any) -> np.ndarray:
+    est = command.estimate
+    excess = [
+        obs[OBS[f"length_{side}"]]
+        - np.hypot(est.x - obs[OBS[f"anchor_{side}_x"]], est.y - obs[OBS[f"anchor_{side}_y"]])
+        for side in "lr"
+    ]
+    return np.array(
+        [
+            est.x - obs[OBS["waypoint_x"]],
+            est.y - obs[OBS["waypoint_y"]],
+            command.target[0] - est.x,
+            command.target[1] - est.y,
+            *excess,
+            *map(float, command.caught),
+            float(est.source == "dead_reckoning"),
+            *(float(command.mode == m) for m in MODES),
+        ],
+        np.float32,
+    )
 
 
 def compose(ctrl: np.ndarray, correction: np.ndarray) -> np.ndarray:
@@ -66,20 +108,29 @@ def spread(correction: np.ndarray, actions: Sequence[str] | None) -> np.ndarray:
 class ResidualEnv(gym.Wrapper):
     """``CliffDescent-v0`` as the residual learner sees it (observation + controller action in,
     correction out). ``actions``: the entries the correction changes, in action order (the
-    hyperparameter ``residual_actions``); ``None``, all 8."""
+    hyperparameter ``residual_actions``); ``None``, all 8. ``context``: the observation also
+    carries the controller's view (:data:`CONTEXT_NAMES`, the hyperparameter
+    ``residual_context``)."""
 
     def __init__(
-        self, env: gym.Env, preset: str = PRESET, actions: Sequence[str] | None = None
+        self,
+        env: gym.Env,
+        preset: str = PRESET,
+        actions: Sequence[str] | None = None,
+        context: bool = False,
     ) -> None:
         super().__init__(env)
         self.controller = ControllerPolicy(env.unwrapped.base_scenario, preset=preset)
         self.actions = None if actions is None else tuple(actions)
+        self.context = context
         box = env.observation_space
         assert isinstance(box, spaces.Box)
         ones = np.ones(N_ACTIONS, np.float32)
-        self.observation_space = spaces.Box(
-            np.concatenate([box.low, -ones]), np.concatenate([box.high, ones]), dtype=np.float32
-        )
+        low, high = [box.low, -ones], [box.high, ones]
+        if context:
+            low.append(np.full(N_CONTEXT, -np.inf, np.float32))
+            high.append(np.full(N_CONTEXT, np.inf, np.float32))
+        self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high))
         if self.actions is not None:
             k = len(self.actions)
             self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
@@ -87,7 +138,8 @@ class ResidualEnv(gym.Wrapper):
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
         self._ctrl = self.controller.act(obs[None], [0])[0]
-        return augment(obs, self._ctrl)
+        view = context_rows(obs[None], self.controller.commands([0]))[0] if self.context else None
+        return augment(obs, self._ctrl, view)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
         """Reset the env and start a fresh controller for the episode."""
@@ -113,6 +165,8 @@ class ResidualPolicy:
         preset: the controller's preset.
         actions: the entries the correction changes (the run's ``residual_actions``; ``None``:
             all).
+        context: whether the correction observes the controller's view (the run's
+            ``residual_context``).
     """
 
     def __init__(
@@ -121,10 +175,12 @@ class ResidualPolicy:
         scenario: Any,
         preset: str = PRESET,
         actions: Sequence[str] | None = None,
+        context: bool = False,
     ) -> None:
         self.correction = correction
         self.controller = ControllerPolicy(scenario, preset=preset)
         self.actions = None if actions is None else tuple(actions)
+        self.context = context
 
     def begin(self, slot: int, seed: int) -> None:
         """A fresh controller for the episode in ``slot``."""
@@ -133,7 +189,8 @@ class ResidualPolicy:
     def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
         """The composed actions of the batch."""
         ctrl = self.controller.act(obs, slots)
-        correction = spread(self.correction(augment(obs, ctrl)), self.actions)
+        view = context_rows(obs, self.controller.commands(slots)) if self.context else None
+        correction = spread(self.correction(augment(obs, ctrl, view)), self.actions)
         return compose(ctrl, correction.reshape(ctrl.shape))
 
 
