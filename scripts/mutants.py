@@ -57,8 +57,23 @@ BEGIN = "cliffbot_env/sim/begin.py"
 TASK_ROWS = "cliffbot_env/task_rows.py"
 PRE = "tests/test_presets.py"
 TB = "tests/test_team_batch.py"
+RC = "tests/test_residual_context.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
+    Mutation(
+        "residual context: belief to waypoint sign flipped",
+        "train/residual.py",
+        'est.x - obs[OBS["waypoint_x"]],',
+        'obs[OBS["waypoint_x"]] - est.x,',
+        (f"{RC}::test_context_of_a_known_command",),
+    ),
+    Mutation(
+        "residual context: the benchmark's policy ignores it",
+        "eval/policies.py",
+        "context=spec.residual_context,",
+        "context=False,",
+        (f"{RC}::test_a_run_with_residual_context_is_benchmarked_with_it",),
+    ),
     # ------------------------------------------------------------------ statistics (eval/)
     Mutation(
         "stats: pooled IQM -> mean",
