@@ -18,7 +18,8 @@
 # `residual_actions` if the selected policies (best/) win on 30 validation seeds of the train
 # family widened x2 (disjoint 95% intervals, five seeds pooled by the two-level bootstrap) and
 # do not lose on the train family's own 20 validation seeds. Test families never enter it;
-# scripts/residual_actions.py computes the decision and reports the test families beside it.
+# `python scripts/residual_variant.py residual_actions ...` computes the decision and reports
+# the test families beside it.
 #
 #   cliffbot sweep train/sweeps/residual_actions.yaml --out runs/residual_actions
 routes: [residual]

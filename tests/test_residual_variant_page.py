@@ -1,4 +1,4 @@
-"""``scripts/residual_actions.py``: its cells and decision on run folders and benchmark summaries
+"""``scripts/residual_variant.py``: its cells and decision on run folders and benchmark summaries
 built so the answer is known."""
 
 from __future__ import annotations
@@ -12,23 +12,23 @@ import pytest
 from conftest import REPO
 
 _spec = importlib.util.spec_from_file_location(
-    "residual_actions_page", REPO / "scripts" / "residual_actions.py"
+    "residual_variant_page", REPO / "scripts" / "residual_variant.py"
 )
 assert _spec is not None and _spec.loader is not None
 page = importlib.util.module_from_spec(_spec)
-sys.modules["residual_actions_page"] = page
+sys.modules["residual_variant_page"] = page
 _spec.loader.exec_module(page)
 
 ACTIONS = ["drive_x", "drive_y", "winch_l", "winch_r"]
 
 
-def _runs(root: Path, wins: list[int], actions: list[str] | None) -> list[str]:
+def _runs(root: Path, wins: list[int], hp: dict | None, prefix: str = "residual") -> list[str]:
     """One residual run per seed; seed i's best/ succeeds on ``wins[i]`` of 20 episodes."""
     members = []
     for seed, w in enumerate(wins):
-        d = root / f"residual_s{seed}"
+        d = root / f"{prefix}_s{seed}"
         (d / "best").mkdir(parents=True)
-        hp = {"residual_actions": actions} if actions else {}
+        hp = hp or {}
         cfg = {"algo": "residual", "seed": seed, "hyperparams": hp}
         (d / "config.yaml").write_text(json.dumps(cfg))
         eps = [{"success": i < w, "final_error_m": 0.1} for i in range(20)]
@@ -64,7 +64,7 @@ def _summary(folder: Path, cells: dict[str, dict[str, tuple[float, float, float]
 def test_decision_follows_the_rule(tmp_path, variant_x2, variant_val, takes) -> None:
     study, sweep = tmp_path / "study", tmp_path / "sweep"
     base = _runs(study, [16, 17, 16, 17, 16], None)
-    variant = _runs(sweep, variant_val, ACTIONS)
+    variant = _runs(sweep, variant_val, {"residual_actions": ACTIONS})
     members = {"behavior": ["behavior"], "residual:a": base, "residual:b": variant}
     wide = "runs/x/train_x2.yaml"  # a YAML scenario's label is its path
     x2 = {"behavior": {wide: (0.7, 0.5, 0.8)}, "residual:a": {wide: (0.7, 0.6, 0.8)},
@@ -74,7 +74,7 @@ def test_decision_follows_the_rule(tmp_path, variant_x2, variant_val, takes) -> 
             "residual:a": {"rock": (0.4, 0.3, 0.5), "nominal": (1.0, 1.0, 1.0)},
             "residual:b": {"rock": (0.8, 0.7, 0.9), "nominal": (1.0, 1.0, 1.0)}}  # fmt: skip
     _summary(sweep / "eval_test", test, members)
-    text = page.page(study, sweep, "cmd")
+    text = page.page("residual_actions", study, sweep, "cmd")
     assert ("takes `residual_actions`." in text) is takes
     assert ("keeps correcting all 8 entries." in text) is not takes
     # the controller's validation level: 18 of 20 (Wilson), from the runs' controller.json
@@ -88,11 +88,35 @@ def test_decision_follows_the_rule(tmp_path, variant_x2, variant_val, takes) -> 
     assert "* `nominal`: `residual+residual_actions` ties against the controller" in text
 
 
-def test_the_study_must_be_the_base(tmp_path) -> None:
-    _runs(tmp_path / "study", [10] * 5, ACTIONS)
-    _runs(tmp_path / "sweep", [10] * 5, ACTIONS)
-    with pytest.raises(SystemExit, match="must be the base"):
-        page.page(tmp_path / "study", tmp_path / "sweep", "cmd")
+def test_the_study_must_hold_base_runs(tmp_path) -> None:
+    _runs(tmp_path / "study", [10] * 5, {"residual_actions": ACTIONS})
+    _runs(tmp_path / "sweep", [10] * 5, {"residual_actions": ACTIONS})
+    with pytest.raises(SystemExit, match="no finished residual run in"):
+        page.page("residual_actions", tmp_path / "study", tmp_path / "sweep", "cmd")
+
+
+def test_one_sweep_with_both_arms_splits_by_the_option(tmp_path) -> None:
+    """``residual_context``'s sweep trains both arms: its runs are told apart by their config
+    (and a residual-roles run beside them is no residual run)."""
+    base = _runs(tmp_path, [10] * 5, {"residual_context": False}, "residual_residual_context-false")
+    ours = _runs(tmp_path, [20] * 5, {"residual_context": True}, "residual_residual_context-true")
+    roles = tmp_path / "residual-roles_s0"
+    (roles / "best").mkdir(parents=True)
+    (roles / "config.yaml").write_text(json.dumps({"algo": "residual-roles", "hyperparams": {}}))
+    (roles / "best" / "eval.json").write_text(json.dumps({"per_episode": []}))
+    assert page.validation(tmp_path, "residual_context", "residual")["rate"] == 0.5
+    assert page.validation(tmp_path, "residual_context", "residual+residual_context")["rate"] == 1
+    members = {"behavior": ["behavior"], "residual:a": base, "residual:b": ours}
+    wide = "train_x2.yaml"
+    x2 = {"behavior": {wide: (0.7, 0.5, 0.8)}, "residual:a": {wide: (0.7, 0.6, 0.8)},
+          "residual:b": {wide: (0.9, 0.85, 0.95)}}  # fmt: skip
+    _summary(tmp_path / "eval_x2", x2, members)
+    test = {k: {"rock": v[wide]} for k, v in x2.items()}
+    _summary(tmp_path / "eval_test", test, members)
+    text = page.page("residual_context", tmp_path, tmp_path, "cmd")
+    assert text.startswith("# The residual with the controller's view in its observation")
+    assert "so its config takes `residual_context`." in text
+    assert "* `rock`: `residual+residual_context` wins against the controller" in text
 
 
 def test_validation_pools_the_seeds_with_the_two_level_bootstrap(tmp_path) -> None:
@@ -100,5 +124,5 @@ def test_validation_pools_the_seeds_with_the_two_level_bootstrap(tmp_path) -> No
     whose mean is at most 1/5 with probability 0.087 and 5/5 with 0.078 (episodes within a
     constant run change nothing): the 95% interval is [0.2, 1.0], not Wilson's [0.50, 0.69]."""
     _runs(tmp_path, [0, 20, 0, 20, 20], None)
-    cell = page.validation(tmp_path)
+    cell = page.validation(tmp_path, "residual_actions", "residual")
     assert cell["rate"] == 0.6 and cell["ci"] == pytest.approx((0.2, 1.0))
