@@ -2,7 +2,10 @@
 # and without `residual_context` (the controller's position belief relative to the waypoint,
 # its sub-goal, each line's payout less the straight distance to the belief, the lines it
 # believes caught, dead reckoning, its mode: train/residual.py CONTEXT_NAMES), five seeds each,
-# the study's config, budget, family, curriculum and selection, both arms on the same commit.
+# the study's config, family, curriculum and selection, both arms on the same commit. Budget:
+# 250,000 team steps a run, half the study's, for both arms alike (the ten runs share two
+# cores: ~330 team steps/s each under the widened curriculum, ~13 min a run); the study's
+# residual runs reached their validation plateau by ~150,000 (docs/results.md's curves).
 #
 # Why, set before any run: the controller's most common failure (docs/failures.md) is a line
 # gone slack while its belief sits at the waypoint; from the observation alone a feed-forward
@@ -21,6 +24,6 @@ routes: [residual]
 seeds: 5                      # 0..4
 env: CliffDescent-v0
 scenarios: [train]
-timesteps: 500000             # team steps per run, as the study's
+timesteps: 250000             # team steps per run (half the study's, both arms alike)
 grid: {residual_context: [false, true]}
 train: {eval_freq: 50000, eval_episodes: 20, save_freq: 100000}
