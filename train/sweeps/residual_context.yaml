@@ -4,8 +4,8 @@
 # believes caught, dead reckoning, its mode: train/residual.py CONTEXT_NAMES), five seeds each,
 # the study's config, family, curriculum and selection, both arms on the same commit. Budget:
 # 250,000 team steps a run, half the study's, for both arms alike (the ten runs share two
-# cores: ~330 team steps/s each under the widened curriculum, ~13 min a run); the study's
-# residual runs reached their validation plateau by ~150,000 (docs/results.md's curves).
+# cores: ~330 team steps/s each under the widened curriculum, ~13 min a run), so both arms
+# see fewer curriculum stages and a faster learning-rate decay than the study's runs did.
 #
 # Why, set before any run: the controller's most common failure (docs/failures.md) is a line
 # gone slack while its belief sits at the waypoint; from the observation alone a feed-forward
