@@ -41,6 +41,8 @@ def test_evaluations_are_logged_at_their_own_step_and_the_clock_is_one(tmp_path:
     eval_rows = [row for row in rows if row["eval/return_mean"]]
     assert [int(row["time/total_timesteps"]) for row in eval_rows] == expected
     assert all(row["team/steps"] == row["time/total_timesteps"] for row in rows)
+    (first,) = [line for line in r.stdout.splitlines() if line.startswith("[         0 team")]
+    assert "| env 0%] eval" in first  # no env share before any training (was env time / 1e-9)
 
     summary = json.loads((run / "summary.json").read_text())
     assert log[0]["train_time_s"] == 0.0  # nothing trained yet at the first evaluation

@@ -172,9 +172,13 @@ class Trainer:
         logger.name_to_excluded.update(pending[2])
 
     def env_fraction(self) -> float:
-        """Fraction of the training wall time spent inside the environments."""
-        env = self.env_time_prev + self.timed.env_time - self._env0
-        return env / max(self.train_time(), 1e-9)
+        """Fraction of the training wall time spent inside the environments (0 before any
+        training: the first evaluation comes before the clock starts)."""
+        env = self.env_time_prev
+        if self._clock is not None:  # this session's env time since its clock started
+            env += self.timed.env_time - self._env0
+        train = self.train_time()
+        return env / train if train > 0.0 else 0.0
 
     # ------------------------------------------------------------------ setup
     def _make_logger(self) -> Logger:
