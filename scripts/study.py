@@ -432,27 +432,26 @@ def radio_section(radio: Path, command: str) -> str:
 
 
 def radio_families(radio: Path) -> list[str]:
-    """Success per family and radio condition (successes of the pooled episodes), per policy."""
+    """Success per family and radio condition, per policy: the pooled episodes' rate with its
+    95% interval as the benchmark computed it (a policy given as several training runs: the
+    two-level bootstrap over the runs, then their episodes; the controller: Wilson)."""
     summary = json.loads((radio / "summary.json").read_text())
     conditions = summary["radio"]["conditions"]
-    out = [
-        "",
-        "Per family (success over the pooled episodes, `clean` / "
-        + " / ".join(f"`{c}`" for c in conditions[1:])
-        + "):",
-        "",
-    ]
     per = summary["per_scenario"]
     policies = list(per)
     families = list(dict.fromkeys(k.split("@", 1)[0] for k in per[policies[0]]))
-    rows = []
+    out = [
+        "",
+        "Per family and radio condition: success [95%; training runs: two-level bootstrap "
+        "over the runs and their episodes; the controller: Wilson].",
+        "",
+    ]
     for fam in families:
-        cells = []
+        rows = []
         for p in policies:
-            rates = [per[p][f"{fam}@{c}"]["success_rate"] for c in conditions]
-            cells.append(" / ".join(f"{100 * r:.0f}%" for r in rates))
-        rows.append([fam, *cells])
-    out.append(table(["family", *[f"`{p}`" for p in policies]], rows))
+            cells = [per[p][f"{fam}@{c}"] for c in conditions]
+            rows.append([f"`{p}`", *(_pct(c["success_rate"], c["success_ci95"]) for c in cells)])
+        out += [f"`{fam}`:", "", table(["policy", *[f"`{c}`" for c in conditions]], rows), ""]
     return out
 
 

@@ -41,13 +41,18 @@ def test_the_radio_section_is_taken_whole_from_the_radio_report(tmp_path) -> Non
     report = "# Report\n\n## Per radio condition (decentralised)\n\nTABLE\n\n### sub\n\nX\n"
     report += "\n## Next\n\nY\n"
     (tmp_path / "report.md").write_text(report)
-    cell = {"nominal@clean": {"success_rate": 0.5}, "nominal@dropout=0.3": {"success_rate": 0.25}}
+    cell = {
+        "nominal@clean": {"success_rate": 0.5, "success_ci95": [0.3, 0.7]},
+        "nominal@dropout=0.3": {"success_rate": 0.25, "success_ci95": [0.1, 0.45]},
+    }
     summary = {"radio": {"conditions": ["clean", "dropout=0.3"]}, "per_scenario": {"mappo": cell}}
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     text = study.radio_section(tmp_path, "cliffbot eval --radio clean")
     assert "TABLE" in text and "### sub" in text and "X" in text
     assert "Y" not in text and "## Next" not in text and "`cliffbot eval --radio clean`" in text
-    assert "| nominal | 50% / 25% |" in text  # the family row, conditions in order
+    # per family, each policy's cells in the conditions' order, with the benchmark's interval
+    assert "`nominal`:\n\n| policy | `clean` | `dropout=0.3` |" in text
+    assert "| `mappo` | 50% [30, 70] | 25% [10, 45] |" in text
 
 
 def test_routes_trained_with_radio_faults_are_named_with_their_ranges() -> None:
