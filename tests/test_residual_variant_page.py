@@ -29,7 +29,7 @@ def _runs(root: Path, wins: list[int], hp: dict | None, prefix: str = "residual"
         d = root / f"{prefix}_s{seed}"
         (d / "best").mkdir(parents=True)
         hp = hp or {}
-        cfg = {"algo": "residual", "seed": seed, "hyperparams": hp}
+        cfg = {"algo": "residual", "seed": seed, "timesteps": 500000, "hyperparams": hp}
         (d / "config.yaml").write_text(json.dumps(cfg))
         eps = [{"success": i < w, "final_error_m": 0.1} for i in range(20)]
         (d / "best" / "eval.json").write_text(json.dumps({"per_episode": eps}))
@@ -116,6 +116,7 @@ def test_one_sweep_with_both_arms_splits_by_the_option(tmp_path) -> None:
     text = page.page("residual_context", tmp_path, tmp_path, "cmd")
     assert text.startswith("# The residual with the controller's view in its observation")
     assert "so its config takes `residual_context`." in text
+    assert "Budget: 500,000 team steps a run, the base's 500,000." in text
     assert "* `rock`: `residual+residual_context` wins against the controller" in text
 
 
