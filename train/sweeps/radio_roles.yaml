@@ -1,6 +1,6 @@
 # The per-robot residual (`residual-roles`: each robot's own controller on its own view over the
 # radio, plus its type's learned correction) for the decentralised benchmark: five seeds, the
-# study's budget, family and selection, its config (train/configs/residual-roles.yaml: radio
+# study's family and selection, its config (train/configs/residual-roles.yaml: radio
 # faults drawn per episode in training and validation). Then every radio condition against the
 # decentralised controller on paired episodes (scripts/radio_page.py writes the page):
 #
@@ -13,5 +13,8 @@ routes: [residual-roles]
 seeds: 5                      # 0..4
 env: CliffDescent-v0
 scenarios: [train]
-timesteps: 500000             # team steps per run, as the study's
+# Budget: 200,000 team steps a run, two fifths of the study's (the shipped residual-roles
+# policy was selected at 151,552), so that the five runs (~220 team steps/s each, two at a
+# time on two cores, the controllers in Python dominating) and the benchmark fit one session.
+timesteps: 200000             # team steps per run
 train: {eval_freq: 50000, eval_episodes: 20, save_freq: 100000}
