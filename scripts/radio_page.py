@@ -3,7 +3,7 @@ controller over the radio, from ``cliffbot eval --radio`` folders alone.
 
     cliffbot sweep train/sweeps/radio_roles.yaml --out runs/radio_roles
     cliffbot eval --radio clean latency_s=0.2 dropout=0.1 dropout=0.3 --suite full \\
-        --episodes 15 --policies behavior 'residual-roles:runs/radio_roles/residual-roles_s*' \\
+        --episodes 5 --policies behavior 'residual-roles:runs/radio_roles/residual-roles_s*' \\
         --video 0 --out runs/radio_roles/radio
     python scripts/radio_page.py runs/radio_roles/radio --out docs/radio_roles.md
 
