@@ -6,6 +6,8 @@ controller, step for step) and from hand-computed compositions, never from the r
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -66,17 +68,22 @@ def _correction(x: np.ndarray) -> np.ndarray:
     return (0.3 * np.sin(x[:, :N_ACTIONS] + 2.0 * x[:, N_OBS:])).astype(np.float32)
 
 
+def training_rewards(env: ResidualEnv, correction: Callable, seed: int) -> list[float]:
+    """The rewards of one episode of the training view ``env`` acting ``correction``."""
+    obs, _ = env.reset(seed=seed)
+    rewards, done = [], False
+    while not done:
+        obs, r, term, trunc, _ = env.step(correction(obs)[0])
+        rewards.append(r)
+        done = term or trunc
+    return rewards
+
+
 def test_training_view_and_benchmark_policy_run_the_same_episodes() -> None:
     base = _env().unwrapped.base_scenario
     bench = run_episodes(_env, ResidualPolicy(_correction, base), SEEDS, batch=2, keep_rewards=True)
     for seed, b in zip(SEEDS, bench, strict=True):
-        env = ResidualEnv(_env())
-        obs, _ = env.reset(seed=seed)
-        rewards, done = [], False
-        while not done:
-            obs, r, term, trunc, _ = env.step(_correction(obs)[0])
-            rewards.append(r)
-            done = term or trunc
+        rewards = training_rewards(ResidualEnv(_env()), _correction, seed)
         np.testing.assert_array_equal(rewards, b.rewards)
     controller = _controller_episodes()
     assert any(b.ret != c.ret for b, c in zip(bench, controller, strict=True))

@@ -11,6 +11,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from test_residual import training_rewards
 
 import cliffbot_env  # noqa: F401  (registers the envs)
 from baselines import ControllerPolicy
@@ -82,13 +83,7 @@ def test_training_view_and_benchmark_policy_run_the_same_episodes() -> None:
     policy = ResidualPolicy(_correction, base, context=True)
     bench = run_episodes(_env, policy, SEEDS, batch=2, keep_rewards=True)
     for seed, b in zip(SEEDS, bench, strict=True):
-        env = ResidualEnv(_env(), context=True)
-        obs, _ = env.reset(seed=seed)
-        rewards, done = [], False
-        while not done:
-            obs, r, term, trunc, _ = env.step(_correction(obs)[0])
-            rewards.append(r)
-            done = term or trunc
+        rewards = training_rewards(ResidualEnv(_env(), context=True), _correction, seed)
         np.testing.assert_array_equal(rewards, b.rewards)
     blind = ResidualPolicy(lambda x: np.zeros((len(x), N_ACTIONS), np.float32), base)
     plain = run_episodes(_env, blind, SEEDS, batch=2, keep_rewards=True)
