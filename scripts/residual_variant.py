@@ -12,14 +12,16 @@ decides, the test families are reported beside the decision.
 
 The options (:data:`VARIANTS`): ``residual_actions`` (the correction changes the rappeller's
 drive and the winches only; ``BASE`` is the study's folder, whose ``residual`` runs correct all
-8 entries) and ``residual_context`` (the learner also observes the controller's view; its sweep
-trains both arms, so ``BASE`` and ``SWEEP`` are the same folder). A run belongs to the option's
-arm when its config sets the option. Compared seed for seed: the selected policies
-(``best/``) on the train family's validation seeds (``best/eval.json``), on the train family
-widened x2 (validation seeds) and, reported beside the decision and never used for it, on the
-test families. Learned cells pool the five training seeds (two-level bootstrap:
-:func:`train.stats.seed_bootstrap_rate`, as the benchmark's summary computes it); the
-controller's: Wilson. The decision rule is the sweep file's, fixed before the runs.
+8 entries), ``residual_context`` (the learner also observes the controller's view; its sweep
+trains both arms, so ``BASE`` and ``SWEEP`` are the same folder) and ``use_sde`` (gSDE
+exploration; ``BASE`` is the residual_context sweep's folder). A run belongs to the option's
+arm when its config sets the option, to the base when it sets none of them. Compared seed for
+seed: the selected policies (``best/``) on the train family's validation seeds
+(``best/eval.json``), on the train family widened x2 (validation seeds) and, reported beside
+the decision and never used for it, on the test families. Learned cells pool the five
+training seeds (two-level bootstrap: :func:`train.stats.seed_bootstrap_rate`, as the
+benchmark's summary computes it); the controller's: Wilson. The decision rule is the sweep
+file's, fixed before the runs.
 """
 
 from __future__ import annotations
@@ -73,6 +75,14 @@ VARIANTS = {
         "takes `residual_context`.",
         "keeps observing the env and the controller's action only.",
     ),
+    "use_sde": Variant(
+        "The residual exploring with gSDE",
+        "exploring with gSDE (`use_sde: true`, `log_std_init: -2.5`: noise a function of the "
+        "state, its matrix drawn once a rollout of 256 steps)",
+        "which explore with independent Gaussian noise every cycle",
+        "takes `use_sde`.",
+        "keeps independent Gaussian exploration.",
+    ),
 }
 
 
@@ -80,9 +90,13 @@ def _config(run: Path) -> dict[str, Any]:
     return read_yaml(run / "config.yaml")
 
 
-def arm_of(run: Path, option: str) -> str:
-    """``residual+OPTION`` for a run whose config sets ``option``, else :data:`BASE`."""
-    return f"{BASE}+{option}" if _config(run)["hyperparams"].get(option) else BASE
+def arm_of(run: Path, option: str) -> str | None:
+    """``residual+OPTION`` for a run whose config sets ``option``, :data:`BASE` for one that
+    sets none of :data:`VARIANTS`, ``None`` (in neither arm) for one that sets another."""
+    hp = _config(run)["hyperparams"]
+    if hp.get(option):
+        return f"{BASE}+{option}"
+    return None if any(hp.get(other) for other in VARIANTS) else BASE
 
 
 def _runs(folder: Path, option: str, arm: str) -> list[Path]:
@@ -142,8 +156,8 @@ def benchmark(folder: Path, option: str) -> dict[str, dict[str, dict[str, Any]]]
             arm = CONTROLLER
         else:
             arms = {arm_of(Path(m.split(":", 1)[1]), option) for m in members}
-            if len(arms) != 1:
-                raise SystemExit(f"residual_variant: {label} mixes runs with and without it")
+            if len(arms) != 1 or None in arms:
+                raise SystemExit(f"residual_variant: {label} mixes arms or is in neither arm")
             arm = arms.pop()
         out[arm] = {
             s: {

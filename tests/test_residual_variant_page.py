@@ -127,3 +127,20 @@ def test_validation_pools_the_seeds_with_the_two_level_bootstrap(tmp_path) -> No
     _runs(tmp_path, [0, 20, 0, 20, 20], None)
     cell = page.validation(tmp_path, "residual_actions", "residual")
     assert cell["rate"] == 0.6 and cell["ci"] == pytest.approx((0.2, 1.0))
+
+
+def test_a_run_with_another_option_is_in_neither_arm(tmp_path) -> None:
+    """``use_sde``'s base is the residual_context sweep's folder: its ``residual_context: true``
+    runs are no base runs (5 plain runs at 10 of 20, 5 with the context at 20 of 20)."""
+    plain = _runs(
+        tmp_path, [10] * 5, {"residual_context": False}, "residual_residual_context-false"
+    )
+    context = _runs(
+        tmp_path, [20] * 5, {"residual_context": True}, "residual_residual_context-true"
+    )
+    base = page.validation(tmp_path, "use_sde", "residual")
+    assert base["rate"] == 0.5 and len(base["runs"]) == 5
+    _summary(tmp_path / "eval", {"residual:a": {"rock": (1, 1, 1)}}, {"residual:a": context})
+    with pytest.raises(SystemExit, match="in neither arm"):
+        page.benchmark(tmp_path / "eval", "use_sde")
+    assert plain  # the plain runs are the base arm above

@@ -96,6 +96,12 @@ def _schedule(lo: float, hi: float) -> Check:
     return check
 
 
+def _sample_freq(v: Any) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or (v < 1 and v != -1):
+        raise ValueError("must be -1 (once a rollout) or an integer >= 1")
+    return v
+
+
 def _bool(v: Any) -> bool:
     if not isinstance(v, bool):
         raise ValueError("must be true or false")
@@ -221,6 +227,12 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
     "activation_fn": (_choice(*ACTIVATIONS), None, "hidden activation"),
     "ortho_init": (_bool, None, "orthogonal initialisation"),
     "log_std_init": (_number(-20.0, 2.0), None, "initial log std of the Gaussian"),
+    "use_sde": (_bool, ("ppo", "residual"), "gSDE: exploration noise a function of the state"),
+    "sde_sample_freq": (
+        _sample_freq,
+        ("ppo", "residual"),
+        "gSDE: draw the noise's matrix every N team steps (-1: once a rollout)",
+    ),
     "frame_stack": (_positive_int, ("ppo",), "observe the last k observations (train/memory.py)"),
     "residual_actions": (
         _action_names,

@@ -18,6 +18,7 @@ from train.policies import ACTIVATIONS
 PPO_KEYS = (
     "learning_rate", "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range",
     "clip_range_vf", "normalize_advantage", "ent_coef", "vf_coef", "max_grad_norm", "target_kl",
+    "use_sde", "sde_sample_freq",
 )  # fmt: skip
 POLICY_KEYS = ("net_arch", "activation_fn", "ortho_init", "log_std_init")
 

@@ -46,6 +46,7 @@ POLICY_CLASSES = ("ActorCriticPolicy", "TeamPolicy")
 POLICY_ARGS = (
     "net_arch", "activation_fn", "ortho_init", "log_std_init", "n_indicator",
     "indicator_types", "type_act_dims", "actor_dim", "separate_roles", "critic", "value_norm",
+    "use_sde",
 )  # fmt: skip
 
 
@@ -130,6 +131,9 @@ def _json_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
 def bundle_of(model: Any, venv: Any) -> Bundle:
     """A model and its normaliser as a :class:`Bundle`."""
     policy = model.policy
+    kwargs = dict(model.policy_kwargs)
+    if getattr(policy, "use_sde", False):  # SB3 passes it beside policy_kwargs
+        kwargs["use_sde"] = True
     tensors: dict[str, Any] = {
         "policy": policy.state_dict(),
         "optimizer": policy.optimizer.state_dict(),
@@ -139,7 +143,7 @@ def bundle_of(model: Any, venv: Any) -> Bundle:
     info = {
         "format": FORMAT,
         "policy_class": type(policy).__name__,
-        "policy_kwargs": _json_kwargs(dict(model.policy_kwargs)),
+        "policy_kwargs": _json_kwargs(kwargs),
         "num_timesteps": int(model.num_timesteps),
         "n_updates": int(getattr(model, "_n_updates", 0)),
     }
