@@ -33,9 +33,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-import gymnasium as gym  # noqa: E402
-
-import cliffbot_env  # noqa: E402, F401  (registers the envs)
+import cliffbot_env  # noqa: E402
 from baselines import waypoint_navigation  # noqa: E402
 from baselines.controller import BehaviorController  # noqa: E402
 from baselines.motion_to_goal import Estimate  # noqa: E402
@@ -59,7 +57,7 @@ def told_the_truth(position: list[float]) -> Iterator[None]:
 
 def episode(scenario: str, seed: int, oracle: bool) -> dict[str, Any]:
     """One episode of the controller (``oracle``: told the true position): its outcome."""
-    env = gym.make("CliffDescent-v0", scenario=scenario)
+    env = cliffbot_env.make_env(scenario)  # the scenario's own time budget, as the benchmark
     ctrl = BehaviorController(env.unwrapped.base_scenario)
     obs, _ = env.reset(seed=seed)
     truth = list(env.unwrapped.sim.pos)
