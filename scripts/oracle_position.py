@@ -70,7 +70,9 @@ def episode(scenario: str, seed: int, oracle: bool) -> dict[str, Any]:
             obs, _, terminated, truncated, info = env.step(action[0])
             if terminated or truncated:
                 break
-    return {"seed": seed, "success": bool(info["is_success"]), "error": info["final_error_m"]}
+    held = info["tether_catches"] - info["catches_freed"]
+    return {"seed": seed, "success": bool(info["is_success"]), "error": info["final_error_m"],
+            "failure": info["failure_reason"], "catches_held": held}  # fmt: skip
 
 
 def run(scenarios: list[str], seed: int, episodes: int) -> dict[str, Any]:
@@ -100,6 +102,8 @@ def rows(result: dict[str, Any]) -> list[list[str]]:
         fixed = sum(o["success"] and not b["success"] for b, o in pairs)
         lost = sum(b["success"] and not o["success"] for b, o in pairs)
         failed = sum(not b["success"] for b, _ in pairs)
+        left = [o for o in arms["oracle"] if not o["success"]]
+        caught = sum(o["catches_held"] > 0 for o in left)
         verdict = (
             "the truth wins (disjoint intervals)"
             if o_ci[0] > c_ci[1]
@@ -108,7 +112,8 @@ def rows(result: dict[str, Any]) -> list[list[str]]:
             else "tie (the intervals overlap)"
         )
         share = f"{fixed} of {failed}" if failed else "none failed"
-        out.append([f"`{Path(name).stem}`", c_text, o_text, share, str(lost), verdict])
+        held = f"{caught} of {len(left)}" if left else "none failed"
+        out.append([f"`{Path(name).stem}`", c_text, o_text, share, str(lost), held, verdict])
     return out
 
 
@@ -124,7 +129,9 @@ def page(results: list[dict[str, Any]], command: str) -> str:
         "estimate replaced by the rappeller's true position every step (a diagnostic: no "
         "policy sees the truth). Its failures that the truth fixes are failures of its belief; "
         "a learned correction that fixed the belief perfectly could win those and no more "
-        "(on these episodes, with the controller's own motion). The rest are the physics. "
+        "(on these episodes, with the controller's own motion). The rest are the physics: "
+        "the last column counts the failures left, told the truth, that end with a line still "
+        "caught on a rock (catches less catches freed, the env's counters). "
         "Success [Wilson 95%].",
     ]
     for result in results:
@@ -133,7 +140,15 @@ def page(results: list[dict[str, Any]], command: str) -> str:
             f"## Seeds {result['seed']:,} + i, {result['episodes']} episodes a scenario",
             "",
             table(
-                ["scenario", "controller", "told the truth", "failures fixed", "lost", "verdict"],
+                [
+                    "scenario",
+                    "controller",
+                    "told the truth",
+                    "failures fixed",
+                    "lost",
+                    "its failures with a catch held at the end",
+                    "verdict",
+                ],  # fmt: skip
                 rows(result),
             ),
         ]

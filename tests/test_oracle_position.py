@@ -51,8 +51,13 @@ def test_told_the_truth_the_estimate_is_the_sims_position() -> None:
     assert max(np.hypot(e[0] - t[0], e[1] - t[1]) for e, t in zip(est, true, strict=True)) < 0.5
 
 
-def _eps(wins: list[bool]) -> list[dict]:
-    return [{"seed": i, "success": w, "error": 0.1} for i, w in enumerate(wins)]
+def _eps(wins: list[bool], held: int = 0) -> list[dict]:
+    """Episodes; the failures of odd seeds end with ``held`` catches held."""
+    return [
+        {"seed": i, "success": w, "error": 0.1, "failure": None,
+         "catches_held": 0 if w or i % 2 == 0 else held}
+        for i, w in enumerate(wins)
+    ]  # fmt: skip
 
 
 def test_rows_count_the_paired_episodes() -> None:
@@ -63,13 +68,14 @@ def test_rows_count_the_paired_episodes() -> None:
     told = [i < 28 for i in range(30)]
     b2, o2 = ctrl, [0 < i < 17 for i in range(30)]
     result = {"seed": 10000, "episodes": 30, "scenarios": {
-        "runs/x/train_x2.yaml": {"behavior": _eps(ctrl), "oracle": _eps(told)},
+        "runs/x/train_x2.yaml": {"behavior": _eps(ctrl), "oracle": _eps(told, held=2)},
         "nominal": {"behavior": _eps(b2), "oracle": _eps(o2)},
     }}  # fmt: skip
     wide, nominal = oracle.rows(result)
-    assert wide == ["`train_x2`", "40% [25, 58]", "93% [79, 98]", "16 of 18", "0",
+    # told the truth, train_x2 fails seeds 28 and 29: one (29) ends with a catch held
+    assert wide == ["`train_x2`", "40% [25, 58]", "93% [79, 98]", "16 of 18", "0", "1 of 2",
                     "the truth wins (disjoint intervals)"]  # fmt: skip
-    assert nominal[1:] == ["40% [25, 58]", "53% [36, 70]", "5 of 18", "1",
+    assert nominal[1:] == ["40% [25, 58]", "53% [36, 70]", "5 of 18", "1", "0 of 14",
                            "tie (the intervals overlap)"]  # fmt: skip
     text = oracle.page([result], "cmd")
     assert "## Seeds 10,000 + i, 30 episodes a scenario" in text and "| `nominal` |" in text
