@@ -199,6 +199,29 @@ def decide(
     )
 
 
+def sweep_file(sweep: Path, option: str) -> str:
+    """The sweep file the folder's ``sweep.json`` names (relative to the repository), else the
+    option's usual name."""
+    try:
+        path = Path(json.loads((sweep / "sweep.json").read_text())["file"])
+    except (OSError, ValueError, KeyError):
+        return f"train/sweeps/{option}.yaml"
+    return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
+
+
+def selected_at(arm: dict[str, Any]) -> str:
+    """The team steps at which each run's ``best/`` was saved (its ``summary.json``)."""
+    steps = []
+    for d in arm["runs"]:
+        try:
+            steps.append(
+                f"{int(json.loads((d / 'summary.json').read_text())['best']['team_steps']):,}"
+            )
+        except (OSError, ValueError, KeyError, TypeError):
+            steps.append("?")
+    return ", ".join(steps)
+
+
 def _budgets(arm: dict[str, Any]) -> str:
     return " or ".join(f"{b:,}" for b in arm["budgets"])
 
@@ -229,7 +252,7 @@ def page(option: str, study: Path, sweep: Path, command: str) -> str:
         "",
         f"`residual` on the train family, seeds {', '.join(map(str, ours['seeds']))}, the "
         f"study's config, curriculum and selection, {text.does} "
-        f"(`train/sweeps/{option}.yaml`), against runs of the study's `residual` config (seeds "
+        f"(`{sweep_file(sweep, option)}`), against runs of the study's `residual` config (seeds "
         f"{', '.join(map(str, base['seeds']))}, from `{study}`), {text.base_does}. Budget: "
         f"{_budgets(ours)} team steps a run, the base's {_budgets(base)}. Trained on "
         f"commit(s) {', '.join(commits(base['runs'] + ours['runs']))} (the runs' "
@@ -243,6 +266,10 @@ def page(option: str, study: Path, sweep: Path, command: str) -> str:
         "scripts/curriculum.py widen train 2`); never a training seed, no test family.",
         "",
         table(["policy", "train (validation)", Path(wide_name).stem + " (validation)"], body),
+        "",
+        f"Each run's `best/` was saved at team steps {selected_at(base)} (`{BASE}`, seed "
+        f"order) and {selected_at(ours)} (`{variant}`); a policy selected at 0 is the untrained "
+        "one, the controller itself.",
         "",
         f"Decision (computed, the rule fixed before the runs): {sentence}",
         "",

@@ -144,3 +144,16 @@ def test_a_run_with_another_option_is_in_neither_arm(tmp_path) -> None:
     with pytest.raises(SystemExit, match="in neither arm"):
         page.benchmark(tmp_path / "eval", "use_sde")
     assert plain  # the plain runs are the base arm above
+
+
+def test_the_page_names_the_sweep_file_run_and_when_each_best_was_saved(tmp_path) -> None:
+    _runs(tmp_path, [10, 10], None)
+    for seed, steps in enumerate([0, 102400]):
+        best = {"best": {"team_steps": steps}}
+        (tmp_path / f"residual_s{seed}" / "summary.json").write_text(json.dumps(best))
+    cell = page.validation(tmp_path, "use_sde", "residual")
+    assert page.selected_at(cell) == "0, 102,400"
+    assert page.sweep_file(tmp_path, "use_sde") == "train/sweeps/use_sde.yaml"  # no sweep.json
+    run_file = {"file": str(REPO / "train" / "sweeps" / "residual_sde.yaml")}
+    (tmp_path / "sweep.json").write_text(json.dumps(run_file))
+    assert page.sweep_file(tmp_path, "use_sde") == "train/sweeps/residual_sde.yaml"
