@@ -222,6 +222,19 @@ def selected_at(arm: dict[str, Any]) -> str:
     return ", ".join(steps)
 
 
+def last_evaluation(arm: dict[str, Any]) -> str:
+    """Each run's last in-training evaluation on the validation seeds (``evaluations.jsonl``),
+    as a percentage: where training left the policy, whichever ``best/`` kept."""
+    rates = []
+    for d in arm["runs"]:
+        try:
+            lines = (d / "evaluations.jsonl").read_text().splitlines()
+            rates.append(f"{100 * float(json.loads(lines[-1])['success_rate']):.0f}%")
+        except (OSError, ValueError, KeyError, IndexError):
+            rates.append("?")
+    return ", ".join(rates)
+
+
 def _budgets(arm: dict[str, Any]) -> str:
     return " or ".join(f"{b:,}" for b in arm["budgets"])
 
@@ -269,7 +282,9 @@ def page(option: str, study: Path, sweep: Path, command: str) -> str:
         "",
         f"Each run's `best/` was saved at team steps {selected_at(base)} (`{BASE}`, seed "
         f"order) and {selected_at(ours)} (`{variant}`); a policy selected at 0 is the untrained "
-        "one, the controller itself.",
+        "one, the controller itself. Their last evaluations in training (the same 20 "
+        f"validation seeds) scored {last_evaluation(base)} (`{BASE}`) and "
+        f"{last_evaluation(ours)} (`{variant}`).",
         "",
         f"Decision (computed, the rule fixed before the runs): {sentence}",
         "",

@@ -151,8 +151,15 @@ def test_the_page_names_the_sweep_file_run_and_when_each_best_was_saved(tmp_path
     for seed, steps in enumerate([0, 102400]):
         best = {"best": {"team_steps": steps}}
         (tmp_path / f"residual_s{seed}" / "summary.json").write_text(json.dumps(best))
+        evals = [
+            {"team_steps": 0, "success_rate": 0.9},
+            {"team_steps": 9, "success_rate": seed / 4},
+        ]
+        lines = "\n".join(json.dumps(e) for e in evals) + "\n"
+        (tmp_path / f"residual_s{seed}" / "evaluations.jsonl").write_text(lines)
     cell = page.validation(tmp_path, "use_sde", "residual")
     assert page.selected_at(cell) == "0, 102,400"
+    assert page.last_evaluation(cell) == "0%, 25%"
     assert page.sweep_file(tmp_path, "use_sde") == "train/sweeps/use_sde.yaml"  # no sweep.json
     run_file = {"file": str(REPO / "train" / "sweeps" / "residual_sde.yaml")}
     (tmp_path / "sweep.json").write_text(json.dumps(run_file))
