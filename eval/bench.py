@@ -5,15 +5,20 @@ rendering, one process) on the default scenario and on rocky ones (where pymunk 
 contacts every substep), the reset time, and LunarLander-v3 (Box2D) through the same loop when
 Box2D is installed; then the native batched env (``gym.make_vec(...,
 vectorization_mode="vector_entry_point")``) at N = 1, 16, 64, 256 teams on one core, in team
-steps per second, and the PettingZoo team env beside multiwalker. Actions are sampled before
+steps per second, with the bound its compiled parts alone would allow at N = 64 (the step's
+compiled calls timed: what removing every line of Python could reach), and the PettingZoo team
+env beside multiwalker. Actions are sampled before
 the timed loop (``Box.sample`` costs ~20 us). Ratios compare rates measured in the same run.
 """
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import json
 import math
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import gymnasium as gym
@@ -46,8 +51,12 @@ def steps_per_second(env: gym.Env, seconds: float, seed: int = 0) -> float:
             return n / (time.perf_counter() - t0)
 
 
-def batched_steps_per_second(num_envs: int, seconds: float, seed: int = 0) -> float:
-    """Team steps per second of the batched env of ``num_envs`` teams (pre-drawn actions)."""
+def batched_steps_per_second(
+    num_envs: int, seconds: float, seed: int = 0, compiled: list[float] | None = None
+) -> float:
+    """Team steps per second of the batched env of ``num_envs`` teams (pre-drawn actions);
+    ``compiled``: a list whose ``[0]`` the timed functions add to (:func:`timing_compiled`),
+    set to their share of the timed loop."""
     venv = gym.make_vec(
         "CliffDescent-v0",
         num_envs=num_envs,
@@ -58,6 +67,8 @@ def batched_steps_per_second(num_envs: int, seconds: float, seed: int = 0) -> fl
     actions = rng.uniform(-1.0, 1.0, (64, num_envs, 8)).astype(np.float32)
     venv.reset(seed=seed)
     step = venv.step
+    if compiled is not None:
+        compiled[0] = 0.0
     n, t0 = 0, time.perf_counter()
     deadline = t0 + seconds
     while True:
@@ -65,12 +76,52 @@ def batched_steps_per_second(num_envs: int, seconds: float, seed: int = 0) -> fl
             step(actions[n & 63])
             n += 1
         if time.perf_counter() >= deadline:
-            rate = n * num_envs / (time.perf_counter() - t0)
+            elapsed = time.perf_counter() - t0
+            if compiled is not None:
+                compiled[0] /= elapsed
             venv.close()
-            return rate
+            return n * num_envs / elapsed
 
 
 BATCH_SIZES = (1, 16, 64, 256)
+#: the compiled parts of a batched step, by module: what would be left with no Python at all
+COMPILED = {
+    "cliffbot_env.sim.kernel": ("prepare", "advance", "finish", "contact_advance"),
+    "cliffbot_env.envs.vector": ("begin", "score", "observe_rows"),
+}
+
+
+@contextlib.contextmanager
+def timing_compiled(spent: list[float]) -> Iterator[None]:
+    """Inside, every :data:`COMPILED` function adds its wall time to ``spent[0]``."""
+    saved = [(importlib.import_module(m), name) for m, names in COMPILED.items() for name in names]
+    originals = [getattr(module, name) for module, name in saved]
+
+    def timed(f: Any) -> Any:
+        def g(*args: Any) -> Any:
+            t = time.perf_counter()
+            out = f(*args)
+            spent[0] += time.perf_counter() - t
+            return out
+
+        return g
+
+    for (module, name), f in zip(saved, originals, strict=True):
+        setattr(module, name, timed(f))
+    try:
+        yield
+    finally:
+        for (module, name), f in zip(saved, originals, strict=True):
+            setattr(module, name, f)
+
+
+def compiled_bound(num_envs: int, seconds: float, seed: int = 0) -> tuple[float, float]:
+    """The batched env's team steps/s if only its compiled parts ran, and their share of the
+    step (the same loop as :func:`batched_steps_per_second`, its compiled calls timed)."""
+    spent = [0.0]
+    with timing_compiled(spent):
+        rate = batched_steps_per_second(num_envs, seconds, seed, compiled=spent)
+    return rate / spent[0], spent[0]
 
 
 def reset_time_ms(env: gym.Env, count: int = 200) -> float:
@@ -106,6 +157,12 @@ def run(seconds: float = 3.0) -> list[dict[str, Any]]:
         if peer:
             row["vs_lunarlander"] = sps / peer
         rows.append(row)
+    bound, share = compiled_bound(64, seconds)
+    row = {"env": "CliffDescent-v0 batched, N=64, bound", "what": "compiled parts alone",
+           "steps_per_s": bound, "compiled_share": share}  # fmt: skip
+    if peer:
+        row["vs_lunarlander"] = bound / peer
+    rows.append(row)
     try:
         from eval import bench_multiagent
     except ImportError:

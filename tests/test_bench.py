@@ -14,3 +14,34 @@ def test_bench_rows_include_the_batched_env_at_every_size() -> None:
     if "LunarLander-v3" in names:  # Box2D installed: every cliffbot rate is a ratio to it
         assert all("vs_lunarlander" in r for r in rows if r["env"].startswith("CliffDescent"))
     assert "batched" in bench.format_rows(rows)
+
+
+def test_the_bound_row_times_the_compiled_parts_of_the_step() -> None:
+    import cliffbot_env.envs.vector as vector
+    from cliffbot_env.sim import kernel
+
+    originals = [kernel.advance, vector.begin, vector.score, vector.observe_rows]
+    rate, share = bench.compiled_bound(4, 0.05)
+    assert 0.0 < share < 1.0 and rate > 0.0  # part of the step, and only part
+    assert [kernel.advance, vector.begin, vector.score, vector.observe_rows] == originals
+
+
+def test_timing_compiled_adds_the_time_of_the_listed_functions(monkeypatch) -> None:
+    """Two calls of a function that sleeps 20 ms add at least 40 ms; one of another that sleeps
+    300 ms, not listed, adds nothing."""
+    import sys
+    import time
+    import types
+
+    fake = types.ModuleType("fake_compiled")
+    fake.slow = lambda: time.sleep(0.02)
+    fake.other = lambda: time.sleep(0.3)
+    monkeypatch.setitem(sys.modules, "fake_compiled", fake)
+    monkeypatch.setattr(bench, "COMPILED", {"fake_compiled": ("slow",)})
+    kept, spent = fake.slow, [0.0]
+    with bench.timing_compiled(spent):
+        fake.slow()
+        fake.slow()
+        fake.other()
+    assert 0.04 <= spent[0] < 0.3
+    assert fake.slow is kept
