@@ -199,15 +199,17 @@ class _Cells:
 
     def success_ci(self, label: str, cell_rows: list[dict], where: str) -> Any:
         """Wilson for one policy; for a group of training runs the two-level bootstrap (runs,
-        then each run's episodes), which spans the spread between the runs."""
+        then the episodes they share: :func:`train.stats.runs_rate_interval`), which spans the
+        spread between the runs and counts each episode's luck once."""
         members = self.members[label]
         wins = sum(bool(r["success"]) for r in cell_rows)
         if len(members) < 2:
             return stats.wilson_interval(wins, len(cell_rows))
-        per_run = [[float(r["success"]) for r in cell_rows if r["policy"] == m] for m in members]
-        return stats.seed_bootstrap_rate(
-            per_run, bootstrap_seed(self.seed, label, where, "success")
-        )
+        per_run = [
+            {(r["scenario"], r["seed"]): float(r["success"]) for r in cell_rows if r["policy"] == m}
+            for m in members
+        ]
+        return stats.runs_rate_interval(per_run, bootstrap_seed(self.seed, label, where, "success"))
 
     def cell(self, label: str, scen: Sequence[str], where: str) -> dict[str, Any]:
         """Every statistic of ``label`` over the scenarios ``scen``."""

@@ -47,7 +47,7 @@ sys.path.insert(0, str(REPO))
 from eval.output import atomic_write  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
-from train.stats import iqm, seed_bootstrap_rate, wilson_interval  # noqa: E402
+from train.stats import iqm, runs_rate_interval, wilson_interval  # noqa: E402
 
 ROUTES = ("residual", "residual-roles")
 CONTROLLER = "behavior"
@@ -100,11 +100,12 @@ def runs_of(sweep: Path, route: str) -> list[dict[str, Any]]:
     return out
 
 
-def _cell(per_seed: list[list[float]], errors: list[float]) -> dict[str, Any]:
-    pooled = [x for s in per_seed for x in s]
+def _cell(per_seed: list[dict[Any, float]], errors: list[float]) -> dict[str, Any]:
+    """``per_seed``: each run's outcomes by episode (its seed, or scenario and seed)."""
+    pooled = [x for s in per_seed for x in s.values()]
     rate = statistics.mean(pooled)
     if len(per_seed) > 1:
-        ci = seed_bootstrap_rate(per_seed)
+        ci = runs_rate_interval(per_seed)
     else:
         ci = wilson_interval(int(sum(pooled)), len(pooled))
     return {"rate": rate, "ci": ci, "error": iqm(errors) if errors else float("nan")}
@@ -151,7 +152,9 @@ def episode_cells(
         grouped[(_group(r["policy"]), where)][r["policy"]].append(r)
     out: dict[str, dict[str, dict[str, Any]]] = defaultdict(dict)
     for (group, scenario), members in grouped.items():
-        per_seed = [[float(r["success"]) for r in m] for m in members.values()]
+        per_seed = [
+            {(r["scenario"], r["seed"]): float(r["success"]) for r in m} for m in members.values()
+        ]
         errors = [r["final_error_m"] for m in members.values() for r in m]
         out[group][scenario] = _cell(per_seed, errors)
     return out
@@ -202,7 +205,9 @@ def validation_cells(study: Path, sweep: Path) -> dict[str, dict[str, dict[str, 
         for name, folder in ((route, study), (f"{route}+curriculum", sweep)):
             runs = runs_of(folder, route)
             if runs:
-                per_seed = [[float(e["success"]) for e in r["best"]["per_episode"]] for r in runs]
+                per_seed = [
+                    {e["seed"]: float(e["success"]) for e in r["best"]["per_episode"]} for r in runs
+                ]
                 errors = [e["final_error_m"] for r in runs for e in r["best"]["per_episode"]]
                 out[name] = {"train (validation)": _cell(per_seed, errors)}
     return out

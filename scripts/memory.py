@@ -7,7 +7,7 @@ Compares the ``ppo`` runs of two sweep folders (the study's, without a stack, an
 sweep's), seed for seed, on what selection sees: the train family's validation episodes
 (``evaluations.jsonl``), never a test family. Per variant: the validation success of each
 seed's selected policy (``best/``) and at the end of training, pooled over seeds with the
-two-level bootstrap (:func:`train.stats.seed_bootstrap_rate`), the mean validation curve, and
+two-level bootstrap (:func:`train.stats.runs_rate_interval`), the mean validation curve, and
 a computed verdict (disjoint intervals, as the study's).
 """
 
@@ -26,7 +26,7 @@ sys.path.insert(0, str(REPO))
 from eval.output import atomic_write  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
-from train.stats import seed_bootstrap_rate  # noqa: E402
+from train.stats import runs_rate_interval  # noqa: E402
 
 
 def _jsonl(path: Path) -> list[dict[str, Any]]:
@@ -57,7 +57,9 @@ def ppo_runs(sweep: Path) -> tuple[int, list[dict[str, Any]]]:
 def _pooled(evals: list[dict[str, Any]]) -> tuple[str, tuple[float, float]]:
     per_seed = [[float(p["success"]) for p in e["per_episode"]] for e in evals]
     rate = statistics.mean(x for s in per_seed for x in s)
-    lo, hi = seed_bootstrap_rate(per_seed)
+    lo, hi = runs_rate_interval(
+        [{p["seed"]: float(p["success"]) for p in e["per_episode"]} for e in evals]
+    )
     return f"{100 * rate:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]", (lo, hi)
 
 

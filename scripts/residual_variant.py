@@ -19,7 +19,7 @@ arm when its config sets the option, to the base when it sets none of them. Comp
 seed: the selected policies (``best/``) on the train family's validation seeds
 (``best/eval.json``), on the train family widened x2 (validation seeds) and, reported beside
 the decision and never used for it, on the test families. Learned cells pool the five
-training seeds (two-level bootstrap: :func:`train.stats.seed_bootstrap_rate`, as the
+training seeds (two-level bootstrap: :func:`train.stats.runs_rate_interval`, as the
 benchmark's summary computes it); the controller's: Wilson. The decision rule is the sweep
 file's, fixed before the runs.
 """
@@ -40,7 +40,7 @@ sys.path.insert(0, str(REPO))
 from eval.output import atomic_write  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.config import read_yaml  # noqa: E402
-from train.stats import iqm, seed_bootstrap_rate, wilson_interval  # noqa: E402
+from train.stats import iqm, runs_rate_interval, wilson_interval  # noqa: E402
 
 BASE, CONTROLLER, ROUTE = "residual", "behavior", "residual"
 
@@ -122,7 +122,7 @@ def validation(folder: Path, option: str, arm: str) -> dict[str, Any]:
         "seeds": [_config(d)["seed"] for d in runs],
         "budgets": sorted({int(_config(d)["timesteps"]) for d in runs}),
         "rate": sum(pooled) / len(pooled),
-        "ci": seed_bootstrap_rate(per_seed),
+        "ci": runs_rate_interval([{e["seed"]: float(e["success"]) for e in eps} for eps in per_ep]),
         "error": iqm([e["final_error_m"] for eps in per_ep for e in eps]),
         "runs": runs,
     }

@@ -9,7 +9,7 @@ seeds; ``summary.json``) and the sweep's benchmark (``eval/summary.json``,
 ``eval/episodes.jsonl``). Every number and every verdict on the page is computed here from
 those files: success per test family with 95% intervals (learned routes: all training seeds
 pooled, the interval a two-level bootstrap over seeds and episodes,
-:func:`train.stats.seed_bootstrap_rate`, as the benchmark's summary computes it; scripted:
+:func:`train.stats.runs_rate_interval`, as the benchmark's summary computes it; scripted:
 Wilson), final error, the probability of improvement over the controller on paired episodes,
 wins and losses (disjoint intervals), the training curves and the time each route needs to
 reach the controller's validation success.

@@ -31,7 +31,8 @@ def _runs(root: Path, wins: int, curriculum: bool) -> None:
         cfg = {"algo": "residual", "seed": seed, "hyperparams": hp}
         (d / "config.yaml").write_text(json.dumps(cfg))
         (d / "summary.json").write_text(json.dumps({"team_steps_per_s": 400.0}))
-        ev = {"per_episode": [{"success": i < wins, "final_error_m": 0.1} for i in range(20)]}
+        ev = {"per_episode": [{"seed": 10000 + i, "success": i < wins, "final_error_m": 0.1}
+                              for i in range(20)]}  # fmt: skip
         (d / "best" / "eval.json").write_text(json.dumps(ev))
         if curriculum:
             row = {"team_steps": 4096 * (seed + 1), "stage": 1, "scale": 1.5, "success": 0.9}

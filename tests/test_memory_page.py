@@ -26,7 +26,7 @@ def _sweep(root: Path, stack: int, wins: list[int]) -> Path:
         (d / "config.yaml").write_text(json.dumps({"algo": "ppo", "seed": seed, "hyperparams": hp}))
         (d / "summary.json").write_text("{}")
         ev = {"team_steps": 0, "success_rate": w / 20, "return_mean": 0.0}
-        ev["per_episode"] = [{"success": i < w} for i in range(20)]
+        ev["per_episode"] = [{"seed": 10000 + i, "success": i < w} for i in range(20)]
         (d / "evaluations.jsonl").write_text(json.dumps(ev) + "\n")
         (d / "best" / "eval.json").write_text(json.dumps(ev))
     return root

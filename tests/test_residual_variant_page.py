@@ -31,7 +31,7 @@ def _runs(root: Path, wins: list[int], hp: dict | None, prefix: str = "residual"
         hp = hp or {}
         cfg = {"algo": "residual", "seed": seed, "timesteps": 500000, "hyperparams": hp}
         (d / "config.yaml").write_text(json.dumps(cfg))
-        eps = [{"success": i < w, "final_error_m": 0.1} for i in range(20)]
+        eps = [{"seed": 10000 + i, "success": i < w, "final_error_m": 0.1} for i in range(20)]
         (d / "best" / "eval.json").write_text(json.dumps({"per_episode": eps}))
         ctrl = [{"success": i < 18, "final_error_m": 0.1} for i in range(20)]
         (d / "controller.json").write_text(json.dumps({"per_episode": ctrl}))

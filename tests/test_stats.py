@@ -232,3 +232,74 @@ def test_seed_bootstrap_rate_of_identical_runs_is_the_binomial_interval() -> Non
     low, high = seed_bootstrap_rate([[0.0] * 25 + [1.0] * 25] * 5, n_resamples=20000)
     half = 1.96 * math.sqrt(0.25 / 250)
     assert abs(low - (0.5 - half)) < 0.015 and abs(high - (0.5 + half)) < 0.015
+
+
+def test_paired_runs_share_their_episodes_luck() -> None:
+    """Five identical runs on the same 50 episodes at 50% have seen 50 episodes: the interval
+    is the normal approximation of a rate over 50, 0.5 +- 1.96 sqrt(0.25 / 50) (unpaired, the
+    test above: over 250)."""
+    from train.stats import seed_bootstrap_rate
+
+    low, high = seed_bootstrap_rate([[0.0] * 25 + [1.0] * 25] * 5, n_resamples=20000, paired=True)
+    half = 1.96 * math.sqrt(0.25 / 50)
+    assert abs(low - (0.5 - half)) < 0.02 and abs(high - (0.5 + half)) < 0.02
+
+
+def test_paired_bootstrap_of_constant_runs_is_the_spread_between_them() -> None:
+    """Runs that always fail or always succeed: drawing episodes changes nothing, so paired or
+    not the interval is that of Binomial(10, 1/2) / 10 (scipy)."""
+    from scipy.stats import binom
+
+    from train.stats import seed_bootstrap_rate
+
+    runs = [[0.0] * 30] * 5 + [[1.0] * 30] * 5
+    expected = binom.ppf([0.025, 0.975], 10, 0.5) / 10
+    got = seed_bootstrap_rate(runs, n_resamples=20000, paired=True)
+    np.testing.assert_allclose(got, expected)
+
+
+def test_paired_and_unpaired_draws_differ_as_enumerated() -> None:
+    """Runs [1, 0] and [1, 1]. A mean below 1/2 needs the first run drawn twice (P 1/4).
+    Paired, the two episodes drawn for both: a mean of 0 is both the second, P = 1/4 * 1/4 =
+    6.25% > 2.5%, so the low end is 0. Unpaired, each copy draws its own two: 0 is four zeros,
+    P = 1/4 * 1/16 = 1.6%; 1/4 is one 1 of four draws, P = 1/4 * 4/16; so P(mean <= 1/4) =
+    7.8% and the low end is 1/4."""
+    from train.stats import seed_bootstrap_rate
+
+    runs = [[1.0, 0.0], [1.0, 1.0]]
+    assert seed_bootstrap_rate(runs, n_resamples=40000, paired=True) == (0.0, 1.0)
+    assert seed_bootstrap_rate(runs, n_resamples=40000)[0] == 0.25
+    with pytest.raises(ValueError, match="same episodes"):
+        seed_bootstrap_rate([[1.0, 0.0], [1.0]], paired=True)
+
+
+def test_the_benchmark_pools_runs_on_their_shared_episodes() -> None:
+    """The summary's interval for five identical runs on the same 50 episodes (episodes.jsonl
+    rows, out of order) is the paired one: a rate over 50 episodes, 0.5 +- 0.139, not 250's
+    +- 0.062. Runs that met different episodes keep the unpaired draw."""
+    from types import SimpleNamespace
+
+    from eval.summary import IQM_METRICS, MEAN_METRICS, SUM_METRICS, summarize
+
+    members = [f"ppo:run{i}" for i in range(5)]
+    group = SimpleNamespace(label="ppo:run*", members=members, kind="ppo")
+    zeros = dict.fromkeys((*IQM_METRICS, *MEAN_METRICS, *SUM_METRICS), 0.0)
+    rows = [
+        {
+            "policy": m,
+            "scenario": "s",
+            "seed": s,
+            "success": s % 2 == 0,
+            "failure_reason": None,
+            **zeros,
+        }  # fmt: skip
+        for s in range(50)
+        for m in members
+    ][::-1]
+    lo, hi = summarize(rows, [group], ["s"])["aggregate"]["ppo:run*"]["success_ci95"]
+    half = 1.96 * math.sqrt(0.25 / 50)
+    assert abs(lo - (0.5 - half)) < 0.03 and abs(hi - (0.5 + half)) < 0.03
+    for r in rows:  # each run on its own seeds: 250 different episodes
+        r["seed"] += 1000 * members.index(r["policy"])
+    lo, hi = summarize(rows, [group], ["s"])["aggregate"]["ppo:run*"]["success_ci95"]
+    assert hi - lo < 2 * 1.96 * math.sqrt(0.25 / 250) + 0.03

@@ -31,7 +31,7 @@ Bootstraps take a seed: the same data give the same intervals.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
 import scipy.stats
@@ -60,14 +60,21 @@ def seed_bootstrap_rate(
     seed: int = 0,
     confidence: float = CONFIDENCE,
     n_resamples: int = N_RESAMPLES,
+    paired: bool = False,
 ) -> Interval:
     """Percentile interval of a rate pooled over training seeds, by a two-level bootstrap.
 
-    Each resample draws the training seeds (runs) with replacement, then each drawn run's
-    episodes with replacement, and takes the mean over all drawn episodes. The interval so
-    spans the spread between training runs as well as episode luck; a Wilson interval over
-    the pooled episodes would treat five runs of 50 episodes as 250 independent tries of one
-    policy. With fewer than two runs it falls back to the one level of episodes.
+    Each resample draws the training seeds (runs) with replacement, then episodes with
+    replacement, and takes the mean over all drawn episodes. The interval so spans the spread
+    between training runs as well as episode luck; a Wilson interval over the pooled episodes
+    would treat five runs of 50 episodes as 250 independent tries of one policy.
+
+    ``paired``: episode ``j`` of every run is the same episode (the benchmark's paired seeds).
+    The episodes are then drawn once a resample for all the drawn runs (a crossed bootstrap),
+    since the runs share their episodes' luck: five runs on the same 50 cliffs have seen 50
+    cliffs, not 250. Without it each drawn run's episodes are drawn on their own (runs that
+    met different episodes). With fewer than two runs it falls back to the one level of
+    episodes.
 
     >>> seed_bootstrap_rate([[0.0] * 50, [1.0] * 50, [0.0] * 50, [1.0] * 50])
     (0.0, 1.0)
@@ -78,17 +85,49 @@ def seed_bootstrap_rate(
     rng = np.random.default_rng(seed)
     k = len(runs)
     picks = rng.integers(0, k, (n_resamples, k)) if k > 1 else np.zeros((n_resamples, 1), int)
-    totals = np.zeros(n_resamples)
-    counts = np.zeros(n_resamples)
-    for i, run in enumerate(runs):
-        drawn = (picks == i).sum(axis=1)  # how often run i is drawn in each resample
-        for b in np.flatnonzero(drawn):
-            totals[b] += run[rng.integers(0, run.size, (drawn[b], run.size))].sum()
-            counts[b] += drawn[b] * run.size
-    means = totals / counts
+    if paired:
+        means = _crossed_means(runs, picks, rng)
+    else:
+        totals = np.zeros(n_resamples)
+        counts = np.zeros(n_resamples)
+        for i, run in enumerate(runs):
+            drawn = (picks == i).sum(axis=1)  # how often run i is drawn in each resample
+            for b in np.flatnonzero(drawn):
+                totals[b] += run[rng.integers(0, run.size, (drawn[b], run.size))].sum()
+                counts[b] += drawn[b] * run.size
+        means = totals / counts
     alpha = (1.0 - confidence) / 2.0
     low, high = np.quantile(means, [alpha, 1.0 - alpha])
     return (float(low), float(high))
+
+
+def runs_rate_interval(
+    per_run: Sequence[Mapping[Hashable, float]], seed: int = 0, n_resamples: int = N_RESAMPLES
+) -> Interval:
+    """:func:`seed_bootstrap_rate` of runs given as ``{episode: outcome}``: paired when every
+    run holds the same episodes (keys: the episode's seed, or its scenario and seed), which
+    are then lined up; otherwise each run's episodes are drawn on their own."""
+    keys = [set(r) for r in per_run if r]
+    paired = bool(keys) and all(k == keys[0] for k in keys)
+    order = sorted(keys[0], key=repr) if paired else []
+    runs = [[r[k] for k in order] if paired else list(r.values()) for r in per_run if r]
+    return seed_bootstrap_rate(runs, seed, n_resamples=n_resamples, paired=paired)
+
+
+def _crossed_means(
+    runs: list[np.ndarray], picks: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """Per resample, the mean of the drawn runs (rows of ``picks``) over one draw of the
+    episodes shared by all of them."""
+    if len({r.size for r in runs}) != 1:
+        raise ValueError("paired runs must have the same episodes (equal counts)")
+    m = np.stack(runs)  # runs x episodes
+    b, n = len(picks), m.shape[1]
+    run_counts = np.zeros((b, len(runs)))
+    np.add.at(run_counts, (np.arange(b)[:, None], picks), 1.0)
+    episode_counts = np.zeros((b, n))
+    np.add.at(episode_counts, (np.arange(b)[:, None], rng.integers(0, n, (b, n))), 1.0)
+    return ((run_counts @ m) * episode_counts).sum(axis=1) / (picks.shape[1] * n)
 
 
 def iqm(x: Sequence[float] | np.ndarray) -> float:
