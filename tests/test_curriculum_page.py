@@ -71,7 +71,8 @@ def test_decision_and_verdicts_follow_the_episodes(tmp_path: Path) -> None:
     study, sweep = _study(tmp_path / "a", wide_rate=1.0)
     text = page.page(study, sweep, "cmd")
     assert "| `residual` | 90% [" in text  # 18 of 20 validation seeds
-    assert "| `residual+curriculum` | 90% [" in text and "100% [100, 100]; 0.2 m" in text
+    # all 30 shared episodes solved: Wilson(30, 30), 30 / 33.84 = 0.886
+    assert "| `residual+curriculum` | 90% [" in text and "100% [89, 100]; 0.2 m" in text
     assert "| `behavior` | – | 50% [" in text or "| `behavior` | 50% [" in text
     assert "* `train_x2`: `residual+curriculum` wins against the controller and wins" in text
     assert "it wins on the widened validation episodes and ties on the train family's" in text

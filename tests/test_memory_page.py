@@ -37,7 +37,8 @@ def test_pooled_rates_and_verdicts_follow_the_episodes(tmp_path: Path) -> None:
     better = _sweep(tmp_path / "b", 4, [20, 20, 20])  # 100% every seed
     text = memory.page(base, better, "cmd")
     assert "| `frame_stack: 1` | 0, 1, 2 | 10% [" in text
-    assert "| `frame_stack: 4` | 0, 1, 2 | 100% [100, 100] | 100% [100, 100] |" in text
+    # every one of the 20 shared episodes solved: Wilson(20, 20), 20 / 23.84 = 0.839
+    assert "| `frame_stack: 4` | 0, 1, 2 | 100% [84, 100] | 100% [84, 100] |" in text
     assert "* selected policies: `frame_stack: 4` wins against `frame_stack: 1`." in text
     assert "`frame_stack: 4` wins on the selected policies, so the route's config takes" in text
     same = memory.page(base, _sweep(tmp_path / "c", 4, [2, 2, 2]), "cmd")

@@ -303,3 +303,15 @@ def test_the_benchmark_pools_runs_on_their_shared_episodes() -> None:
         r["seed"] += 1000 * members.index(r["policy"])
     lo, hi = summarize(rows, [group], ["s"])["aggregate"]["ppo:run*"]["success_ci95"]
     assert hi - lo < 2 * 1.96 * math.sqrt(0.25 / 250) + 0.03
+
+
+def test_runs_that_all_succeed_get_wilsons_interval_over_their_cliffs() -> None:
+    """Five runs solving the same 30 cliffs: Wilson(30, 30) = [0.886, 1] (computed by hand:
+    z^2 / (n + z^2) = 3.8415 / 33.8415 = 0.1135 below 1), not the bootstrap's point [1, 1];
+    none solved: [0, 0.1135]."""
+    from train.stats import runs_rate_interval
+
+    low, high = runs_rate_interval([dict.fromkeys(range(30), 1.0)] * 5)
+    assert high == 1.0 and abs(low - (1 - 3.8415 / 33.8415)) < 1e-3
+    low, high = runs_rate_interval([dict.fromkeys(range(30), 0.0)] * 5)
+    assert low == 0.0 and abs(high - 3.8415 / 33.8415) < 1e-3

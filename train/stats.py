@@ -106,11 +106,21 @@ def runs_rate_interval(
 ) -> Interval:
     """:func:`seed_bootstrap_rate` of runs given as ``{episode: outcome}``: paired when every
     run holds the same episodes (keys: the episode's seed, or its scenario and seed), which
-    are then lined up; otherwise each run's episodes are drawn on their own."""
+    are then lined up; otherwise each run's episodes are drawn on their own.
+
+    Where every outcome is the same (all successes, or none) a percentile bootstrap has
+    nothing to draw from and collapses to a point; the interval is then Wilson's over the
+    distinct episodes, as for one policy on them (a team that solved all 30 cliffs has seen
+    30 cliffs, however many runs solved them).
+    """
     keys = [set(r) for r in per_run if r]
     paired = bool(keys) and all(k == keys[0] for k in keys)
     order = sorted(keys[0], key=repr) if paired else []
     runs = [[r[k] for k in order] if paired else list(r.values()) for r in per_run if r]
+    outcomes = {float(x) for run in runs for x in run}
+    if outcomes <= {0.0} or outcomes <= {1.0}:
+        n = len(order) if paired else sum(len(r) for r in runs)
+        return wilson_interval(n if outcomes == {1.0} else 0, n)
     return seed_bootstrap_rate(runs, seed, n_resamples=n_resamples, paired=paired)
 
 
