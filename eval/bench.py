@@ -7,8 +7,8 @@ Box2D is installed; then the native batched env (``gym.make_vec(...,
 vectorization_mode="vector_entry_point")``) at N = 1, 16, 64, 256 teams on one core, in team
 steps per second, with the bound its compiled parts alone would allow at N = 64 (the step's
 compiled calls timed: what removing every line of Python could reach), and the PettingZoo team
-env beside multiwalker. Actions are sampled before
-the timed loop (``Box.sample`` costs ~20 us). Ratios compare rates measured in the same run.
+env beside multiwalker. Actions are sampled before the timed loop (``Box.sample`` costs
+~20 us). Ratios compare rates measured in the same run.
 """
 
 from __future__ import annotations

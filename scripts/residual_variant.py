@@ -116,8 +116,7 @@ def validation(folder: Path, option: str, arm: str) -> dict[str, Any]:
     if not runs:
         raise SystemExit(f"residual_variant: no finished {arm} run in {folder}")
     per_ep = [json.loads((d / "best" / "eval.json").read_text())["per_episode"] for d in runs]
-    per_seed = [[float(e["success"]) for e in eps] for eps in per_ep]
-    pooled = [x for s in per_seed for x in s]
+    pooled = [float(e["success"]) for eps in per_ep for e in eps]
     return {
         "seeds": [_config(d)["seed"] for d in runs],
         "budgets": sorted({int(_config(d)["timesteps"]) for d in runs}),
