@@ -79,6 +79,24 @@ def training_rewards(env: ResidualEnv, correction: Callable, seed: int) -> list[
     return rewards
 
 
+def tiny_run_benchmarked(run, *hparams: str) -> tuple:
+    """Train a residual run of 1,024 team steps with ``hparams`` into ``run`` and load it as
+    ``cliffbot eval`` does: ``(policy, one 200-step train-family episode of it)``."""
+    from cliffbot_env.scenario import make_scenario
+    from eval.policies import make_policy
+    from train.cli import main as train_main
+
+    args = ["--algo", "residual", "--scenario", "train", "-n", "1024", "--n-envs", "2"]
+    args += ["--hparams", "n_steps=512", "batch_size=256", "n_epochs=1", *hparams]
+    args += ["--eval-freq", "0", "--eval-episodes", "1", "--out", str(run)]
+    assert train_main(args) == 0
+    policy = make_policy(f"residual:{run}", make_scenario("train"))
+    (ep,) = run_episodes(
+        lambda: gym.make("CliffDescent-v0", scenario="train", max_episode_steps=200), policy, [3]
+    )
+    return policy, ep
+
+
 def test_training_view_and_benchmark_policy_run_the_same_episodes() -> None:
     base = _env().unwrapped.base_scenario
     bench = run_episodes(_env, ResidualPolicy(_correction, base), SEEDS, batch=2, keep_rewards=True)

@@ -11,7 +11,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from test_residual import training_rewards
+from test_residual import tiny_run_benchmarked, training_rewards
 
 import cliffbot_env  # noqa: F401  (registers the envs)
 from baselines import ControllerPolicy
@@ -104,16 +104,6 @@ def test_residual_context_is_checked() -> None:
 
 @pytest.mark.slow
 def test_a_run_with_residual_context_is_benchmarked_with_it(tmp_path) -> None:
-    from cliffbot_env.scenario import make_scenario
-    from eval.policies import make_policy
-    from train.cli import main as train_main
-
-    run = tmp_path / "run"
-    args = ["--algo", "residual", "--scenario", "train", "-n", "1024", "--n-envs", "2"]
-    args += ["--hparams", "n_steps=512", "batch_size=256", "n_epochs=1", "residual_context=true"]
-    args += ["--eval-freq", "0", "--eval-episodes", "1", "--out", str(run)]
-    assert train_main(args) == 0
-    policy = make_policy(f"residual:{run}", make_scenario("train"))
+    policy, ep = tiny_run_benchmarked(tmp_path / "run", "residual_context=true")
     assert policy.context is True
-    (ep,) = run_episodes(_env, policy, [3])
     assert ep.steps > 0

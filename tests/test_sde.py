@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch as th
+from test_residual import tiny_run_benchmarked
 
 from train.cli import build_parser, resolve
 from train.config import ConfigError, check_hyperparams
@@ -64,20 +65,5 @@ def test_gsde_noise_is_a_function_of_the_state_between_draws(tmp_path) -> None:
 
 @pytest.mark.slow
 def test_a_gsde_run_is_benchmarked(tmp_path) -> None:
-    import gymnasium as gym
-
-    from cliffbot_env.runner import run_episodes
-    from cliffbot_env.scenario import make_scenario
-    from eval.policies import make_policy
-    from train.cli import main as train_main
-
-    run = tmp_path / "run"
-    args = ["--algo", "residual", "--scenario", "train", "-n", "1024", "--n-envs", "2"]
-    args += ["--hparams", "n_steps=512", "batch_size=256", "n_epochs=1", "use_sde=true"]
-    args += ["--eval-freq", "0", "--eval-episodes", "1", "--out", str(run)]
-    assert train_main(args) == 0
-    policy = make_policy(f"residual:{run}", make_scenario("train"))
-    (ep,) = run_episodes(
-        lambda: gym.make("CliffDescent-v0", scenario="train", max_episode_steps=200), policy, [3]
-    )
+    _, ep = tiny_run_benchmarked(tmp_path / "run", "use_sde=true")
     assert ep.steps > 0
