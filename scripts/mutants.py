@@ -58,6 +58,7 @@ TASK_ROWS = "cliffbot_env/task_rows.py"
 PRE = "tests/test_presets.py"
 TB = "tests/test_team_batch.py"
 RC = "tests/test_residual_context.py"
+FAM = "tests/test_families.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
@@ -74,27 +75,48 @@ MUTATIONS: tuple[Mutation, ...] = (
         "context=False,",
         (f"{RC}::test_a_run_with_residual_context_is_benchmarked_with_it",),
     ),
+    Mutation(
+        "families: drawn rocks may cross the lines from the winches to the start",
+        "cliffbot_env/randomize.py",
+        "and all(segment_distance(w, s.start, v) > CLEARANCE for w in winches)",
+        "and True",
+        (f"{FAM}::test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines",),
+    ),
     # ------------------------------------------------------------------ statistics (eval/)
     Mutation(
         "stats: pooled IQM -> mean",
         "train/stats.py",
-        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
+        "return _scipy_stats().trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
         "return np.mean(np.concatenate(xs, axis=axis), axis=axis)",
         (f"{ST}::test_pooled_iqm_on_asymmetric_data_is_the_middle_half",),
     ),
     Mutation(
         "stats: pooled IQM -> 10% trimmed mean",
         "train/stats.py",
-        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
-        "return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.1, axis=axis)",
+        "return _scipy_stats().trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)",
+        "return _scipy_stats().trim_mean(np.concatenate(xs, axis=axis), 0.1, axis=axis)",
         (f"{ST}::test_report_return_iqm_is_the_pooled_25_percent_trimmed_mean",),
     ),
     Mutation(
         "stats: IQM -> 10% trimmed mean",
         "train/stats.py",
-        "return float(scipy.stats.trim_mean(a, 0.25)) if a.size else math.nan",
-        "return float(scipy.stats.trim_mean(a, 0.1)) if a.size else math.nan",
+        "return float(_scipy_stats().trim_mean(a, 0.25)) if a.size else math.nan",
+        "return float(_scipy_stats().trim_mean(a, 0.1)) if a.size else math.nan",
         (f"{ST}::test_normalisation_references_are_the_iqm_not_the_mean",),
+    ),
+    Mutation(
+        "stats: Wilson centre without its z^2 / 2",
+        "train/stats.py",
+        "center = (2 * n * p + z * z) / denom",
+        "center = 2 * n * p / denom",
+        (f"{ST}::test_wilson_interval_is_scipys",),
+    ),
+    Mutation(
+        "stats: scipy.stats imported with the module",
+        "train/stats.py",
+        "import numpy as np\n",
+        "import numpy as np\nimport scipy.stats  # noqa: F401\n",
+        (f"{ST}::test_training_imports_no_scipy_stats",),
     ),
     Mutation(
         "stats: percentile bootstrap -> basic",

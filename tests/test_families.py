@@ -140,7 +140,7 @@ def test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines(b
                 assert not _inside(poly, p) and _boundary_distance(poly, p) > room, (seed, p)
             for w in winches:  # the straight line from the winch to the start never crosses it
                 line = np.linspace(w, s.start, 2000)
-                assert not any(_inside(poly, tuple(q)) for q in line), (seed, w)
+                assert not MplPath(np.array(poly)).contains_points(line).any(), (seed, w)
         drawn += len(s.rocks)
     lo, hi = r.rocks
     assert lo * 0.5 * len(SEEDS) <= drawn <= hi * len(SEEDS)  # some left out for want of room

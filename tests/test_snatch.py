@@ -51,26 +51,31 @@ def ode_peak(s: Scenario, drop: float, seconds: float = 1.5) -> float:
     ks = [t.ea / max(L, t.min_length) for L in lengths]
     bs = [2 * t.damping_ratio * math.sqrt(k * m) for k in ks]
     anchors = ((0.0, 0.0), (0.0, s.width))
-
-    def forces(y):
-        x, yy, vx, vy = y
-        for (ax, ay), L, k, b in zip(anchors, lengths, ks, bs):
-            d = math.hypot(x - ax, yy - ay)
-            ex, ey = (x - ax) / d, (yy - ay) / d
-            stretch = d - L
-            f = max(0.0, k * stretch + b * (vx * ex + vy * ey)) if stretch > 0 else 0.0
-            yield f, ex, ey
+    lines = list(zip(anchors, lengths, ks, bs))
 
     def rhs(_t, y):
-        fx, fy = m * g, 0.0
-        for f, ex, ey in forces(y):
-            fx, fy = fx - f * ex, fy - f * ey
-        return [y[2], y[3], fx / m, fy / m]
+        x, yy, vx, vy = y
+        ax_, ay_ = g, 0.0
+        for (px, py), L, k, b in lines:
+            dx, dy = x - px, yy - py
+            d = math.sqrt(dx * dx + dy * dy)
+            if d > L:  # taut: spring and damper, never pushing
+                f = max(0.0, k * (d - L) + b * (vx * dx + vy * dy) / d) / (m * d)
+                ax_, ay_ = ax_ - f * dx, ay_ - f * dy
+        return [vx, vy, ax_, ay_]
 
+    # max_step keeps the steps well inside the shortest taut pulse; at 2e-4 s (five times
+    # finer, five times slower) the peaks of the 2, 10 and 20 cm drops below agree to 1e-8.
     sol = solve_ivp(rhs, (0.0, seconds), [*s.start, 0.0, 0.0], method="DOP853", rtol=1e-10,
-                    atol=1e-12, max_step=2e-4, dense_output=True)  # fmt: skip
-    states = sol.sol(np.linspace(0.0, seconds, 60001)).T
-    return max(max(f for f, _, _ in forces(y)) for y in states)
+                    atol=1e-12, max_step=1e-3, dense_output=True)  # fmt: skip
+    x, yy, vx, vy = sol.sol(np.linspace(0.0, seconds, 60001))
+    peak = 0.0
+    for (px, py), L, k, b in lines:  # the same force law, over the dense samples at once
+        dx, dy = x - px, yy - py
+        d = np.sqrt(dx * dx + dy * dy)
+        f = np.where(d > L, np.maximum(0.0, k * (d - L) + b * (vx * dx + vy * dy) / d), 0.0)
+        peak = max(peak, float(f.max()))
+    return peak
 
 
 FAST_CASES = {(60.0, 0.02), (70.0, 0.20)}  # the rest are marked slow

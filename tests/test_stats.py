@@ -315,3 +315,29 @@ def test_runs_that_all_succeed_get_wilsons_interval_over_their_cliffs() -> None:
     assert high == 1.0 and abs(low - (1 - 3.8415 / 33.8415)) < 1e-3
     low, high = runs_rate_interval([dict.fromkeys(range(30), 0.0)] * 5)
     assert low == 0.0 and abs(high - 3.8415 / 33.8415) < 1e-3
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 20, 30, 100, 1001])
+def test_wilson_interval_is_scipys(n: int) -> None:
+    """The closed form equals ``scipy.stats.binomtest(...).proportion_ci(method="wilson")`` at
+    every count (both ends and a few between for n = 1001), at 95% and at 80%."""
+    for k in range(n + 1) if n <= 100 else (0, 1, 2, 333, 500, 999, 1000, 1001):
+        for confidence in (0.95, 0.8):
+            want = scipy.stats.binomtest(k, n).proportion_ci(confidence, method="wilson")
+            lo, hi = stats.wilson_interval(k, n, confidence)
+            assert lo == pytest.approx(want.low, rel=1e-12, abs=1e-15), (k, n, confidence)
+            assert hi == pytest.approx(want.high, rel=1e-12, abs=1e-15), (k, n, confidence)
+
+
+def test_training_imports_no_scipy_stats() -> None:
+    """A training run's evaluations (``train.evaluate``) need only the Wilson interval, so the
+    run's start does not pay for ``scipy.stats`` (about 1.5 s)."""
+    import subprocess
+    import sys
+
+    from conftest import REPO, subprocess_env
+
+    code = "import sys, train.run, train.evaluate; print('scipy.stats' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], cwd=REPO, env=subprocess_env(),
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    assert out.stdout.strip() == "False"

@@ -111,9 +111,9 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
     assert state["team_steps"] == 384 and state["reason"] == "final"
     assert (run / "progress.resume-256.csv").is_file()
     assert (run / "command.txt").read_text().count("cliffbot train") == 2
-    # a finished run says so instead of training again
-    r = run_cli("--resume", str(run))
-    assert r.returncode == 2 and "complete at 384 team steps" in r.stderr
+    if algo in ("ppo", "mappo"):  # a finished run says so instead of training again (the
+        r = run_cli("--resume", str(run))  # CLI's check, before any route's code runs)
+        assert r.returncode == 2 and "complete at 384 team steps" in r.stderr
 
 
 # ----------------------------------------------------------------------------- reproducibility

@@ -19,13 +19,11 @@ def learning_curve(
     episodes. ``controller`` (the behavior controller's summary on the same evaluation seeds)
     is drawn as a horizontal band: its Wilson interval for success, +-1 std for return.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: no global figures, and a faster start
 
     out = Path(out)
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharey="row", constrained_layout=True)
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    axes = fig.subplots(2, 2, sharey="row")
     steps = [e["team_steps"] for e in evals]
     minutes = [e["train_time_s"] / 60.0 for e in evals]
     sr = [e["success_rate"] for e in evals]
@@ -59,5 +57,4 @@ def learning_curve(
     fig.suptitle(f"{title}  ({n} evaluation episodes per point, fixed seeds)", fontsize=10)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=90)
-    plt.close(fig)
     return out

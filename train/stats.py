@@ -5,7 +5,11 @@ benchmark (:mod:`eval.report`, :mod:`eval.plots`) both use it. It lives in ``tra
 the dependency rule lets ``eval`` import ``train`` and not the other way round; it needs
 scipy and numpy only (no torch).
 
-* Success rates: the Wilson score interval (``scipy.stats.binomtest(...).proportion_ci``).
+* Success rates: the Wilson score interval, in closed form (Newcombe 1998, the formula of
+  ``scipy.stats.binomtest(...).proportion_ci(method="wilson")``; tests/test_stats.py holds the
+  two equal). Every training run computes it at each evaluation, and importing
+  ``scipy.stats`` costs about 1.5 s of each run's start; so the module imports it only where
+  a function below needs it (:func:`_scipy_stats`).
 * Interquartile mean (IQM): ``scipy.stats.trim_mean(x, 0.25)``, the mean of the middle 50%.
 * Intervals: the stratified bootstrap of rliable (Agarwal et al., "Deep RL at the edge of the
   statistical precipice", NeurIPS 2021): each stratum (a scenario) is resampled on its own,
@@ -31,10 +35,11 @@ Bootstraps take a seed: the same data give the same intervals.
 from __future__ import annotations
 
 import math
+import statistics
 from collections.abc import Callable, Hashable, Mapping, Sequence
+from types import ModuleType
 
 import numpy as np
-import scipy.stats
 
 CONFIDENCE = 0.95
 N_RESAMPLES = 2000
@@ -51,8 +56,20 @@ def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE) -> I
     """
     if n <= 0:
         return NAN_INTERVAL
-    ci = scipy.stats.binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
-    return (float(ci.low), float(ci.high))
+    k, n = int(successes), int(n)
+    z = statistics.NormalDist().inv_cdf(0.5 + 0.5 * confidence)
+    p = k / n
+    denom = 2 * (n + z * z)
+    center = (2 * n * p + z * z) / denom
+    delta = z / denom * math.sqrt(4 * n * p * (1 - p) + z * z)
+    return (0.0 if k == 0 else center - delta, 1.0 if k == n else center + delta)
+
+
+def _scipy_stats() -> ModuleType:
+    """``scipy.stats``, imported on first use (see the module docstring)."""
+    import scipy.stats
+
+    return scipy.stats
 
 
 def seed_bootstrap_rate(
@@ -147,7 +164,7 @@ def iqm(x: Sequence[float] | np.ndarray) -> float:
     4.5
     """
     a = np.asarray(x, np.float64)
-    return float(scipy.stats.trim_mean(a, 0.25)) if a.size else math.nan
+    return float(_scipy_stats().trim_mean(a, 0.25)) if a.size else math.nan
 
 
 def _clean(strata: Sequence[Sequence[float] | np.ndarray]) -> list[np.ndarray]:
@@ -177,7 +194,7 @@ def stratified_bootstrap(
     probe = np.asarray(statistic(*data, axis=-1), np.float64)
     if not data or any(d.size < 2 for d in data):
         return np.full(probe.shape, np.nan), np.full(probe.shape, np.nan)
-    res = scipy.stats.bootstrap(
+    res = _scipy_stats().bootstrap(
         tuple(data),
         statistic,
         n_resamples=n_resamples,
@@ -191,7 +208,7 @@ def stratified_bootstrap(
 
 
 def _pooled_iqm(*xs: np.ndarray, axis: int = -1) -> np.ndarray:
-    return scipy.stats.trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)
+    return _scipy_stats().trim_mean(np.concatenate(xs, axis=axis), 0.25, axis=axis)
 
 
 def _estimate(
