@@ -34,13 +34,13 @@ typecheck: $(STAMP)  ## mypy on the env and the controller (settings in pyprojec
 	$(PY) -m mypy
 
 test: lint typecheck  ## lint, type check, then the whole test suite (doctests included), on both cores
-	$(PY) -m pytest -q -n 2
+	$(PY) -m pytest -q -n 2 --dist worksteal
 
 mutants: $(STAMP)  ## targeted bugs (scripts/mutants.py): each must fail its named tests; not in `make test`
 	$(PY) scripts/mutants.py
 
 test-fast: $(STAMP)  ## the suite without the tests marked slow, on both cores (under a minute)
-	$(PY) -m pytest -q -m "not slow" -n 2
+	$(PY) -m pytest -q -m "not slow" -n 2 --dist worksteal
 
 bench: $(STAMP)  ## steps per second against LunarLander-v3 (and multiwalker)
 	$(VENV)/bin/cliffbot bench
