@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         .training(train_batch_size_per_learner=args.batch, minibatch_size=200, num_epochs=2)
         .debugging(seed=args.seed)
     )
-    ray.init(num_cpus=1, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=1, include_dashboard=False, log_to_driver=False)
     algo = config.build_algo()
     results = []
     try:

@@ -40,7 +40,7 @@ def local(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def local_ray():
     """A local Ray instance with 2 CPUs for this module (the executor uses it as it is)."""
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield ray
     ray.shutdown()
 
@@ -124,5 +124,10 @@ def test_two_node_cluster(local: Path, tmp_path: Path) -> None:
         same_output(local, out)
         timing = json.loads((out / "summary.json").read_text())["run"]["timing"]
         assert timing["nodes"] == 2
+        from train.cluster import ray_session
+
+        with ray_session(1) as local_instance:  # no address: its own instance beside the
+            assert len(local_instance.nodes()) == 1  # cluster (ray.init alone would join it)
+            assert local_instance.cluster_resources()["CPU"] == 1
     finally:
         cluster.shutdown()

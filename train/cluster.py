@@ -29,7 +29,9 @@ def require_ray() -> Any:
 @contextlib.contextmanager
 def ray_session(cpus: int, address: str | None = None) -> Iterator[Any]:
     """``ray`` connected to ``address`` (a running cluster) or to a new local instance with
-    ``cpus`` CPUs; an instance this call started is shut down on the way out.
+    ``cpus`` CPUs (new even when another Ray cluster runs on this machine: without an address
+    ``ray.init`` would join the latest one started there); an instance this call started is
+    shut down on the way out.
 
     An already initialised Ray (a test's cluster, a notebook) is used as it is and left running.
     """
@@ -39,8 +41,8 @@ def ray_session(cpus: int, address: str | None = None) -> Iterator[Any]:
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
         if address:
             ray.init(address=address, **kwargs)
-        else:
-            ray.init(num_cpus=cpus, **kwargs)
+        else:  # "local": a new instance even when a cluster runs on this machine (ray.init
+            ray.init(address="local", num_cpus=cpus, **kwargs)  # would join it, refusing cpus)
     watcher = _watch_local_instance() if started and not address else None
     try:
         yield ray
