@@ -131,11 +131,29 @@ class Task:
             y_max,
         )
         k[tr.W_PROGRESS : tr.W_FAILURE + 1] = [getattr(weights, name) for name in TERM_NAMES]
+        k[tr.K_BUDGET], k[tr.K_LEFT] = s.max_steps, 1.0  # the time budget, all of it left
 
     @property
     def done(self) -> bool:
         """Every waypoint reached (the episode ends; a success only without a failure)."""
         return self.index >= len(self.s.waypoints)
+
+    @property
+    def steps(self) -> int:
+        """The steps scored this episode (its clock; the budget is ``s.max_steps``)."""
+        return int(self._row[tr.K_STEP])
+
+    def ends(self) -> tuple[bool, bool]:
+        """The end flags of the step just scored: terminated (every waypoint reached, or a
+        failure) and truncated (the scenario's time budget spent, and not terminated)."""
+        k = self._row
+        return bool(k[tr.K_TERMINATED]), bool(k[tr.K_TRUNCATED])
+
+    def values(self) -> list[float]:
+        """The task's observation values: the current waypoint and the time left (1 at the
+        start, 0 once the budget is spent)."""
+        k = self._row
+        return [k[tr.K_WX], k[tr.K_WY], k[tr.K_LEFT]]
 
     @property
     def success(self) -> bool:
@@ -188,6 +206,7 @@ class Task:
         k = self._row
         k[tr.K_LEG] = max(distance(a, b), 0.1)
         k[tr.K_AX : tr.K_WY + 1] = (ax, ay, dx, dy, dx * dx + dy * dy, *self.waypoint)
+        k[tr.K_LAST] = i == len(self.s.waypoints) - 1
 
     def _distance(self) -> float:
         return distance(self.sim.pos, self.waypoint)

@@ -33,7 +33,10 @@ K_TOLERANCE, K_F_MAX, K_TETHERED, K_X_MAX, K_MARGIN, K_Y_MAX = 17, 18, 19, 20, 2
 # ---- the weights (Weights' order), then this step's terms in the same order
 W_PROGRESS, W_REACH, W_TENSION, W_SLACK, W_ANCHOR_SLIP, W_TIME, W_FAILURE = range(23, 30)
 K_TERMS = 30
-N_TASK = K_TERMS + 7
+# ---- the episode's clock (steps scored, the step budget), whether the current leg is the
+#      last, every waypoint reached; this step's end flags and the time left (an observation)
+K_STEP, K_BUDGET, K_LAST, K_DONE, K_TERMINATED, K_TRUNCATED, K_LEFT = range(37, 44)
+N_TASK = 44
 _T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
 
 
@@ -54,8 +57,8 @@ def seg_distance(
 @njit(cache=True)
 def score(state: np.ndarray, task: np.ndarray, n: np.ndarray) -> None:
     """Score the step just simulated of every team ``j`` with ``n[j] > 0``: its reward terms
-    (``K_TERMS`` on), their sum (``K_REWARD``), whether it reached its waypoint and its failure
-    code (``cliffbot_env.task.failure_code``), in place."""
+    (``K_TERMS`` on), their sum (``K_REWARD``), whether it reached its waypoint, its failure
+    code (``cliffbot_env.task.failure_code``), its clock, end flags and time left, in place."""
     for j in range(state.shape[0]):
         if n[j] > 0:
             _score(state[j], task[j])
@@ -104,6 +107,14 @@ def _score(st: np.ndarray, k: np.ndarray) -> None:
         k[K_TERMS + i] = terms[i]
         reward += terms[i]
     k[K_REWARD] = reward
+    k[K_STEP] += 1.0
+    if k[K_REACHED] != 0.0 and k[K_LAST] != 0.0:
+        k[K_DONE] = 1.0  # the last waypoint: the episode ends (a success without a failure)
+    terminated = k[K_DONE] != 0.0 or failure != 0
+    k[K_TERMINATED] = terminated
+    k[K_TRUNCATED] = k[K_STEP] >= k[K_BUDGET] and not terminated  # the scenario's time budget
+    left = 1.0 - k[K_STEP] / k[K_BUDGET]
+    k[K_LEFT] = left if left > 0.0 else 0.0  # max(0.0, left)
 
 
 @njit(cache=True)

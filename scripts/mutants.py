@@ -82,6 +82,20 @@ MUTATIONS: tuple[Mutation, ...] = (
         "and True",
         (f"{FAM}::test_drawn_rocks_keep_clear_of_the_start_the_waypoints_and_the_start_lines",),
     ),
+    Mutation(
+        "task rows: truncated one step after the budget",
+        TASK_ROWS,
+        "k[K_TRUNCATED] = k[K_STEP] >= k[K_BUDGET] and not terminated",
+        "k[K_TRUNCATED] = k[K_STEP] > k[K_BUDGET] and not terminated",
+        (f"{END}::test_the_time_budget_truncates_and_the_time_left_counts_down",),
+    ),
+    Mutation(
+        "task rows: the time left one step behind",
+        TASK_ROWS,
+        "left = 1.0 - k[K_STEP] / k[K_BUDGET]",
+        "left = 1.0 - (k[K_STEP] - 1.0) / k[K_BUDGET]",
+        (f"{END}::test_the_time_budget_truncates_and_the_time_left_counts_down",),
+    ),
     # ------------------------------------------------------------------ statistics (eval/)
     Mutation(
         "stats: pooled IQM -> mean",

@@ -50,3 +50,30 @@ def test_benchmark_row_counts_it_as_a_failure() -> None:
     _, reward, terminated, truncated, info = env.step(np.zeros(8, dtype=np.float32))
     row = episode_row("p", "s", 0, reward, info, truncated)
     assert row["success"] is False and row["failure_reason"] == "tether_broken"
+
+
+def test_the_time_budget_truncates_and_the_time_left_counts_down() -> None:
+    """A 0.7 s budget is 7 control steps: the time left reads 1 - k/7 after step k (1 at the
+    reset), the episode is truncated at step 7 and not before, never terminated; the batched
+    env's team reads the same and ends at the same step."""
+    import gymnasium as gym
+
+    from cliffbot_env.layout import OBS
+
+    scenario = {"preset": "default", "time_limit_s": 0.7}
+    env = make_env(scenario, max_episode_steps=None)
+    obs, _ = env.reset(seed=0)
+    venv = gym.make_vec("CliffDescent-v0", num_envs=1, vectorization_mode="vector_entry_point",
+                        scenario=scenario)  # fmt: skip
+    vobs, _ = venv.reset(seed=0)
+    left = OBS["time_left"]
+    assert obs[left] == vobs[0, left] == 1.0
+    idle = np.zeros(8, dtype=np.float32)
+    for k in range(1, 8):
+        obs, _, terminated, truncated, _ = env.step(idle)
+        vobs, _, vterm, vtrunc, _ = venv.step(idle[None])
+        assert obs[left] == vobs[0, left] == np.float32(max(0.0, 1.0 - k / 7)), k
+        assert not terminated and not vterm[0]
+        assert truncated == vtrunc[0] == (k == 7), k
+    env.close()
+    venv.close()

@@ -155,7 +155,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
 
     ## Snapshots
     ``env.unwrapped.get_state()`` returns a picklable snapshot of the running episode
-    (simulation, task, sensors with their pre-drawn noise, ``np_random``, step counter);
+    (simulation, task with its step counter, sensors with their pre-drawn noise, ``np_random``);
     ``set_state(state)`` continues that episode bit-identically, in this env or another made
     with the same arguments. ``copy.deepcopy(env)`` and ``pickle`` of a running env carry the
     episode the same way (before the first reset they carry the constructor arguments only).
@@ -173,6 +173,8 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       for the Python and the compiled code, docs/speed.md): the recorded episodes agree to
       1e-9 with the ones before, but a few long contact-rich episodes diverge (16 of the
       study's 3,960 benchmark episodes beyond 1e-9 m in final error, one changed outcome).
+      The step counter and budget moved into the task's row (the snapshot's ``steps`` and
+      ``budget`` keys are gone; trajectories unchanged).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
@@ -215,8 +217,6 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         self.sim = Sim(self.scenario)
         self.task = Task(self.scenario, self.sim)
         self.sensors = SensorSuite(self.scenario, self._bounds)
-        self._budget = self.scenario.max_steps
-        self._steps = 0
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
@@ -254,17 +254,13 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         return reward, terms, *self.scored()
 
     def scored(self) -> tuple[bool, bool]:
-        """The end flags of the step just scored (the batched env scores all its teams at
-        once, then calls this for each, and observes them at once, :meth:`task_values`)."""
-        self._steps += 1
-        terminated = self.task.done or self.task.failure is not None
-        truncated = self._steps >= self._budget and not terminated
-        return bool(terminated), bool(truncated)
+        """The end flags of the step just scored (:meth:`Task.ends`: the batched env reads
+        every team's from the task rows at once)."""
+        return self.task.ends()
 
     def task_values(self) -> list[float]:
         """The task's observation values: the current waypoint and the time left."""
-        wx, wy = self.task.waypoint
-        return [wx, wy, max(0.0, 1.0 - self._steps / self._budget)]
+        return self.task.values()
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -297,8 +293,6 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
                 "task": self.task,
                 "sensors": self.sensors,
                 "np_random": self.np_random,
-                "steps": self._steps,
-                "budget": self._budget,
             }
         )
 
@@ -312,7 +306,6 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         s = copy.deepcopy(dict(state))
         self.scenario, self.sim, self.task = s["scenario"], s["sim"], s["task"]
         self.sensors, self._np_random = s["sensors"], s["np_random"]
-        self._steps, self._budget = s["steps"], s["budget"]
 
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:

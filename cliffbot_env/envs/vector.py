@@ -9,8 +9,8 @@ task's scores and the observations run in one call each of the compiled function
 ``finish``, :func:`cliffbot_env.task_rows.score`, :func:`cliffbot_env.sensors.observe_rows`:
 the functions the single env runs on its batch of one); a team near a rock runs
 :func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
-Each team's commands, slope, wraps, leg switches and end flags are its own Python
-(docs/speed.md).
+The end flags and the task's observation values are read from the task rows for all teams at
+once; each team's commands, slope, wraps and leg switches are its own Python (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -42,7 +42,18 @@ from cliffbot_env.sim import Sim
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
-from cliffbot_env.task_rows import K_FAILURE, K_REACHED, K_REWARD, N_TASK, score
+from cliffbot_env.task_rows import (
+    K_FAILURE,
+    K_LEFT,
+    K_REACHED,
+    K_REWARD,
+    K_TERMINATED,
+    K_TRUNCATED,
+    K_WX,
+    K_WY,
+    N_TASK,
+    score,
+)
 
 
 class CliffDescentVectorEnv(VectorEnv):
@@ -213,8 +224,6 @@ class CliffDescentVectorEnv(VectorEnv):
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
-        terminated, truncated = [False] * n_env, [False] * n_env
-        task = [_NO_TASK] * n_env
         for j, env in enumerate(envs):
             if not done[j]:
                 sims[j].end_step()
@@ -224,14 +233,14 @@ class CliffDescentVectorEnv(VectorEnv):
         stepping = counts > 0
         for j in np.flatnonzero(stepping & (scored[:, K_REACHED] != 0.0)).tolist():
             envs[j].task.after_score()  # the next leg
-        for j, env in enumerate(envs):
-            if not done[j]:
-                terminated[j], truncated[j] = env.scored()
-                task[j] = env.task_values()
+        live = np.logical_not(done)  # every team's end flags and task values (Task.ends,
+        terminated = (live & (scored[:, K_TERMINATED] != 0.0)).tolist()  # Task.values),
+        truncated = (live & (scored[:, K_TRUNCATED] != 0.0)).tolist()  # zeros for a reset
+        task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
         reward = np.where(stepping, scored[:, K_REWARD], 0.0).tolist()  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
-        obs = observe_rows(state, params, counts, np.array(task), *self._noise)
+        obs = observe_rows(state, params, counts, task, *self._noise)
         return obs, reward, terminated, truncated
 
     @property
@@ -349,7 +358,7 @@ def _lean_final(
     return out
 
 
-_NO_TASK = [0.0, 0.0, 0.0]  # the task values of a team that resets instead of stepping
+_TASK_VALUES = [K_WX, K_WY, K_LEFT]  # the task row's columns of the observation's task values
 
 
 def _sim(env: CliffDescentEnv) -> Sim:
