@@ -135,13 +135,9 @@ class Task:
 
     @property
     def done(self) -> bool:
-        """Every waypoint reached (the episode ends; a success only without a failure)."""
-        return self.index >= len(self.s.waypoints)
-
-    @property
-    def steps(self) -> int:
-        """The steps scored this episode (its clock; the budget is ``s.max_steps``)."""
-        return int(self._row[tr.K_STEP])
+        """Every waypoint reached (the episode ends; a success only without a failure): the
+        task row's flag, which the score sets when the last leg's waypoint is reached."""
+        return bool(self._row[tr.K_DONE])
 
     def ends(self) -> tuple[bool, bool]:
         """The end flags of the step just scored: terminated (every waypoint reached, or a

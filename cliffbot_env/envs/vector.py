@@ -233,9 +233,11 @@ class CliffDescentVectorEnv(VectorEnv):
         stepping = counts > 0
         for j in np.flatnonzero(stepping & (scored[:, K_REACHED] != 0.0)).tolist():
             envs[j].task.after_score()  # the next leg
-        live = np.logical_not(done)  # every team's end flags and task values (Task.ends,
-        terminated = (live & (scored[:, K_TERMINATED] != 0.0)).tolist()  # Task.values),
-        truncated = (live & (scored[:, K_TRUNCATED] != 0.0)).tolist()  # zeros for a reset
+        # every team's end flags and task values from its row (Task.ends, Task.values); a
+        # team that resets instead of stepping gets no flags and zeros
+        live = np.logical_not(done)
+        terminated = (live & (scored[:, K_TERMINATED] != 0.0)).tolist()
+        truncated = (live & (scored[:, K_TRUNCATED] != 0.0)).tolist()
         task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
         reward = np.where(stepping, scored[:, K_REWARD], 0.0).tolist()  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
