@@ -96,6 +96,20 @@ MUTATIONS: tuple[Mutation, ...] = (
         "left = 1.0 - (k[K_STEP] - 1.0) / k[K_BUDGET]",
         (f"{END}::test_the_time_budget_truncates_and_the_time_left_counts_down",),
     ),
+    Mutation(
+        "actions: the winches' commands swapped",
+        "cliffbot_env/envs/actions.py",
+        "pr[kn.P_WINCH_L], pr[kn.P_WINCH_R] = w * a[2], w * a[3]",
+        "pr[kn.P_WINCH_L], pr[kn.P_WINCH_R] = w * a[3], w * a[2]",
+        ("tests/test_trajectories.py::test_episodes_agree_with_the_recorded_ones_to_1e_9",),
+    ),
+    Mutation(
+        "batched env: no bump forces",
+        "cliffbot_env/envs/vector.py",
+        "self._bumpy = [j for j, sim in enumerate(sims) if sim.has_bumps]",
+        "self._bumpy = []",
+        ("tests/test_vector.py::test_teams_follow_the_single_env_with_next_step_autoreset",),
+    ),
     # ------------------------------------------------------------------ statistics (eval/)
     Mutation(
         "stats: pooled IQM -> mean",

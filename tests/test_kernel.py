@@ -109,9 +109,12 @@ def test_direct_chipmunk_substeps_equal_pymunk_api_substeps() -> None:
     compared = 0
     for a in acts:
         sim = env.sim
-        cmd = env.commands(np.clip(a, -1, 1).astype(float).tolist())
+        s = env.scenario  # the action space's mapping to physical commands (m/s)
+        v, w, u = s.rappeller.max_speed, s.tether.winch_speed, s.anchor.max_speed
+        c = np.clip(a, -1, 1).astype(float)
         ref = copy.deepcopy(sim)
-        n, contact = ref.begin_step(*cmd)
+        ref.command(*(c * (v, v, w, w, u, u, u, u)).tolist())
+        n, contact = ref.begin_step()
         if contact:
             state, params, counts = ref._rows  # the step's constants, as Sim.step derives them
             kn.prepare(state, params, counts)

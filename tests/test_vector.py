@@ -13,6 +13,7 @@ from gymnasium.vector import AutoresetMode
 
 import cliffbot_env  # noqa: F401  (registers the ids)
 from cliffbot_env.envs.vector import CliffDescentVectorEnv
+from cliffbot_env.sim import kernel as kn
 
 
 def _actions(steps: int, n: int, seed: int, driven: bool) -> np.ndarray:
@@ -33,6 +34,7 @@ def _make_vec(n: int, mode: AutoresetMode, **kwargs) -> gym.vector.VectorEnv:
 CASES = {
     "default": ("default", 3, 400, False, 120),
     "rock-contact": ("rock_field", 1, 450, True, None),
+    "bump": ("bump_vertical_60", 2, 200, False, 100),
 }
 
 
@@ -48,10 +50,11 @@ def test_teams_follow_the_single_env_with_next_step_autoreset(case: str) -> None
         assert np.array_equal(obs[j], env.reset(seed=seed + j)[0])
     acts = _actions(steps, n, seed, driven)
     ended = [False] * n
-    ends = contacts = 0
+    ends = contacts = bumped = 0
     for t in range(steps):
         obs, reward, terminated, truncated, info = venv.step(acts[t])
         contacts += sum(not e.sim._body_stale for e in venv.unwrapped.envs)
+        bumped += np.count_nonzero(venv.unwrapped.rows[1][:, kn.P_BUMP_X : kn.P_BUMP_Y + 1])
         for j, env in enumerate(singles):
             if ended[j]:  # next step: reset, the action ignored
                 want = (env.reset()[0], 0.0, False, False, False)
@@ -62,6 +65,8 @@ def test_teams_follow_the_single_env_with_next_step_autoreset(case: str) -> None
             assert np.array_equal(got[0], want[0]) and got[1:] == want[1:], f"step {t} team {j}"
             ended[j] = bool(terminated[j] or truncated[j])
             ends += ended[j]
+    if scenario.startswith("bump"):
+        assert bumped > 0  # the batch wrote bump forces at its rappellers
     if driven:
         assert contacts > 0  # pymunk resolved contacts for teams of the batch
     else:

@@ -14,6 +14,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
+from cliffbot_env.envs.actions import command_rows
 from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.randomize import sample
 from cliffbot_env.scenario import Scenario, make_scenario, scenario_from_dict
@@ -29,6 +30,9 @@ def resolve_scenario(scenario: Any, overrides: Mapping[str, Any]) -> Scenario:
     """The scenario from ``scenario`` (preset name, dict, dataclass, YAML path) and overrides."""
     base = make_scenario(scenario)
     return scenario_from_dict(dict(overrides), base=base) if overrides else base
+
+
+_STEPPING = np.ones(1, np.int64)  # the single env's batch of one steps (command_rows)
 
 
 def check_action(action: Any, shape: tuple[int, ...], who: str = "action") -> list[float]:
@@ -225,14 +229,11 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
-        self.sim.step(*self.commands(check_action(action, (N_ACTIONS,))))
+        sim = self.sim
+        a = np.array((check_action(action, (N_ACTIONS,)),))
+        command_rows(sim.rows[1], _STEPPING, a)  # its physical commands (the batch of one)
+        sim.step_commanded()
         return self.after_physics()
-
-    def commands(self, a: list[float]) -> tuple[float, ...]:
-        """The physical commands (m/s) of a checked action (Python floats in [-1, 1])."""
-        s = self.scenario
-        v, w, u = s.rappeller.max_speed, s.tether.winch_speed, s.anchor.max_speed
-        return v * a[0], v * a[1], w * a[2], w * a[3], u * a[4], u * a[5], u * a[6], u * a[7]
 
     def after_physics(
         self, with_info: bool = True

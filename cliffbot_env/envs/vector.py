@@ -35,6 +35,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from cliffbot_env.envs.actions import command_rows
 from cliffbot_env.envs.cliff_descent import CliffDescentEnv
 from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.sensors import noise_rows, observe_rows, used_up
@@ -109,6 +110,7 @@ class CliffDescentVectorEnv(VectorEnv):
         self._bound: list[Any] = [(None,) * 3] * num_envs  # the (sim, task, sensors) each row holds
         self._sims: list[Any] = [None] * num_envs  # the sims whose rows these are
         self._rocky: list[int] = []  # the teams whose faces have rocks
+        self._bumpy: list[int] = []  # the teams whose faces have bumps
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -190,27 +192,28 @@ class CliffDescentVectorEnv(VectorEnv):
         return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
 
     def advance(
-        self, rows: list[list[float]], skip: list[bool] | None = None
+        self, rows: np.ndarray, skip: list[bool] | None = None
     ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
         """The teams' physics, task and observations of one step (what :meth:`step` does
         before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
         :mod:`cliffbot_env.envs.team_vector`).
 
-        ``rows``: each team's checked action (Python floats in [-1, 1]); ``skip[j]``: team
-        ``j`` does not step (its observation row is zeros, its reward 0). Returns the
-        observations (``(num_envs, 25)`` float32), rewards and each team's own end flags (its
-        scenario's time budget; no step limit); the reward terms are in each team's task
-        (``Task.terms``).
+        ``rows``: every team's checked action (``(num_envs, 8)`` float64 in [-1, 1]);
+        ``skip[j]``: team ``j`` does not step (its observation row is zeros, its reward 0).
+        Returns the observations (``(num_envs, 25)`` float32), rewards and each team's own end
+        flags (its scenario's time budget; no step limit); the reward terms are in each team's
+        task (``Task.terms``).
         """
         n_env, envs = self.num_envs, self.envs
         done = [False] * n_env if skip is None else skip
         sims = self._bind()
         state, params, counts = self._rows
-        for j in range(n_env):
-            if done[j]:
-                counts[j] = 0  # resets instead: the kernel skips its row
-                continue
-            sims[j].command(*envs[j].commands(rows[j]))
+        live = np.logical_not(done)
+        counts[:] = live  # a team that resets instead: the kernel skips its row
+        command_rows(params, counts, rows)  # every team's physical commands
+        for j in self._bumpy:
+            if not done[j]:
+                sims[j].write_bumps()
         begin(state, params, counts)
         # pymunk resolves the contacts of the teams near a rock (only a sim with rocks has any)
         contact = [j for j in self._rocky if not done[j] and sims[j].contact_next()]
@@ -235,7 +238,6 @@ class CliffDescentVectorEnv(VectorEnv):
             envs[j].task.after_score()  # the next leg
         # every team's end flags and task values from its row (Task.ends, Task.values); a
         # team that resets instead of stepping gets no flags and zeros
-        live = np.logical_not(done)
         terminated = (live & (scored[:, K_TERMINATED] != 0.0)).tolist()
         truncated = (live & (scored[:, K_TRUNCATED] != 0.0)).tolist()
         task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
@@ -268,6 +270,7 @@ class CliffDescentVectorEnv(VectorEnv):
             bound[j], sims[j], rebound = (sim, task, sensors), sim, True
         if rebound:
             self._rocky = [j for j, sim in enumerate(sims) if sim.has_rocks]
+            self._bumpy = [j for j, sim in enumerate(sims) if sim.has_bumps]
         return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
@@ -368,8 +371,8 @@ def _sim(env: CliffDescentEnv) -> Sim:
     return env.sim
 
 
-def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
-    """The actions as rows of Python floats clipped to [-1, 1]; ``ValueError`` on a wrong shape,
+def _check_actions(actions: Any, n_env: int) -> np.ndarray:
+    """The actions as a float64 array clipped to [-1, 1]; ``ValueError`` on a wrong shape,
     a non-numeric array or a NaN or infinity (naming the team and the index)."""
     try:
         a = np.asarray(actions, dtype=np.float64)
@@ -380,4 +383,4 @@ def _check_actions(actions: Any, n_env: int) -> list[list[float]]:
     if not np.isfinite(a).all():
         j, i = map(int, np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
-    return np.clip(a, -1.0, 1.0).tolist()
+    return np.clip(a, -1.0, 1.0)

@@ -1,8 +1,10 @@
 """The start of a control step, compiled: every team's substep count, steering, slope and bump
 forces and wheel grip, from its kernel rows (:mod:`cliffbot_env.sim.kernel`).
 
-:meth:`cliffbot_env.sim.Sim.command` writes a team's commands (and, on a bumpy face, the bump
-force at the rappeller) into its parameter row; :func:`begin` then derives, for every team
+The step's commands are in each team's parameter row (the envs' compiled
+:func:`cliffbot_env.envs.actions.command_rows`, or :meth:`cliffbot_env.sim.Sim.command` for
+physical commands), with, on a bumpy face, the bump force at the rappeller
+(:meth:`cliffbot_env.sim.Sim.write_bumps`); :func:`begin` then derives, for every team
 ``j`` with ``n[j] > 0``, the step's substep count (into ``n[j]``), the wheel heading (into the
 state row) and the wheel and slope columns that :func:`cliffbot_env.sim.kernel.prepare` and
 the substeps read. The single env runs it on its batch of one, the batched env once over all

@@ -357,9 +357,13 @@ class Sim:
         instead of ``substeps``, as do the steps while the line rings after one, so that the
         peak tension (and whether the line parts) does not depend on the substep count.
         """
-        n, contact = self.begin_step(
-            drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry
-        )
+        self.command(drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+        self.step_commanded()
+
+    def step_commanded(self) -> None:
+        """:meth:`step` once the step's commands are in the parameter row (:meth:`command`, or
+        an env's compiled write, :func:`cliffbot_env.envs.actions.command_rows`)."""
+        n, contact = self.begin_step()
         state, params, counts = self._rows
         kn.prepare(state, params, counts)
         if contact:
@@ -369,20 +373,18 @@ class Sim:
         kn.finish(state, params, counts)
         self.end_step()
 
-    def begin_step(
-        self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
-        anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
-    ) -> tuple[int, bool]:  # fmt: skip
-        """The first part of :meth:`step`: :meth:`command`, then
+    def begin_step(self) -> tuple[int, bool]:
+        """The first part of :meth:`step_commanded`: :meth:`write_bumps`, then
         :func:`cliffbot_env.sim.begin.begin` on the sim's rows (this step's substep count,
         steering, slope and bump forces), then :meth:`contact_next`; returns the substep count
         and whether pymunk must resolve contacts. Then :func:`kernel.prepare` derives the rest
         of the step's constants, :func:`kernel.advance` (with ``free``) or
         :meth:`contact_substeps` runs the substeps, :func:`kernel.finish` reads the load cells
-        and :meth:`end_step` the wraps; a batched env runs each of the four compiled functions
-        over all its teams."""
-        self.command(drive_x, drive_y, winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+        and :meth:`end_step` the wraps; a batched env runs each of the compiled functions over
+        all its teams."""
+        self.write_bumps()
         state, params, counts = self._rows
+        counts[0] = 1  # steps: begin() writes the count
         begin(state, params, counts)
         return int(counts[0]), self.contact_next()
 
@@ -390,15 +392,24 @@ class Sim:
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
         anchor_lx: float, anchor_ly: float, anchor_rx: float, anchor_ry: float,
     ) -> None:  # fmt: skip
-        """Write the step's commands (and, on a bumpy face, the bump force at the rappeller)
-        into the parameter row and mark the sim's count row as stepping, for
-        :func:`cliffbot_env.sim.begin.begin`."""
+        """Write the step's physical commands into the parameter row (then
+        :meth:`step_commanded`)."""
         pr = self._pr
         pr[kn.P_DRIVE_X], pr[kn.P_DRIVE_Y] = drive_x, drive_y
         pr[kn.P_WINCH_L : kn.P_H] = (winch_l, winch_r, anchor_lx, anchor_ly, anchor_rx, anchor_ry)
+
+    @property
+    def has_bumps(self) -> bool:
+        """Whether the face has bumps (without, :meth:`write_bumps` writes nothing: the
+        batched env calls it only for the sims with bumps)."""
+        return self._has_bumps
+
+    def write_bumps(self) -> None:
+        """On a bumpy face, the bump force at the rappeller into the parameter row, for
+        :func:`cliffbot_env.sim.begin.begin`."""
         if self._has_bumps:
+            pr = self._pr
             pr[kn.P_BUMP_X], pr[kn.P_BUMP_Y] = self._bumps.force_per_load(*self.pos)
-        self._rows[2][0] = 1  # steps: begin() writes the count
 
     @property
     def has_rocks(self) -> bool:
