@@ -452,6 +452,7 @@ def test_evaluate_policy_on_the_vec_env() -> None:
 
 
 # ------------------------------------------------------------------ success over seeds
+@pytest.mark.slow
 def test_default_success_rate() -> None:
     # measured: 49/50 seeds (scripts/controller_report.py --seeds 50 --presets default hard,
     # 2026-12-15); asserted >= 18/20
@@ -504,6 +505,7 @@ def test_singularity_retreat_retreats_the_anchors_and_stays_under_f_max() -> Non
     assert info["peak_tension_ratio"] < 1.0
 
 
+@pytest.mark.slow
 def test_field_cliff_descent() -> None:
     # measured: 2/2, final error about 0.2 m (the tolerance), 25 m down at 70 deg; an episode
     # of 2,500 steps takes under a second, so it needs no slow mark

@@ -196,6 +196,7 @@ def test_make_vec_sync(env_id: str) -> None:
     venv.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", variants())
 def test_make_vec_async_spawn_matches_sync(env_id: str) -> None:
     """Spawned workers register the env by the ``module:`` id and step like the sync version."""

@@ -57,6 +57,7 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 # ----------------------------------------------------------------------------- the run
+@pytest.mark.slow
 def test_files_and_keys(tiny: Path) -> None:
     for name in ("run.json", "episodes.jsonl", "trajectories.jsonl", "summary.json", "report.md"):
         assert (tiny / name).is_file(), name
@@ -86,6 +87,7 @@ def test_files_and_keys(tiny: Path) -> None:
     assert summary["run"]["timing"]["episodes_per_s"] > 0
 
 
+@pytest.mark.slow
 def test_pairing_same_seeds_and_start_states(tiny: Path) -> None:
     table = rows(tiny)
     seeds = {}
@@ -119,6 +121,7 @@ def test_deterministic_across_runs_and_workers(tiny: Path, tmp_path: Path) -> No
     assert (out / "trajectories.jsonl").read_bytes() == (tiny / "trajectories.jsonl").read_bytes()
 
 
+@pytest.mark.slow
 def test_resume_after_lost_rows(tiny: Path, tmp_path: Path) -> None:
     out = tmp_path / "resume"
     out.mkdir()
@@ -268,6 +271,7 @@ def test_unknown_yaml_key(tmp_path: Path) -> None:
         main(["--policies", "random", "--scenarios", str(bad), "--out", str(tmp_path / "o")])
 
 
+@pytest.mark.slow
 def test_out_holding_another_run_is_refused(tiny: Path, tmp_path: Path) -> None:
     before = {p: p.read_bytes() for p in tiny.rglob("*") if p.is_file()}
     argv = [*TINY, "--out", str(tiny)]

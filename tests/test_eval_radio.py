@@ -89,6 +89,7 @@ def test_on_the_clean_radio_the_decentralised_controller_meets_the_central_episo
     assert [e.row for e in a] == [e.row for e in b]
 
 
+@pytest.mark.slow
 def test_on_the_clean_radio_a_learned_team_meets_its_central_episodes(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -184,6 +185,7 @@ def test_the_verdicts_follow_the_paired_episodes() -> None:
     assert "0.1 m -> 0.5 m" in text and text.endswith("it degrades.")
 
 
+@pytest.mark.slow
 def test_eval_radio_writes_a_table_per_condition(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

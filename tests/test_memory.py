@@ -54,6 +54,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_the_benchmark_meets_the_training_views_episodes(run: Path) -> None:
     """Expected: the policy on the training env's stacked view (what the in-training
     evaluation runs), stepped one team at a time."""

@@ -101,6 +101,7 @@ def test_the_training_view_appends_each_robots_own_controller_part() -> None:
         raw, *_ = plain.step(composed)
 
 
+@pytest.mark.slow
 def test_untrained_residual_roles_is_the_decentralised_controller(run: Path) -> None:
     """On a faulty radio, so every robot's controller acts on its own stale view."""
     ours = _team_episodes(ResidualRolesTeam(_learned(run, zero=True), _scenario()), FAULTY)
@@ -110,6 +111,7 @@ def test_untrained_residual_roles_is_the_decentralised_controller(run: Path) -> 
         np.testing.assert_array_equal(a.rewards, b.rewards)
 
 
+@pytest.mark.slow
 def test_training_view_and_benchmark_policy_run_the_same_episodes(run: Path) -> None:
     from cliffbot_env import cliff_descent_v0
     from train.adapter import TeamRowsEnv

@@ -54,6 +54,7 @@ def test_every_route_is_shipped() -> None:
     assert routes == set(ROUTES) - {"ppo-shared"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_policy_succeeds_within_its_recorded_interval(name: str) -> None:
     folder = PRETRAINED / name

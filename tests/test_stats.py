@@ -212,6 +212,7 @@ def test_unpaired_improvement_averages_over_strata_and_has_an_interval() -> None
     assert stats.probability_of_improvement_unpaired(strata, seed=1) == (p, (lo, hi))
 
 
+@pytest.mark.slow
 def test_seed_bootstrap_rate_spans_the_spread_between_training_runs() -> None:
     """Ten runs, five that always fail and five that always succeed: every resample's mean is
     Binomial(10, 1/2) / 10, so the 95% interval is its 2.5% and 97.5% quantiles (scipy)."""
@@ -329,6 +330,7 @@ def test_wilson_interval_is_scipys(n: int) -> None:
             assert hi == pytest.approx(want.high, rel=1e-12, abs=1e-15), (k, n, confidence)
 
 
+@pytest.mark.slow
 def test_training_imports_no_scipy_stats() -> None:
     """A training run's evaluations (``train.evaluate``) need only the Wilson interval, so the
     run's start does not pay for ``scipy.stats`` (about 1.5 s)."""
