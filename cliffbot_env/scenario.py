@@ -197,6 +197,7 @@ RANGE_LIMITS: dict[str, tuple[float, float]] = {
     "radio_latency_s": (0.0, 60.0), "radio_dropout": (0.0, 1.0),
 }  # fmt: skip
 #: The largest count of each counted field (the smallest is 1 for waypoints, else 0).
+MAX_SLOPE_SEGMENTS = 31  # segments of a slope profile (the kernel's parameter row holds them)
 COUNT_LIMITS = {"waypoints": 20, "slope_breaks": 10, "rocks": 30, "bumps": 10}
 
 
@@ -364,6 +365,10 @@ _NO_NOISE = Noise()
 def _validate_scenario(s: Scenario, where: str) -> None:
     if not s.slope or s.slope[0][0] != 0.0:
         raise ScenarioError(f"{where}.slope must start at x = 0, got {s.slope}")
+    if len(s.slope) > MAX_SLOPE_SEGMENTS:
+        raise ScenarioError(
+            f"{where}.slope has {len(s.slope)} segments, at most {MAX_SLOPE_SEGMENTS} allowed"
+        )
     xs = [x for x, _ in s.slope]
     if xs != sorted(xs) or len(set(xs)) != len(xs):
         raise ScenarioError(f"{where}.slope x_start values must increase, got {xs}")

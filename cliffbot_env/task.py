@@ -214,6 +214,12 @@ class Task:
         tr.score(state, self._rows, counts)
         return self.after_score(), self.terms()
 
+    @property
+    def has_unsafe(self) -> bool:
+        """Whether the scenario has unsafe regions (only then has :meth:`before_score` work:
+        the batched env calls it only for those)."""
+        return bool(self.s.unsafe)
+
     def before_score(self) -> None:
         """The input of the score that stays Python: whether the rappeller is in an unsafe
         region (polygons; for scenarios that have them)."""

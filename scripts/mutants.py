@@ -52,6 +52,7 @@ ACT = "tests/test_actuators.py"
 SNATCH = "tests/test_snatch.py"
 WRAP = "tests/test_wrapping.py"
 END = "tests/test_episode_end.py"
+VEC = "tests/test_vector.py"
 KERNEL = "cliffbot_env/sim/kernel.py"
 BEGIN = "cliffbot_env/sim/begin.py"
 TASK_ROWS = "cliffbot_env/task_rows.py"
@@ -467,6 +468,32 @@ MUTATIONS: tuple[Mutation, ...] = (
             f"{TB}::test_episodes_that_end_before_the_step_limit_match",
         ),
     ),
+    # ------------------------------------------------------------------ the batched env
+    Mutation(
+        "batched env: the unsafe regions never scored",
+        "cliffbot_env/envs/vector.py",
+        "                envs[j].task.before_score()\n",
+        "                pass\n",
+        (f"{VEC}::test_teams_follow_the_single_env_with_next_step_autoreset[unsafe]",),
+    ),
+    Mutation(
+        "batched env: the tethers never wrap on rocks",
+        "cliffbot_env/envs/vector.py",
+        "                sims[j].end_step()  # the wraps\n",
+        "                pass\n",
+        (f"{VEC}::test_teams_follow_the_single_env_with_next_step_autoreset[rock-contact]",),
+    ),
+    Mutation(
+        "kernel: the slope profile's last segment never read",
+        KERNEL,
+        "    for k in range(int(pr[P_NSLOPE]) - 1, -1, -1):\n",
+        "    for k in range(int(pr[P_NSLOPE]) - 2, -1, -1):\n",
+        (
+            "tests/test_scenario.py::"
+            "test_the_sim_reads_the_longest_slope_profile_allowed_and_refuses_a_longer_one",
+            "tests/test_physics.py::test_static_tension_below_midpoint[0.3-60.0]",
+        ),
+    ),
     # ------------------------------------------------------------------ compiled caches
     Mutation(
         "cache: a dependent's stale cache kept after a kernel edit",
@@ -500,7 +527,8 @@ def copy_repo(repo: Path, dest: Path) -> None:
 def run_tests(root: Path, tests: tuple[str, ...], python: str) -> tuple[int, set[str], float]:
     """pytest on ``tests`` in ``root``: (exit status, ids of the failed tests, seconds).
 
-    Failed ids are ``path::name`` without parameters, as the mutations name their tests.
+    Failed ids are ``path::name``, with and without the parameters (a mutation names a test
+    or one of its parameter sets).
     """
     env = dict(os.environ, PYTHONPATH=str(root), PYTHONDONTWRITEBYTECODE="1")
     env.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -517,7 +545,8 @@ def run_tests(root: Path, tests: tuple[str, ...], python: str) -> tuple[int, set
         for case in ET.parse(xml).iter("testcase"):
             if case.find("failure") is not None or case.find("error") is not None:
                 path = case.get("classname", "").replace(".", "/") + ".py"
-                failed.add(f"{path}::{case.get('name', '').split('[')[0]}")
+                name = case.get("name", "")
+                failed |= {f"{path}::{name}", f"{path}::{name.split('[')[0]}"}
     return rc, failed, time.perf_counter() - t0
 
 

@@ -72,6 +72,24 @@ def test_from_plain_dict_converts_lists_to_tuples() -> None:
     hash(s)  # hashable all the way down
 
 
+def test_the_sim_reads_the_longest_slope_profile_allowed_and_refuses_a_longer_one() -> None:
+    """The kernel's parameter row holds a profile of MAX_SLOPE_SEGMENTS segments: the sim's
+    slope at points inside each segment is that segment's sin and cos (angles 20, 21, ...
+    degrees, breaks every 0.1 m: built so the answer is known); one more segment is refused."""
+    from cliffbot_env.scenario import MAX_SLOPE_SEGMENTS, ScenarioError
+    from cliffbot_env.sim import Sim
+
+    n = MAX_SLOPE_SEGMENTS
+    profile = tuple((0.1 * k, 20.0 + k) for k in range(n))
+    sim = Sim(Scenario(slope=profile, length=0.1 * n + 0.5))
+    assert sim.slope_at(-0.05) == (0.0, 1.0)  # the plateau
+    for k in range(n):
+        a = math.radians(20.0 + k)
+        assert sim.slope_at(0.1 * k + 0.05) == pytest.approx((math.sin(a), math.cos(a)), abs=1e-15)
+    with pytest.raises(ScenarioError, match=f"{n + 1} segments, at most {n}"):
+        Scenario(slope=(*profile, (0.1 * n, 50.0)), length=0.1 * n + 0.5)
+
+
 def test_from_dataclass_is_returned_as_is() -> None:
     s = Scenario(width=2.0, start=(0.5, 1.0), waypoints=((1.5, 1.0),))
     assert make_scenario(s) is s

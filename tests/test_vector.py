@@ -6,20 +6,26 @@ with team ``j``'s actions, reset by hand the way Gymnasium 1.x defines each auto
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
 
 import cliffbot_env  # noqa: F401  (registers the ids)
+from cliffbot_env import make_scenario
 from cliffbot_env.envs.vector import CliffDescentVectorEnv
+from cliffbot_env.scenario import Region
 from cliffbot_env.sim import kernel as kn
 
 
-def _actions(steps: int, n: int, seed: int, driven: bool) -> np.ndarray:
+def _actions(steps: int, n: int, seed: int, driven: bool, paid_out: bool = False) -> np.ndarray:
     acts = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 8)).astype(np.float32)
     if driven:
         acts[:, :, 0], acts[:, :, 1] = 1.0, 0.0  # full speed down the slope, into the rocks
+    if paid_out:
+        acts[:, :, 2:4] = 1.0  # both winches paying out at full speed
     return acts
 
 
@@ -30,11 +36,19 @@ def _make_vec(n: int, mode: AutoresetMode, **kwargs) -> gym.vector.VectorEnv:
     )  # fmt: skip
 
 
-#: (scenario, seed, steps, driven into the rocks, time limit)
+#: the default cliff with an unsafe square across the way down from the start (0.8, 2.0)
+UNSAFE = dataclasses.replace(
+    make_scenario("default"),
+    name="unsafe_square",
+    unsafe=(Region(((1.3, 1.0), (1.8, 1.0), (1.8, 3.0), (1.3, 3.0))),),
+)
+
+#: (scenario, seed, steps, driven down the slope, time limit)
 CASES = {
     "default": ("default", 3, 400, False, 120),
-    "rock-contact": ("rock_field", 1, 450, True, None),
+    "rock-contact": ("rock_field", 2, 450, True, None),
     "bump": ("bump_vertical_60", 2, 200, False, 100),
+    "unsafe": (UNSAFE, 4, 200, True, None),
 }
 
 
@@ -48,12 +62,13 @@ def test_teams_follow_the_single_env_with_next_step_autoreset(case: str) -> None
     obs, _ = venv.reset(seed=seed)
     for j, env in enumerate(singles):
         assert np.array_equal(obs[j], env.reset(seed=seed + j)[0])
-    acts = _actions(steps, n, seed, driven)
+    acts = _actions(steps, n, seed, driven, paid_out=case == "unsafe")
     ended = [False] * n
-    ends = contacts = bumped = 0
+    ends = contacts = bumped = unsafe = wrapped = 0
     for t in range(steps):
         obs, reward, terminated, truncated, info = venv.step(acts[t])
         contacts += sum(not e.sim._body_stale for e in venv.unwrapped.envs)
+        wrapped += sum(bool(p.corners) for e in venv.unwrapped.envs for p in e.sim.paths)
         bumped += np.count_nonzero(venv.unwrapped.rows[1][:, kn.P_BUMP_X : kn.P_BUMP_Y + 1])
         for j, env in enumerate(singles):
             if ended[j]:  # next step: reset, the action ignored
@@ -61,14 +76,18 @@ def test_teams_follow_the_single_env_with_next_step_autoreset(case: str) -> None
             else:
                 o, r, te, tr, i = env.step(acts[t, j])
                 want = (o, r, te, tr, i["is_success"])
+                unsafe += i.get("failure_reason") == "unsafe_region"
             got = (obs[j], reward[j], terminated[j], truncated[j], info["is_success"][j])
             assert np.array_equal(got[0], want[0]) and got[1:] == want[1:], f"step {t} team {j}"
             ended[j] = bool(terminated[j] or truncated[j])
             ends += ended[j]
-    if scenario.startswith("bump"):
+    if case == "bump":
         assert bumped > 0  # the batch wrote bump forces at its rappellers
-    if driven:
+    if case == "rock-contact":
         assert contacts > 0  # pymunk resolved contacts for teams of the batch
+        assert wrapped > 0  # and tethers of the batch wrapped on rock corners
+    elif case == "unsafe":
+        assert unsafe >= 2  # teams ended in the unsafe region, as their single envs did
     else:
         assert ends >= 2  # autoreset ran
 

@@ -178,7 +178,10 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       1e-9 with the ones before, but a few long contact-rich episodes diverge (16 of the
       study's 3,960 benchmark episodes beyond 1e-9 m in final error, one changed outcome).
       The step counter and budget moved into the task's row (the snapshot's ``steps`` and
-      ``budget`` keys are gone; trajectories unchanged).
+      ``budget`` keys are gone; trajectories unchanged). The slope profile moved into the
+      kernel's parameter row, read by the compiled step: a scenario's ``slope`` holds at most
+      31 segments (``ScenarioError`` beyond); trajectories unchanged; snapshots taken before
+      do not restore.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}

@@ -10,7 +10,9 @@ task's scores and the observations run in one call each of the compiled function
 the functions the single env runs on its batch of one); a team near a rock runs
 :func:`~cliffbot_env.sim.kernel.contact_advance` instead, chipmunk resolving its contacts.
 The end flags and the task's observation values are read from the task rows for all teams at
-once; each team's commands, slope, wraps and leg switches are its own Python (docs/speed.md).
+once; what stays Python per team is the bump force (faces with bumps), the tether wraps (faces
+with rocks), the unsafe regions (tasks with them), the leg switches, the noise draws and the
+resets (docs/speed.md).
 Team ``j`` reset with ``seed + j`` (as Gymnasium's ``SyncVectorEnv`` seeds) follows exactly the
 trajectory of ``gym.make(id)`` reset with ``seed + j`` under the same actions.
 
@@ -97,7 +99,7 @@ class CliffDescentVectorEnv(VectorEnv):
         self.single_observation_space = self.envs[0].observation_space
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self._elapsed = [0] * num_envs  # steps of each team's episode
+        self._elapsed = np.zeros(num_envs, np.int64)  # steps of each team's episode
         self._done = np.zeros(num_envs, np.bool_)  # ended at the last step (next-step reset)
         self._rows = (
             np.zeros((num_envs, kn.N_STATE)),
@@ -111,6 +113,8 @@ class CliffDescentVectorEnv(VectorEnv):
         self._sims: list[Any] = [None] * num_envs  # the sims whose rows these are
         self._rocky: list[int] = []  # the teams whose faces have rocks
         self._bumpy: list[int] = []  # the teams whose faces have bumps
+        self._unsafe: list[int] = []  # the teams whose tasks have unsafe regions
+        self._python = False  # whether any team has one of those (Python parts in a step)
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -129,7 +133,7 @@ class CliffDescentVectorEnv(VectorEnv):
             o, info = env.reset(seed=s, options=options)
             obs.append(o)
             infos.append(self._team_info(env, info))
-        self._elapsed = [0] * self.num_envs
+        self._elapsed[:] = 0
         self._done[:] = False
         return np.stack(obs), self._stack(infos)
 
@@ -140,83 +144,86 @@ class CliffDescentVectorEnv(VectorEnv):
         if self.envs[0].sim is None:
             raise RuntimeError("call reset() before step()")
         rows = _check_actions(actions, self.num_envs)
-        n_env, envs = self.num_envs, self.envs
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
-        done = self._done.tolist()
+        done = self._done
         obs, reward, terminated, truncated = self.advance(rows, done)
-        infos: list[dict[str, Any]] = []
-        elapsed = self._elapsed
-        limit = self.max_episode_steps
-        full_info = self.full_info
-        lean = not full_info  # the infos from the task rows, below
+        elapsed, live = self._elapsed, ~done
+        elapsed += live
+        elapsed[done] = 0
+        if self.max_episode_steps is not None:  # TimeLimit's rule: truncated at the limit,
+            truncated |= live & (elapsed >= self.max_episode_steps)  # terminated or not
+        ended = terminated | truncated
+        self._done = ended if not same_step else np.zeros(self.num_envs, np.bool_)
+        if self.full_info:
+            infos = self._infos(obs, reward, done, ended, same_step)
+            return obs, reward, terminated, truncated, infos
+        for j in np.flatnonzero(done).tolist():  # next-step autoreset: this step resets them
+            obs[j], _ = self.envs[j].reset()
+        # the failure codes of the task rows (0 after a reset); a success is an end without one
+        codes = self._task[:, K_FAILURE].astype(np.int64)
+        success = terminated & (codes == 0)
+        if not same_step:
+            codes[done] = 0
+            return obs, reward, terminated, truncated, _lean(success, codes)
         final_obs: dict[int, np.ndarray] = {}  # the last observations of a same-step reset
-        for j, env in enumerate(envs):  # in team order, as SyncVectorEnv builds its infos
-            if done[j]:  # next-step autoreset: this step resets the team
+        for j in np.flatnonzero(ended).tolist():
+            final_obs[j] = obs[j].copy()
+            obs[j], _ = self.envs[j].reset()  # its task row is the last episode's until _bind
+            elapsed[j] = 0
+        return obs, reward, terminated, truncated, _lean_final(success, codes, final_obs)
+
+    def _infos(
+        self,
+        obs: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        ended: np.ndarray,
+        same_step: bool,
+    ) -> dict[str, Any]:
+        """The full infos of a step, team by team (as ``SyncVectorEnv`` builds them), with the
+        autoresets: the teams in ``done`` reset now (next-step), those in ``ended`` too in
+        same-step mode, their last observation and info under ``final_obs`` and ``final_info``."""
+        infos: list[dict[str, Any]] = []
+        for j, env in enumerate(self.envs):
+            if done[j]:
                 obs[j], info = env.reset()
-                elapsed[j] = 0
-                if not lean:
-                    infos.append(self._team_info(env, info))
+                infos.append(self._team_info(env, info))
                 continue
-            elapsed[j] += 1
-            if limit is not None and elapsed[j] >= limit:
-                truncated[j] = True  # TimeLimit's rule: truncated at the limit, terminated or not
-            if lean:
-                if same_step and (terminated[j] or truncated[j]):
-                    final_obs[j] = obs[j].copy()
-                    obs[j], _ = env.reset()  # its task row is the last episode's until _bind
-                    elapsed[j] = 0
-                continue
-            info = env._info(reward[j], env.task.terms()) if full_info else {}
-            info = self._team_info(env, info)
-            if same_step and (terminated[j] or truncated[j]):
+            info = self._team_info(env, env._info(float(reward[j]), env.task.terms()))
+            if same_step and ended[j]:
                 final = {"final_obs": obs[j].copy(), "final_info": info}
                 obs[j], info = env.reset()
-                elapsed[j] = 0
+                self._elapsed[j] = 0
                 info = {**final, **self._team_info(env, info)}
             infos.append(info)
-        te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
-        self._done = (te_a | tr_a) if not same_step else np.zeros(n_env, np.bool_)
-        if lean:  # the failure codes of the task rows (0 after a reset); a success is an end
-            codes = self._task[:, K_FAILURE].astype(np.int64)  # without a failure
-            success = te_a & (codes == 0)
-            if not same_step:
-                codes[done] = 0
-                return obs, np.array(reward, np.float64), te_a, tr_a, _lean(success, codes)
-            return (
-                obs,
-                np.array(reward, np.float64),
-                te_a,
-                tr_a,
-                _lean_final(success, codes, final_obs),
-            )
-        return obs, np.array(reward, np.float64), te_a, tr_a, self._stack(infos)
+        return self._stack(infos)
 
     def advance(
-        self, rows: np.ndarray, skip: list[bool] | None = None
-    ) -> tuple[np.ndarray, list[float], list[bool], list[bool]]:
+        self, rows: np.ndarray, skip: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The teams' physics, task and observations of one step (what :meth:`step` does
         before its autoreset and infos; the PettingZoo teams' batch steps its cores with it,
         :mod:`cliffbot_env.envs.team_vector`).
 
         ``rows``: every team's checked action (``(num_envs, 8)`` float64 in [-1, 1]);
-        ``skip[j]``: team ``j`` does not step (its observation row is zeros, its reward 0).
-        Returns the observations (``(num_envs, 25)`` float32), rewards and each team's own end
-        flags (its scenario's time budget; no step limit); the reward terms are in each team's
-        task (``Task.terms``).
+        ``skip[j]`` (a bool array): team ``j`` does not step (its observation row is zeros, its
+        reward 0). Returns the observations (``(num_envs, 25)`` float32), rewards (float64) and
+        each team's own end flags (bool arrays: its scenario's time budget; no step limit); the
+        reward terms are in each team's task (``Task.terms``).
         """
-        n_env, envs = self.num_envs, self.envs
-        done = [False] * n_env if skip is None else skip
+        envs = self.envs
         sims = self._bind()
         state, params, counts = self._rows
-        live = np.logical_not(done)
+        live = np.ones(self.num_envs, np.bool_) if skip is None else ~skip
         counts[:] = live  # a team that resets instead: the kernel skips its row
         command_rows(params, counts, rows)  # every team's physical commands
+        steps = live.tolist() if self._python else ()  # the teams with Python parts, below
         for j in self._bumpy:
-            if not done[j]:
+            if steps[j]:
                 sims[j].write_bumps()
         begin(state, params, counts)
         # pymunk resolves the contacts of the teams near a rock (only a sim with rocks has any)
-        contact = [j for j in self._rocky if not done[j] and sims[j].contact_next()]
+        contact = [j for j in self._rocky if steps[j] and sims[j].contact_next()]
         kn.prepare(state, params, counts)
         if contact:
             free = counts.copy()
@@ -227,10 +234,12 @@ class CliffDescentVectorEnv(VectorEnv):
         else:
             kn.advance(state, params, counts, True)
         kn.finish(state, params, counts)
-        for j, env in enumerate(envs):
-            if not done[j]:
-                sims[j].end_step()
-                env.task.before_score()
+        for j in self._rocky:
+            if steps[j]:
+                sims[j].end_step()  # the wraps
+        for j in self._unsafe:
+            if steps[j]:
+                envs[j].task.before_score()
         score(state, self._task, counts)  # every team's task (Task.update)
         scored = self._task
         stepping = counts > 0
@@ -238,11 +247,11 @@ class CliffDescentVectorEnv(VectorEnv):
             envs[j].task.after_score()  # the next leg
         # every team's end flags and task values from its row (Task.ends, Task.values); a
         # team that resets instead of stepping gets no flags and zeros
-        terminated = (live & (scored[:, K_TERMINATED] != 0.0)).tolist()
-        truncated = (live & (scored[:, K_TRUNCATED] != 0.0)).tolist()
+        terminated = live & (scored[:, K_TERMINATED] != 0.0)
+        truncated = live & (scored[:, K_TRUNCATED] != 0.0)
         task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
-        reward = np.where(stepping, scored[:, K_REWARD], 0.0).tolist()  # Task.after_score's
-        for j in np.flatnonzero(used_up(self._noise) & (counts > 0)).tolist():
+        reward = np.where(stepping, scored[:, K_REWARD], 0.0)  # Task.after_score's
+        for j in np.flatnonzero(used_up(self._noise) & stepping).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, task, *self._noise)
         return obs, reward, terminated, truncated
@@ -256,12 +265,14 @@ class CliffDescentVectorEnv(VectorEnv):
         """Keep each team's kernel, task and noise rows in the batch's arrays (again after a
         reset made a new sim, task and sensor suite, or a snapshot replaced them); the teams'
         sims."""
+        held = [(env.sim, env.task, env.sensors) for env in self.envs]
+        if held == self._bound:  # the same objects (plain classes: equal only if identical)
+            return self._sims
         state, params, counts = self._rows
         noise, bound, sims = self._noise, self._bound, self._sims
         rebound = False
         for j, env in enumerate(self.envs):
-            held = bound[j]
-            if held[0] is env.sim and held[1] is env.task and held[2] is env.sensors:
+            if all(a is b for a, b in zip(held[j], bound[j])):
                 continue
             sim, task, sensors = _sim(env), env.task, env.sensors
             sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
@@ -271,6 +282,8 @@ class CliffDescentVectorEnv(VectorEnv):
         if rebound:
             self._rocky = [j for j, sim in enumerate(sims) if sim.has_rocks]
             self._bumpy = [j for j, sim in enumerate(sims) if sim.has_bumps]
+            self._unsafe = [j for j, env in enumerate(self.envs) if env.task.has_unsafe]
+            self._python = bool(self._rocky or self._bumpy or self._unsafe)
         return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:

@@ -15,7 +15,7 @@ A control step of every team ``j`` with ``n[j] > 0`` substeps: :func:`prepare` (
 winch and anchor command ramps, tether gains, from the step's wheel, heading and command
 columns that :func:`cliffbot_env.sim.begin.begin` wrote), :func:`advance` or, for a team
 near a rock, :func:`contact_advance`, then :func:`finish` (load cells, breaks, ringing,
-encoders, clock).
+encoders, clock, the slope at the rappeller).
 ``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
 rappeller is integrated here with pymunk's semi-implicit Euler update (position first, then
 velocity), bit for bit; without it each call runs one substep's forces and leaves the total
@@ -32,6 +32,7 @@ from numba import njit
 
 from cliffbot_env import geometry
 from cliffbot_env.compiled_cache import keep_fresh
+from cliffbot_env.scenario import MAX_SLOPE_SEGMENTS
 
 CONTROL_DT = 0.1  # s, the control step (the paper's 10 Hz)
 RING_STEPS = 1  # steps after a line goes taut that still run at the snatch substeps
@@ -75,7 +76,9 @@ P_DRIVE_X, P_DRIVE_Y, P_BUMP_X, P_BUMP_Y = 54, 55, 56, 57  # drive command; bump
 P_SUBSTEPS, P_FINE, P_TURN, P_TOP_SPEED = 58, 59, 60, 61  # least and snatch substeps; steering
 P_MG, P_GRAVITY, P_ENDS_ACCEL, P_BUMPY = 62, 63, 64, 65  # weight; the ends' accelerations
 P_TRACTION_MU, P_LATERAL_MU, P_ROLLING_MU = 66, 67, 68  # the wheels' friction
-N_PARAMS = 69
+P_NSLOPE, P_SLOPE = 69, 70  # the slope profile's rows, then (x_start, sin, cos) each, plateau first
+SLOPE_ROWS = MAX_SLOPE_SEGMENTS + 1  # the plateau and the scenario's segments
+N_PARAMS = P_SLOPE + 3 * SLOPE_ROWS
 if P_TETHER + 2 * Q_STRIDE != P_DRIVE_X:
     raise ImportError("cliffbot: the kernel's parameter columns overlap")
 
@@ -150,7 +153,8 @@ def prepare(state: np.ndarray, params: np.ndarray, n: np.ndarray) -> None:
 def finish(state: np.ndarray, params: np.ndarray, n: np.ndarray) -> None:
     """After the ``n[j]`` substeps of every team ``j`` with ``n[j] > 0``: the load cells (the
     step's mean pull), the lines that parted (peak over the breaking force), the snatch
-    ringing, the encoders, the clock and whether an anchor went over the edge."""
+    ringing, the encoders, the clock, whether an anchor went over the edge and the slope at
+    the rappeller."""
     for j in range(state.shape[0]):
         steps = n[j]
         if steps <= 0:
@@ -173,6 +177,18 @@ def finish(state: np.ndarray, params: np.ndarray, n: np.ndarray) -> None:
         st[S_SLIPPING] = 1.0 if st[S_SLIPS] > steps // 2 else 0.0
         if st[S_TETHER + T_AX] > 0.0 or st[S_TETHER + T_STRIDE + T_AX] > 0.0:
             st[S_FELL] = 1.0
+        st[S_SIN], st[S_COS] = slope_at(pr, st[S_PX])  # the inclinometer's slope
+
+
+@njit(cache=True)
+def slope_at(pr: np.ndarray, x: float) -> tuple[float, float]:
+    """``(sin alpha, cos alpha)`` at down-slope position ``x`` from the profile in the
+    parameter row (the last segment that starts at or before ``x``)."""
+    for k in range(int(pr[P_NSLOPE]) - 1, -1, -1):
+        c = P_SLOPE + 3 * k
+        if x >= pr[c]:
+            return pr[c + 1], pr[c + 2]
+    return 0.0, 1.0
 
 
 @njit(cache=True)

@@ -79,7 +79,7 @@ class Sim:
         self.h = CONTROL_DT / s.substeps  # the longest substep (s)
         self._mg = r.mass * s.gravity
         self._turn = r.steer_rate * CONTROL_DT
-        self._slopes = slope_profile(s)[::-1]
+        self._write_slope()
         self._ea, self._lmin = s.tether.ea, s.tether.min_length
         self._bz = 2.0 * s.tether.damping_ratio * math.sqrt(r.mass)  # b = bz sqrt(k)
         self._bumps = BumpField(s.bumps, r.wheel_diameter / 2)
@@ -286,10 +286,14 @@ class Sim:
     # ----------------------------------------------------------------- geometry
     def slope_at(self, x: float) -> tuple[float, float]:
         """``(sin alpha, cos alpha)`` at down-slope position ``x``."""
-        for x0, sin_a, cos_a in self._slopes:  # the last segment first
-            if x >= x0:
-                return sin_a, cos_a
-        return 0.0, 1.0
+        return kn.slope_at(self._pr, float(x))
+
+    def _write_slope(self) -> None:
+        """The scenario's slope profile into the parameter row (:func:`kernel.slope_at`)."""
+        profile = slope_profile(self._scenario)
+        pr = self._pr
+        pr[kn.P_NSLOPE] = len(profile)
+        pr[kn.P_SLOPE : kn.P_SLOPE + 3 * len(profile)] = [v for row in profile for v in row]
 
     def tether_points(self, i: int) -> list[tuple[float, float]]:
         """Tether ``i``'s polyline from winch to rappeller (m)."""
@@ -441,10 +445,8 @@ class Sim:
         )
 
     def end_step(self) -> None:
-        """The last part of :meth:`step`: the slope at the rappeller (for the inclinometer),
-        then the tether wraps."""
-        st = self._st
-        st[_SIN], st[_COS] = self.slope_at(float(st[kn.S_PX]))
+        """The last part of :meth:`step`: the tether wraps (on a face with rocks; the batched
+        env calls it only for those)."""
         if self._vertices:
             self._update_wraps(*self._before)
 
@@ -453,6 +455,7 @@ class Sim:
         replaced)."""
         s = self._scenario
         r, t, a = s.rappeller, s.tether, s.anchor
+        self._write_slope()
         self._has_bumps = bool(s.bumps)
         traction = self._traction
         self._pr[kn.P_MOTOR : kn.P_TETHER] = (
@@ -461,7 +464,7 @@ class Sim:
             self._ea, self._bz, t.breaking_force,
             t.winch_speed, t.winch_accel * CONTROL_DT, a.max_speed, a.accel * CONTROL_DT,
         )  # fmt: skip
-        self._pr[kn.P_SUBSTEPS : kn.N_PARAMS] = (
+        self._pr[kn.P_SUBSTEPS : kn.P_NSLOPE] = (
             self.n_sub, s.snatch_substeps, self._turn, r.max_speed,
             self._mg, s.gravity, t.winch_accel + a.accel, self._has_bumps,
             r.traction_mu, r.lateral_mu, r.rolling_mu,
