@@ -8,7 +8,8 @@ vectorization_mode="vector_entry_point")``) at N = 1, 16, 64, 256 teams on one c
 steps per second, with the bound its compiled parts alone would allow at N = 64 (the step's
 compiled calls timed: what removing every line of Python could reach), and the PettingZoo team
 env beside multiwalker. Actions are sampled before the timed loop (``Box.sample`` costs
-~20 us). Ratios compare rates measured in the same run.
+~20 us), and every loop runs untimed steps first (numba loading its compiled code, or
+compiling it after a source edit, is not counted). Ratios compare rates measured in the same run.
 """
 
 from __future__ import annotations
@@ -33,12 +34,20 @@ CASES = (
 )
 
 
+WARM_UP = 256  # untimed steps before the clock starts (the batched env: 32), so that no rate
+# counts numba loading or compiling the kernels (seconds after an edit of their source)
+
+
 def steps_per_second(env: gym.Env, seconds: float, seed: int = 0) -> float:
-    """Steps per second of ``env`` under pre-sampled random actions, resetting at episode end."""
+    """Steps per second of ``env`` under pre-sampled random actions, resetting at episode end
+    (after :data:`WARM_UP` untimed steps)."""
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(1024)]
     env.reset(seed=seed)
     step = env.step
+    for k in range(WARM_UP):  # the compiled code loaded (or compiled) before the clock starts
+        if any(step(actions[k])[2:4]):
+            env.reset()
     n, t0 = 0, time.perf_counter()
     deadline = t0 + seconds
     while True:
@@ -67,6 +76,8 @@ def batched_steps_per_second(
     actions = rng.uniform(-1.0, 1.0, (64, num_envs, 8)).astype(np.float32)
     venv.reset(seed=seed)
     step = venv.step
+    for k in range(WARM_UP // 8):
+        step(actions[k & 63])
     if compiled is not None:
         compiled[0] = 0.0
     n, t0 = 0, time.perf_counter()
@@ -87,7 +98,7 @@ BATCH_SIZES = (1, 16, 64, 256)
 #: the compiled parts of a batched step, by module: what would be left with no Python at all
 COMPILED = {
     "cliffbot_env.sim.kernel": ("prepare", "advance", "finish", "contact_advance"),
-    "cliffbot_env.envs.vector": ("begin", "score", "observe_rows"),
+    "cliffbot_env.envs.vector": ("command_rows", "begin", "score", "observe_rows"),
 }
 
 

@@ -494,6 +494,13 @@ MUTATIONS: tuple[Mutation, ...] = (
             "tests/test_physics.py::test_static_tension_below_midpoint[0.3-60.0]",
         ),
     ),
+    Mutation(
+        "bench: the first steps timed (numba's loading or compiling counted)",
+        "eval/bench.py",
+        "    for k in range(WARM_UP):  # the",
+        "    for k in range(0):  # the",
+        ("tests/test_bench.py::test_the_timed_loop_starts_after_the_warm_up",),
+    ),
     # ------------------------------------------------------------------ compiled caches
     Mutation(
         "cache: a dependent's stale cache kept after a kernel edit",

@@ -45,3 +45,26 @@ def test_timing_compiled_adds_the_time_of_the_listed_functions(monkeypatch) -> N
         fake.other()
     assert 0.04 <= spent[0] < 0.3
     assert fake.slow is kept
+
+
+def test_the_timed_loop_starts_after_the_warm_up(monkeypatch) -> None:
+    """A fake env on a fake clock: each step takes 1 ms, the first 100 s (a compile). The rate
+    must be 1,000 steps/s, the first step outside the timed window (counting it: about 10)."""
+    import gymnasium as gym
+
+    clock = [0.0]
+
+    class Slow(gym.Env):
+        action_space = gym.spaces.Box(-1.0, 1.0, (1,))
+        observation_space = gym.spaces.Box(-1.0, 1.0, (1,))
+
+        def reset(self, *, seed=None, options=None):
+            return self.observation_space.low, {}
+
+        def step(self, action):
+            clock[0] += 100.0 if clock[0] == 0.0 else 1e-3
+            return self.observation_space.low, 0.0, False, False, {}
+
+    monkeypatch.setattr(bench.time, "perf_counter", lambda: clock[0])
+    rate = bench.steps_per_second(Slow(), seconds=1.0)
+    assert abs(rate - 1000.0) < 1.0

@@ -272,7 +272,7 @@ class CliffDescentVectorEnv(VectorEnv):
         noise, bound, sims = self._noise, self._bound, self._sims
         rebound = False
         for j, env in enumerate(self.envs):
-            if all(a is b for a, b in zip(held[j], bound[j])):
+            if held[j] == bound[j]:
                 continue
             sim, task, sensors = _sim(env), env.task, env.sensors
             sim.bind(state[j : j + 1], params[j : j + 1], counts[j : j + 1])
