@@ -10,7 +10,8 @@ Run folder::
                              success rate (+ Wilson 95%), return, final error, per episode
       controller.json        the behavior controller on the same seeds (every run that evaluates)
       summary.json           throughput (team steps/s), env-time fraction, final and best eval
-      learning_curve.png     success and return against team steps and wall time
+      learning_curve.png     success and return against team steps and wall time (redrawn
+                             at checkpoints a minute apart or more, and at the end)
       progress*.csv          SB3's training log (one file per session)
       tensorboard/           TensorBoard events (or under --tensorboard DIR/<run name>)
       final/  best/          model.pt, model.json, vecnormalize.npz, checksums.json
@@ -48,6 +49,7 @@ from __future__ import annotations
 import contextlib
 import copy
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -69,6 +71,8 @@ from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
 from train.modelfiles import Bundle, apply_to_model, build_stats, bundle_of
 from train.policies import TeamPolicy, TeamPPO
 from train.residual import zero_output
+
+REDRAW_S = 60.0  # least seconds between two drawings of the learning curve at checkpoints
 
 
 def _fmt_time(seconds: float) -> str:
@@ -106,6 +110,7 @@ class Trainer:
         self.train_time_prev = 0.0
         self.eval_time = 0.0
         self.save_time = 0.0
+        self._plotted = -math.inf  # perf_counter of the last drawing of the learning curve
         self.env_time_prev = 0.0
         self.wall_prev = 0.0
         self.next_eval = 0
@@ -387,7 +392,8 @@ class Trainer:
             title += f" ({self.cfg['scenario']})"
         title += f", seed {self.cfg['seed']}"
         learning_curve(self.evals, self.run_dir / "learning_curve.png", title, self.controller)
-        self.save_time += time.perf_counter() - t
+        self._plotted = time.perf_counter()
+        self.save_time += self._plotted - t
 
     # ------------------------------------------------------------------ rollout hook
     def on_rollout_start(self) -> None:
@@ -403,7 +409,8 @@ class Trainer:
         if save_freq and steps >= self.next_save and steps > 0:
             self.next_save = (steps // save_freq + 1) * save_freq
             self.checkpoint("periodic")
-            self.plot()
+            if time.perf_counter() - self._plotted >= REDRAW_S:
+                self.plot()
         if self.curriculum is not None:
             self.curriculum.on_rollout_start()
         self._rollout_start_state = (
