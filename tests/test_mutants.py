@@ -22,7 +22,7 @@ def test_every_mutation_applies_once_and_names_existing_tests(m) -> None:
     assert m.old != m.new
     for test in m.tests:
         path, _, name = test.partition("::")
-        assert f"def {name}(" in (REPO / path).read_text(), test
+        assert f"def {name.split('[')[0]}(" in (REPO / path).read_text(), test
 
 
 def test_verdicts() -> None:
