@@ -233,7 +233,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
         sim = self.sim
-        a = np.array((check_action(action, (N_ACTIONS,)),))
+        a = np.array((check_action(action, (N_ACTIONS,)),), np.float64)  # int actions too
         command_rows(sim.rows[1], _STEPPING, a)  # its physical commands (the batch of one)
         sim.step_commanded()
         return self.after_physics()

@@ -385,8 +385,9 @@ def _sim(env: CliffDescentEnv) -> Sim:
 
 
 def _check_actions(actions: Any, n_env: int) -> np.ndarray:
-    """The actions as a float64 array clipped to [-1, 1]; ``ValueError`` on a wrong shape,
-    a non-numeric array or a NaN or infinity (naming the team and the index)."""
+    """The actions as a C-ordered float64 array clipped to [-1, 1] (the kernels' rows);
+    ``ValueError`` on a wrong shape, a non-numeric array or a NaN or infinity (naming the team
+    and the index)."""
     try:
         a = np.asarray(actions, dtype=np.float64)
     except (TypeError, ValueError):
@@ -396,4 +397,4 @@ def _check_actions(actions: Any, n_env: int) -> np.ndarray:
     if not np.isfinite(a).all():
         j, i = map(int, np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
-    return np.clip(a, -1.0, 1.0)
+    return np.ascontiguousarray(np.clip(a, -1.0, 1.0))
