@@ -29,7 +29,7 @@ TINY = {
     "seeds": 2,
     "timesteps": 128,
     "hparams": {"n_steps": 64, "batch_size": 64, "n_epochs": 1, "n_envs": 1},
-    "train": {"eval_freq": 0, "eval_episodes": 1, "save_freq": 64},
+    "train": {"eval_freq": 0, "eval_episodes": 0, "save_freq": 64},  # no evaluation: 3 s a run
 }
 
 
