@@ -244,29 +244,27 @@ class Task:
     def metrics(self) -> dict:
         """Ground-truth metrics of the episode so far (plain Python values)."""
         sim = self.sim
-        px, py = sim.pos
-        vx, vy = sim.vel
-        (a0x, a0y), (a1x, a1y) = sim.anchor_pos
-        s0, s1 = sim.anchor_slip
+        pos, vel, anchors, slip, tension, motoring, braking, slipping, time = sim.readout()
+        k = self._row.tolist()
         p0, p1 = sim.paths
-        final = distance((px, py), self.s.waypoints[-1])
+        final = distance(pos, self.s.waypoints[-1])
         return {
-            "position": (px, py),
-            "velocity": (vx, vy),
-            "tension_n": tuple(sim.tension),
-            "peak_tension_ratio": self.peak_ratio,
-            "anchor_positions": ((a0x, a0y), (a1x, a1y)),
-            "anchor_slip_m": s0 + s1,
+            "position": pos,
+            "velocity": vel,
+            "tension_n": tension,
+            "peak_tension_ratio": k[tr.K_PEAK_RATIO],
+            "anchor_positions": anchors,
+            "anchor_slip_m": slip,
             "waypoint_index": self.index,
-            "distance_to_waypoint_m": float(self._row[tr.K_D]),
+            "distance_to_waypoint_m": k[tr.K_D],
             "final_error_m": final,
             "final_error_pct": 100.0 * final / max(self.planned, 1e-9),
-            "max_deviation_m": self.max_deviation,
-            "slack_time_s": self.slack_time,
+            "max_deviation_m": k[tr.K_MAX_DEVIATION],
+            "slack_time_s": k[tr.K_SLACK_TIME],
             "tether_catches": p0.catches + p1.catches,
             "catches_freed": p0.frees + p1.frees,
-            "winch_energy_j": sim.winch_energy,
-            "winch_braking_energy_j": sim.winch_braking_energy,
-            "wheel_slip": sim.slipping,
-            "time_s": sim.time,
+            "winch_energy_j": motoring,
+            "winch_braking_energy_j": braking,
+            "wheel_slip": slipping,
+            "time_s": time,
         }

@@ -501,6 +501,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         "    for k in range(0):  # the",
         ("tests/test_bench.py::test_the_timed_loop_starts_after_the_warm_up",),
     ),
+    Mutation(
+        "info: the tensions read in swapped order",
+        "cliffbot_env/sim/world.py",
+        "            (st[a + kn.T_TENSION], st[b + kn.T_TENSION]),\n",
+        "            (st[b + kn.T_TENSION], st[a + kn.T_TENSION]),\n",
+        (f"{ACT}::test_info_metrics_are_the_sims_and_tasks_own_readings",),
+    ),
     # ------------------------------------------------------------------ compiled caches
     Mutation(
         "cache: a dependent's stale cache kept after a kernel edit",

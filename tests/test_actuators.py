@@ -185,6 +185,35 @@ def test_info_reports_motoring_and_braking_work() -> None:
     env.close()
 
 
+def test_info_metrics_are_the_sims_and_tasks_own_readings() -> None:
+    """The info reads the state and task rows at once (``Sim.readout``): each value must be
+    what the sim's and the task's properties read one by one, on a hard cliff driven with
+    random actions (slips, tensions, moving anchors)."""
+    import gymnasium as gym
+
+    import cliffbot_env  # noqa: F401
+
+    env = gym.make("CliffDescentHard-v0")
+    env.reset(seed=1)
+    env.action_space.seed(1)
+    for _ in range(40):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        sim, task = env.unwrapped.sim, env.unwrapped.task
+        assert info["position"] == sim.pos and info["velocity"] == sim.vel
+        assert info["anchor_positions"] == tuple(tuple(p) for p in sim.anchor_pos)
+        assert info["anchor_slip_m"] == sum(sim.anchor_slip)
+        assert info["tension_n"] == tuple(sim.tension)
+        assert info["winch_energy_j"] == sim.winch_energy
+        assert info["winch_braking_energy_j"] == sim.winch_braking_energy
+        assert info["wheel_slip"] is sim.slipping and info["time_s"] == sim.time
+        assert info["peak_tension_ratio"] == task.peak_ratio
+        assert info["max_deviation_m"] == task.max_deviation
+        assert info["slack_time_s"] == task.slack_time
+        if terminated or truncated:
+            break
+    env.close()
+
+
 def test_substep_counts_that_were_unstable_are_now_stable() -> None:
     """1-2 substeps blew up (energy x17-1000 of a push); the line stiffness now sets a floor."""
     s = dataclasses.replace(_frictionless_face(), substeps=1, snatch_substeps=0)

@@ -278,6 +278,24 @@ class Sim:
         """An anchor went over the edge."""
         return float(self._st[kn.S_FELL]) != 0.0
 
+    def readout(self) -> tuple:
+        """The quantities the task's metrics report, read from the state row at once:
+        ``(pos, vel, anchor positions, anchor slip summed, tensions, winch energy, braking
+        energy, slipping, time)``, the values the properties above read one by one."""
+        st = self._st.tolist()
+        a, b = _T0, _T1
+        return (
+            (st[kn.S_PX], st[kn.S_PY]),
+            (st[kn.S_VX], st[kn.S_VY]),
+            ((st[a + kn.T_AX], st[a + kn.T_AY]), (st[b + kn.T_AX], st[b + kn.T_AY])),
+            st[a + kn.T_SLIP] + st[b + kn.T_SLIP],
+            (st[a + kn.T_TENSION], st[b + kn.T_TENSION]),
+            st[kn.S_MOTORING],
+            st[kn.S_BRAKING],
+            st[kn.S_SLIPPING] != 0.0,
+            st[kn.S_TIME],
+        )
+
     def _pair(self, column: int) -> list[float]:
         """Both tethers' values of a tether column."""
         st = self._st
