@@ -9,7 +9,9 @@ steps per second, with the bound its compiled parts alone would allow at N = 64 
 compiled calls timed: what removing every line of Python could reach), and the PettingZoo team
 env beside multiwalker. Actions are sampled before the timed loop (``Box.sample`` costs
 ~20 us), and every loop runs untimed steps first (numba loading its compiled code, or
-compiling it after a source edit, is not counted). Ratios compare rates measured in the same run.
+compiling it after a source edit, is not counted). Each row runs in three slices, each right
+after a slice of LunarLander, and its ratio is the median of the three (:func:`paired`): the
+machine's speed drifts within a run, and a peer timed once would carry that drift.
 """
 
 from __future__ import annotations
@@ -18,8 +20,9 @@ import contextlib
 import importlib
 import json
 import math
+import statistics
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import gymnasium as gym
@@ -142,38 +145,76 @@ def reset_time_ms(env: gym.Env, count: int = 200) -> float:
     return 1e3 * (time.perf_counter() - t0) / count
 
 
+ROUNDS = 3  # each row runs in this many slices, each right after a slice of the peer
+
+
+def paired(
+    measure: Callable[[float], float], peer: Callable[[float], float] | None, seconds: float
+) -> tuple[float, float | None, list[float]]:
+    """A row's rate and its ratio to the peer: :data:`ROUNDS` rounds of the peer then the row,
+    ``seconds / ROUNDS`` each (both functions of the seconds to run, returning a rate); the
+    median of the row's rates, the median of its ratios to the peer's slice just before
+    (``None`` without a peer) and the peer's rates. The machine's speed drifts within a run
+    (LunarLander read 7,144 and 10,825 steps/s in two runs a minute apart): a peer timed
+    once, at the start, would carry that drift into every ratio."""
+    rates, ratios, seen = [], [], []
+    for _ in range(ROUNDS):
+        p = peer(seconds / ROUNDS) if peer is not None else None
+        r = measure(seconds / ROUNDS)
+        rates.append(r)
+        if p is not None:
+            seen.append(p)
+            ratios.append(r / p)
+    return statistics.median(rates), statistics.median(ratios) if ratios else None, seen
+
+
 def run(seconds: float = 3.0) -> list[dict[str, Any]]:
-    """Measure every case; returns rows of ``{"env", "what", "steps_per_s", ...}``."""
+    """Measure every case; returns rows of ``{"env", "what", "steps_per_s", ...}``, each
+    cliffbot rate with its ratio to LunarLander timed beside it (:func:`paired`)."""
     rows: list[dict[str, Any]] = []
-    peer = None
     try:
         import Box2D  # noqa: F401
 
-        with gym.make("LunarLander-v3") as env:
-            peer = steps_per_second(env, seconds)
-        rows.append({"env": "LunarLander-v3", "what": "Box2D peer", "steps_per_s": peer})
+        lunar: gym.Env | None = gym.make("LunarLander-v3")
     except ImportError:
-        pass
+        lunar = None
+    peer_rates: list[float] = []
+
+    def peer(s: float) -> float:
+        assert lunar is not None
+        return steps_per_second(lunar, s)
+
+    def add(row: dict[str, Any], measure: Callable[[float], float]) -> None:
+        rate, ratio, seen = paired(measure, peer if lunar is not None else None, seconds)
+        peer_rates.extend(seen)
+        row["steps_per_s"] = rate
+        if ratio is not None:
+            row["vs_lunarlander"] = ratio
+        rows.append(row)
+
     for env_id, kwargs, what in CASES:
         with gym.make(env_id, **kwargs) as env:
-            sps = steps_per_second(env, seconds)
-            row = {"env": env_id, "what": what, "steps_per_s": sps, "reset_ms": reset_time_ms(env)}
-        if peer:
-            row["vs_lunarlander"] = sps / peer
-        rows.append(row)
+            add({"env": env_id, "what": what}, lambda s, env=env: steps_per_second(env, s))
+            rows[-1]["reset_ms"] = reset_time_ms(env)
     for num_envs in BATCH_SIZES:
-        sps = batched_steps_per_second(num_envs, seconds)
-        row = {"env": f"CliffDescent-v0 batched, N={num_envs}",
-               "what": "team steps, one core, lean info", "steps_per_s": sps}  # fmt: skip
-        if peer:
-            row["vs_lunarlander"] = sps / peer
-        rows.append(row)
-    bound, share = compiled_bound(64, seconds)
-    row = {"env": "CliffDescent-v0 batched, N=64, bound", "what": "compiled parts alone",
-           "steps_per_s": bound, "compiled_share": share}  # fmt: skip
-    if peer:
-        row["vs_lunarlander"] = bound / peer
-    rows.append(row)
+        add(
+            {"env": f"CliffDescent-v0 batched, N={num_envs}",
+             "what": "team steps, one core, lean info"},
+            lambda s, n=num_envs: batched_steps_per_second(n, s),
+        )  # fmt: skip
+    shares: list[float] = []
+
+    def bound(s: float) -> float:
+        rate, share = compiled_bound(64, s)
+        shares.append(share)
+        return rate
+
+    add({"env": "CliffDescent-v0 batched, N=64, bound", "what": "compiled parts alone"}, bound)
+    rows[-1]["compiled_share"] = statistics.median(shares)
+    if lunar is not None:
+        lunar.close()
+        rows.insert(0, {"env": "LunarLander-v3", "what": "Box2D peer (median of its slices)",
+                        "steps_per_s": statistics.median(peer_rates)})  # fmt: skip
     try:
         from eval import bench_multiagent
     except ImportError:

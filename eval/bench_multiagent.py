@@ -1,8 +1,8 @@
 """Throughput of the PettingZoo team env, beside PettingZoo's ``multiwalker_v9`` when installed.
 
-``run(duration_s)`` returns one row per env, ``{"env": ..., "cycles_per_s": ..., "cycles": ...,
-"episodes": ...}``; when multiwalker is importable the cliff row also carries
-``"vs_multiwalker"`` (its cycles/s over multiwalker's: the issue's floor is 3, the aim 5).
+``run(duration_s)`` returns one row per env, ``{"env": ..., "cycles_per_s": ...}``; when
+multiwalker is importable the cliff row also carries ``"vs_multiwalker"`` (its cycles/s over
+multiwalker's, timed in alternating slices: the issue's floor is 3, the aim 5).
 A cycle is one parallel ``step`` of all agents. Random actions are drawn before the timed loop
 (``Box.sample`` costs about 20 us); both envs run the same loop: build the action dict from the
 pre-drawn actions, step, reset when the episode ends. Run it as
@@ -11,6 +11,7 @@ pre-drawn actions, step, reset when the episode ends. Run it as
 
 from __future__ import annotations
 
+import statistics
 import sys
 import time
 import warnings
@@ -78,19 +79,22 @@ def _multiwalker() -> Callable[[], Any] | None:
 
 
 def run(duration_s: float = 3.0) -> list[dict[str, Any]]:
-    """Cycles per second of ``cliff_descent_v0`` (parallel) and of multiwalker_v9 if importable."""
+    """Cycles per second of ``cliff_descent_v0`` (parallel) and of multiwalker_v9 if
+    importable, in alternating slices (:func:`eval.bench.paired`): the ratio is the median of
+    each slice of ours over multiwalker's slice just before it."""
     from cliffbot_env import cliff_descent_v0
+    from eval.bench import paired
 
-    rows: list[dict[str, Any]] = [
-        {
-            "env": "cliff_descent_v0 (parallel)",
-            **_cycles_per_s(cliff_descent_v0.parallel_env, duration_s),
-        }
-    ]
     walker = _multiwalker()
-    if walker is not None:
-        rows.append({"env": "multiwalker_v9 (parallel)", **_cycles_per_s(walker, duration_s)})
-        rows[0]["vs_multiwalker"] = rows[0]["cycles_per_s"] / rows[1]["cycles_per_s"]
+    rate, ratio, seen = paired(
+        lambda s: _cycles_per_s(cliff_descent_v0.parallel_env, s)["cycles_per_s"],
+        None if walker is None else lambda s: _cycles_per_s(walker, s)["cycles_per_s"],
+        duration_s,
+    )
+    rows: list[dict[str, Any]] = [{"env": "cliff_descent_v0 (parallel)", "cycles_per_s": rate}]
+    if ratio is not None:
+        rows[0]["vs_multiwalker"] = ratio
+        rows.append({"env": "multiwalker_v9 (parallel)", "cycles_per_s": statistics.median(seen)})
     return rows
 
 

@@ -508,6 +508,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         "            (st[b + kn.T_TENSION], st[a + kn.T_TENSION]),\n",
         (f"{ACT}::test_info_metrics_are_the_sims_and_tasks_own_readings",),
     ),
+    Mutation(
+        "bench: every ratio taken against the peer's first slice",
+        "eval/bench.py",
+        "            ratios.append(r / p)\n",
+        "            ratios.append(r / seen[0])\n",
+        ("tests/test_bench.py::test_each_ratio_is_taken_against_the_peer_timed_beside_it",),
+    ),
     # ------------------------------------------------------------------ compiled caches
     Mutation(
         "cache: a dependent's stale cache kept after a kernel edit",

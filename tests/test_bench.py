@@ -68,3 +68,24 @@ def test_the_timed_loop_starts_after_the_warm_up(monkeypatch) -> None:
     monkeypatch.setattr(bench.time, "perf_counter", lambda: clock[0])
     rate = bench.steps_per_second(Slow(), seconds=1.0)
     assert abs(rate - 1000.0) < 1.0
+
+
+def test_each_ratio_is_taken_against_the_peer_timed_beside_it() -> None:
+    """The machine slows to half and recovers across the rounds; the row does the same at
+    twice the peer's rate. Paired slices read 2.0 every round (a peer timed once, at the
+    start, would give the medians 150 / 100 = 1.5); the peer's slices come back in order."""
+    peer_rates, row_rates = iter([100.0, 50.0, 75.0]), iter([200.0, 100.0, 150.0])
+    calls: list[tuple[str, float]] = []
+
+    def peer(s: float) -> float:
+        calls.append(("peer", s))
+        return next(peer_rates)
+
+    def row(s: float) -> float:
+        calls.append(("row", s))
+        return next(row_rates)
+
+    rate, ratio, seen = bench.paired(row, peer, seconds=3.0)
+    assert (rate, ratio, seen) == (150.0, 2.0, [100.0, 50.0, 75.0])
+    assert calls == [("peer", 1.0), ("row", 1.0)] * 3  # alternating, a third of the time each
+    assert bench.paired(lambda s: 5.0, None, 3.0) == (5.0, None, [])
