@@ -9,9 +9,10 @@ this once first (after installing, after an edit, before a parallel test run):
     python -m cliffbot_env.precompile
 
 It steps each kind of env briefly, which calls every compiled function with the argument
-types the envs use: the single env on a face with rocks and bumps, driven into the rocks
-(pymunk's contacts), the batched env, and the PettingZoo team env with its state and its
-batch of teams. Returns in about a second when the cache is full.
+types the envs use: the single env on a face with a rock and bumps, driven into the rock
+(pymunk's contacts) with float64 and float32 actions, the batched env, and the PettingZoo
+team env with its state and its batch of teams. Returns in about a second when the cache is
+full.
 """
 
 from __future__ import annotations

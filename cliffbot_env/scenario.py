@@ -196,8 +196,8 @@ RANGE_LIMITS: dict[str, tuple[float, float]] = {
     "tension_noise_std": (0.0, 1e4), "rock_corners": (3, 16),
     "radio_latency_s": (0.0, 60.0), "radio_dropout": (0.0, 1.0),
 }  # fmt: skip
-#: The largest count of each counted field (the smallest is 1 for waypoints, else 0).
 MAX_SLOPE_SEGMENTS = 31  # segments of a slope profile (the kernel's parameter row holds them)
+#: The largest count of each counted field (the smallest is 1 for waypoints, else 0).
 COUNT_LIMITS = {"waypoints": 20, "slope_breaks": 10, "rocks": 30, "bumps": 10}
 
 

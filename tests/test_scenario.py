@@ -90,6 +90,18 @@ def test_the_sim_reads_the_longest_slope_profile_allowed_and_refuses_a_longer_on
         Scenario(slope=(*profile, (0.1 * n, 50.0)), length=0.1 * n + 0.5)
 
 
+def test_replacing_the_sims_scenario_replaces_its_slope() -> None:
+    """A sim on a 60 deg face given a 30 deg scenario reads 30 deg from then on, at once."""
+    from cliffbot_env.sim import Sim
+    from cliffbot_env.sim import kernel as kn
+
+    sim = Sim(Scenario(slope=((0.0, 60.0),)))
+    sim.scenario = Scenario(slope=((0.0, 30.0),))
+    a = math.radians(30.0)
+    assert sim.slope_at(1.0) == (math.sin(a), math.cos(a))
+    assert (sim.rows[0][0, kn.S_SIN], sim.rows[0][0, kn.S_COS]) == (math.sin(a), math.cos(a))
+
+
 def test_from_dataclass_is_returned_as_is() -> None:
     s = Scenario(width=2.0, start=(0.5, 1.0), waypoints=((1.5, 1.0),))
     assert make_scenario(s) is s

@@ -79,7 +79,7 @@ class Sim:
         self.h = CONTROL_DT / s.substeps  # the longest substep (s)
         self._mg = r.mass * s.gravity
         self._turn = r.steer_rate * CONTROL_DT
-        self._write_slope()
+        self._write_slope()  # before pos is set: its setter reads the slope there
         self._ea, self._lmin = s.tether.ea, s.tether.min_length
         self._bz = 2.0 * s.tether.damping_ratio * math.sqrt(r.mass)  # b = bz sqrt(k)
         self._bumps = BumpField(s.bumps, r.wheel_diameter / 2)
@@ -166,12 +166,16 @@ class Sim:
 
     @property
     def scenario(self) -> Scenario:
-        """The scenario (replacing it writes its constants into the parameter row)."""
+        """The scenario (replacing it writes its constants and slope profile into the
+        parameter row)."""
         return self._scenario
 
     @scenario.setter
     def scenario(self, value: Scenario) -> None:
         self._scenario = value
+        self._write_slope()
+        st = self._st
+        st[_SIN], st[_COS] = self.slope_at(float(st[kn.S_PX]))  # the new profile's, here
         self._set_constants()
 
     # The state's readers (the task, the infos, the renderer, the controllers) read it from the
@@ -473,7 +477,6 @@ class Sim:
         replaced)."""
         s = self._scenario
         r, t, a = s.rappeller, s.tether, s.anchor
-        self._write_slope()
         self._has_bumps = bool(s.bumps)
         traction = self._traction
         self._pr[kn.P_MOTOR : kn.P_TETHER] = (
