@@ -149,18 +149,21 @@ ROUNDS = 3  # each row runs in this many slices, each right after a slice of the
 
 
 def paired(
-    measure: Callable[[float], float], peer: Callable[[float], float] | None, seconds: float
+    measure: Callable[[float], float],
+    peer: Callable[[float], float] | None,
+    seconds: float,
+    rounds: int = ROUNDS,
 ) -> tuple[float, float | None, list[float]]:
-    """A row's rate and its ratio to the peer: :data:`ROUNDS` rounds of the peer then the row,
-    ``seconds / ROUNDS`` each (both functions of the seconds to run, returning a rate); the
+    """A row's rate and its ratio to the peer: ``rounds`` rounds of the peer then the row,
+    ``seconds / rounds`` each (both functions of the seconds to run, returning a rate); the
     median of the row's rates, the median of its ratios to the peer's slice just before
     (``None`` without a peer) and the peer's rates. The machine's speed drifts within a run
     (LunarLander read 7,144 and 10,825 steps/s in two runs a minute apart): a peer timed
     once, at the start, would carry that drift into every ratio."""
     rates, ratios, seen = [], [], []
-    for _ in range(ROUNDS):
-        p = peer(seconds / ROUNDS) if peer is not None else None
-        r = measure(seconds / ROUNDS)
+    for _ in range(rounds):
+        p = peer(seconds / rounds) if peer is not None else None
+        r = measure(seconds / rounds)
         rates.append(r)
         if p is not None:
             seen.append(p)
@@ -168,9 +171,10 @@ def paired(
     return statistics.median(rates), statistics.median(ratios) if ratios else None, seen
 
 
-def run(seconds: float = 3.0) -> list[dict[str, Any]]:
+def run(seconds: float = 3.0, rounds: int = ROUNDS) -> list[dict[str, Any]]:
     """Measure every case; returns rows of ``{"env", "what", "steps_per_s", ...}``, each
-    cliffbot rate with its ratio to LunarLander timed beside it (:func:`paired`)."""
+    cliffbot rate with its ratio to LunarLander timed beside it (:func:`paired`, in
+    ``rounds`` slices)."""
     rows: list[dict[str, Any]] = []
     try:
         import Box2D  # noqa: F401
@@ -185,7 +189,7 @@ def run(seconds: float = 3.0) -> list[dict[str, Any]]:
         return steps_per_second(lunar, s)
 
     def add(row: dict[str, Any], measure: Callable[[float], float]) -> None:
-        rate, ratio, seen = paired(measure, peer if lunar is not None else None, seconds)
+        rate, ratio, seen = paired(measure, peer if lunar is not None else None, seconds, rounds)
         peer_rates.extend(seen)
         row["steps_per_s"] = rate
         if ratio is not None:
@@ -220,7 +224,7 @@ def run(seconds: float = 3.0) -> list[dict[str, Any]]:
     except ImportError:
         bench_multiagent = None
     if bench_multiagent is not None:
-        rows += bench_multiagent.run(seconds)
+        rows += bench_multiagent.run(seconds, rounds)
     return rows
 
 

@@ -78,10 +78,10 @@ def _multiwalker() -> Callable[[], Any] | None:
         return None
 
 
-def run(duration_s: float = 3.0) -> list[dict[str, Any]]:
+def run(duration_s: float = 3.0, rounds: int = 3) -> list[dict[str, Any]]:
     """Cycles per second of ``cliff_descent_v0`` (parallel) and of multiwalker_v9 if
-    importable, in alternating slices (:func:`eval.bench.paired`): the ratio is the median of
-    each slice of ours over multiwalker's slice just before it."""
+    importable, in ``rounds`` alternating slices (:func:`eval.bench.paired`): the ratio is the
+    median of each slice of ours over multiwalker's slice just before it."""
     from cliffbot_env import cliff_descent_v0
     from eval.bench import paired
 
@@ -90,6 +90,7 @@ def run(duration_s: float = 3.0) -> list[dict[str, Any]]:
         lambda s: _cycles_per_s(cliff_descent_v0.parallel_env, s)["cycles_per_s"],
         None if walker is None else lambda s: _cycles_per_s(walker, s)["cycles_per_s"],
         duration_s,
+        rounds,
     )
     rows: list[dict[str, Any]] = [{"env": "cliff_descent_v0 (parallel)", "cycles_per_s": rate}]
     if ratio is not None:

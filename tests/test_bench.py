@@ -6,7 +6,7 @@ from eval import bench
 
 
 def test_bench_rows_include_the_batched_env_at_every_size() -> None:
-    rows = bench.run(0.02)
+    rows = bench.run(0.02, rounds=1)  # one slice per row: the rows, not the timing
     names = [r["env"] for r in rows]
     for n in bench.BATCH_SIZES:
         assert f"CliffDescent-v0 batched, N={n}" in names
