@@ -1,0 +1,52 @@
+"""Where the batched env's step spends its time, and how many substeps its steps run.
+
+    python scripts/batched_profile.py [N] [STEPS]
+
+``N`` teams (default 64) of the batched env (``full_info=False``) under seeded random
+actions, 300 warm-up steps, then ``STEPS`` (default 1,500) steps: the substep counts of
+the teams that stepped (mean, median, share above the least count, largest), then a ``cProfile`` of
+another ``STEPS`` steps, sorted by own time. docs/speed.md (round 7) quotes both.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import pstats
+import sys
+
+import gymnasium as gym
+import numpy as np
+
+import cliffbot_env  # noqa: F401  (registers the ids)
+
+
+def main(n: int = 64, steps: int = 1500) -> None:
+    venv = gym.make_vec(
+        "CliffDescent-v0", num_envs=n, vectorization_mode="vector_entry_point", full_info=False
+    )
+    venv.reset(seed=0)
+    actions = np.random.default_rng(0).uniform(-1, 1, (64, n, 8)).astype(np.float32)
+    for k in range(300):
+        venv.step(actions[k & 63])
+    counts = []
+    for k in range(steps):
+        venv.step(actions[k & 63])
+        counts.append(venv.unwrapped.rows[2].copy())
+    c = np.concatenate(counts)
+    c = c[c > 0]  # a team that resets instead of stepping runs none
+    least = int(c.min())
+    print(
+        f"substeps a team step: mean {c.mean():.1f}, median {np.median(c):.0f}, "
+        f"{100 * (c > least).mean():.0f}% above {least}, largest {c.max()}"
+    )
+    profile = cProfile.Profile()
+    profile.enable()
+    for k in range(steps):
+        venv.step(actions[k & 63])
+    profile.disable()
+    venv.close()
+    pstats.Stats(profile).sort_stats("tottime").print_stats(20)
+
+
+if __name__ == "__main__":
+    main(*[int(a) for a in sys.argv[1:3]])
