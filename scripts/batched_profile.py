@@ -14,20 +14,12 @@ import cProfile
 import pstats
 import sys
 
-import gymnasium as gym
 import numpy as np
-
-import cliffbot_env  # noqa: F401  (registers the ids)
+from batched_rate import warmed  # scripts/, beside this file
 
 
 def main(n: int = 64, steps: int = 1500) -> None:
-    venv = gym.make_vec(
-        "CliffDescent-v0", num_envs=n, vectorization_mode="vector_entry_point", full_info=False
-    )
-    venv.reset(seed=0)
-    actions = np.random.default_rng(0).uniform(-1, 1, (64, n, 8)).astype(np.float32)
-    for k in range(300):
-        venv.step(actions[k & 63])
+    venv, actions = warmed(n, warm_up=300)
     counts = []
     for k in range(steps):
         venv.step(actions[k & 63])

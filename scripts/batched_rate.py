@@ -19,15 +19,22 @@ import numpy as np
 import cliffbot_env  # noqa: F401  (registers the ids)
 
 
-def rate(n: int = 64, repeats: int = 6, steps: int = 1500) -> float:
-    """The best team steps per second over ``repeats`` timings of ``steps`` steps."""
+def warmed(n: int, warm_up: int = 200) -> tuple[gym.vector.VectorEnv, np.ndarray]:
+    """The batched env of ``n`` teams reset with seed 0, after ``warm_up`` steps of its 64
+    pre-drawn seeded random actions (``(64, n, 8)``, cycled through)."""
     venv = gym.make_vec(
         "CliffDescent-v0", num_envs=n, vectorization_mode="vector_entry_point", full_info=False
     )
     venv.reset(seed=0)
     actions = np.random.default_rng(0).uniform(-1, 1, (64, n, 8)).astype(np.float32)
-    for k in range(200):
+    for k in range(warm_up):
         venv.step(actions[k & 63])
+    return venv, actions
+
+
+def rate(n: int = 64, repeats: int = 6, steps: int = 1500) -> float:
+    """The best team steps per second over ``repeats`` timings of ``steps`` steps."""
+    venv, actions = warmed(n)
     best = 0.0
     for _ in range(repeats):
         t = time.perf_counter()
