@@ -7,6 +7,7 @@ latency and dropout drawn per episode (residual-roles' training config)."""
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -17,6 +18,7 @@ pytest.importorskip("stable_baselines3")
 from cliffbot_env.envs.team import CliffDescentTeamEnv  # noqa: E402
 from cliffbot_env.envs.team_vector import CliffDescentTeamVectorEnv  # noqa: E402
 from cliffbot_env.layout import AGENTS  # noqa: E402
+from cliffbot_env.scenario import RadioLink, make_scenario  # noqa: E402
 from train.envs import EnvSpec, make_vec_env  # noqa: E402
 
 RADIO = {"randomize": {"radio_latency_s": [0.0, 0.3], "radio_dropout": [0.0, 0.3]}}
@@ -93,24 +95,36 @@ def _joint_to_agents(env: CliffDescentTeamEnv, joint: np.ndarray) -> dict[str, A
     return env.split_action(np.clip(joint, -1.0, 1.0))
 
 
-@pytest.mark.parametrize("radio", [False, True])
-def test_team_vector_env_follows_the_team_env(radio: bool) -> None:
+@pytest.mark.parametrize("radio", ["clean", "drawn", "mixed"])
+def test_team_vector_env_follows_the_team_env(radio: str) -> None:
     """Each team of the batch is a ``CliffDescentTeamEnv`` reset with its seed, reset again
-    at each end: observations, state, reward, flags and success, bit for bit."""
-    kw: dict[str, Any] = {"max_cycles": 45, **(RADIO if radio else {})}
+    at each end: observations, state, reward, flags and success, bit for bit. ``mixed``: team 0
+    starts on a faulty link among clean teams and turns to the clean link from its next episode
+    after step 10 (its radio ages must read zero again, the batch's all-clean path)."""
+    kw: dict[str, Any] = {"max_cycles": 45, **(RADIO if radio == "drawn" else {})}
     n = 3
     venv = CliffDescentTeamVectorEnv(n, with_state=True, **kw)
     singles = [CliffDescentTeamEnv(**kw) for _ in range(n)]
+    clean = make_scenario("default")
+    faulty = dataclasses.replace(clean, radio=RadioLink(latency_s=0.2, dropout=0.2))
+    if radio == "mixed":
+        for env in (venv.teams[0], singles[0]):
+            env.core.base_scenario = faulty
     obs, state = venv.reset([5 + j for j in range(n)])
     assert state is not None
     for j, env in enumerate(singles):
         o, _ = env.reset(seed=5 + j)
         assert np.array_equal(obs[j], np.stack([o[a] for a in AGENTS]))
         assert np.array_equal(state[j], env.state())
-    acts = np.random.default_rng(radio).uniform(-1.2, 1.2, (150, n, 8)).astype(np.float32)
+    links = {tuple(team.clean_radio for team in venv.teams)}
+    acts = np.random.default_rng(len(radio)).uniform(-1.2, 1.2, (150, n, 8)).astype(np.float32)
     ends = 0
     for t in range(len(acts)):
+        if radio == "mixed" and t == 10:
+            for env in (venv.teams[0], singles[0]):
+                env.core.base_scenario = clean
         out = venv.step(acts[t])
+        links.add(tuple(team.clean_radio for team in venv.teams))
         assert out.state is not None
         for j, env in enumerate(singles):
             o, r, te, tr, info = env.step(_joint_to_agents(env, acts[t, j]))
@@ -127,4 +141,7 @@ def test_team_vector_env_follows_the_team_env(radio: bool) -> None:
             assert np.array_equal(out.obs[j], want), f"step {t}, team {j}"
             assert np.array_equal(out.state[j], want_state), f"step {t}, team {j}"
     assert ends >= 2 * n
-    assert radio == any(not team.clean_radio for team in venv.teams)
+    if radio == "mixed":  # team 0 ran faulty, then clean
+        assert links == {(False, True, True), (True, True, True)}
+    else:
+        assert links == {(radio == "clean",) * n}

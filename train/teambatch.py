@@ -52,8 +52,8 @@ class BatchedTeamVecEnv(VecEnv):
         L = self.layout
         self.batch = CliffDescentTeamVectorEnv(n_envs, with_state=L.state_dim > 0, **kwargs)
         self.n_agents = len(L.agents)
-        self._template = np.zeros((self.n_agents, L.row_dim), np.float32)
-        self._template[:, : L.n_indicator] = np.stack([L.indicator_row(a) for a in L.agents])
+        self._template = np.zeros((n_envs, self.n_agents, L.row_dim), np.float32)  # per copy
+        self._template[:, :, : L.n_indicator] = [L.indicator_row(a) for a in L.agents]
         self._joint = tuple(np.array(ix, np.intp) for ix in zip(*joint_action_map()))
         self._parts = [len(AGENT_ACTION_COLS[a]) for a in L.agents]
         self._controllers: list[Any] = []
@@ -136,7 +136,7 @@ class BatchedTeamVecEnv(VecEnv):
         teams' states and the controllers' actions (residual), as
         :meth:`TeamRowsEnv._observe` builds them one team at a time."""
         L = self.layout
-        rows = np.repeat(self._template[None], obs.shape[0], axis=0)
+        rows = self._template[: obs.shape[0]].copy()
         d, width = L.n_indicator, obs.shape[2]
         rows[:, :, d : d + width] = obs
         if ctrl is not None:  # each robot's part after its observation, as ResidualTeamEnv

@@ -31,10 +31,8 @@ import numpy as np
 from cliffbot_env.envs.team import CliffDescentTeamEnv
 from cliffbot_env.envs.vector import CliffDescentVectorEnv, _check_actions
 from cliffbot_env.layout import AGENTS, N_SENSORS
-from cliffbot_env.sensors import true_rows
+from cliffbot_env.sensors import N_READINGS, true_rows
 from cliffbot_env.sim import kernel as kn
-
-_MOTION = [kn.S_PX, kn.S_PY, kn.S_VX, kn.S_VY]  # state()'s true position and velocity
 
 
 @dataclass
@@ -113,14 +111,13 @@ class CliffDescentTeamVectorEnv:
         if self.teams[0].sim is None:
             raise RuntimeError("call reset() before step()")
         rows = _check_actions(actions, self.num_envs)
-        core_obs, reward, terminated, truncated = self.cores.advance(rows)
-        for j, team in enumerate(self.teams):
-            truncated[j] = team.end_cycle(core_obs[j], terminated[j], truncated[j])
+        core_obs, reward, te_a, tr_a = self.cores.advance(rows)
+        ends = zip(self.teams, core_obs, te_a.tolist(), tr_a.tolist())
+        tr_a[:] = [team.end_cycle(o, te, tr) for team, o, te, tr in ends]
         obs = self._observe(core_obs)
         state = self._state(core_obs) if self.with_state else None
-        success = np.array([t.core.task.success for t in self.teams], np.bool_)
-        te_a, tr_a = np.array(terminated, np.bool_), np.array(truncated, np.bool_)
-        out = TeamBatchStep(obs, state, np.array(reward), te_a, tr_a, success, {}, {})
+        success = self.cores.successes(te_a)
+        out = TeamBatchStep(obs, state, reward, te_a, tr_a, success, {}, {})
         for j in np.flatnonzero(te_a | tr_a).tolist():
             out.final_obs[j] = obs[j].copy()
             if state is not None:
@@ -145,6 +142,8 @@ class CliffDescentTeamVectorEnv:
         """Reset one team (its own ``reset``); its observations, its state into ``state[j]``."""
         observations, _ = team.reset(seed=seed, options=options)
         self._clean[j] = team.clean_radio  # the radio is drawn per episode
+        if team.clean_radio:  # the clean link's ages are zero (_observe leaves them)
+            self._src[j, self._width + self._block :] = 0.0
         if state is not None:
             state[j] = team.state()
         return np.stack([observations[a] for a in self.possible_agents])
@@ -156,12 +155,15 @@ class CliffDescentTeamVectorEnv:
         src, width, block = self._src, self._width, self._block
         src[:, :width] = core_obs
         clean = self._clean
-        if clean.any():
-            readings = core_obs[clean, :N_SENSORS]
-            src[clean, width : width + block] = np.tile(readings, (1, len(self.possible_agents)))
+        # the block's copies of the readings, one per robot (a view of the source rows)
+        copies = src[:, width : width + block].reshape(len(src), -1, N_SENSORS)
+        if clean.all():  # every team on the clean link (its ages stay zero: _reset_team)
+            copies[:] = core_obs[:, None, :N_SENSORS]
+        else:
+            copies[clean] = core_obs[clean, None, :N_SENSORS]
             src[clean, width + block :] = 0.0
-        for j in np.flatnonzero(~clean).tolist():
-            src[j, width:] = self.teams[j].radio_block()
+            for j in np.flatnonzero(~clean).tolist():
+                src[j, width:] = self.teams[j].radio_block()
         return src[:, self._index]
 
     def _state_rows(self) -> np.ndarray:
@@ -170,12 +172,9 @@ class CliffDescentTeamVectorEnv:
     def _state(self, core_obs: np.ndarray) -> np.ndarray:
         """Every team's ``state()``: true readings, task, true position and velocity."""
         kstate, kparams, _ = self.cores.rows
-        x = np.concatenate(
-            (
-                true_rows(kstate, kparams),
-                core_obs[:, N_SENSORS:].astype(np.float64),
-                kstate[:, _MOTION],
-            ),
-            axis=1,
-        )
-        return np.clip(x.astype(np.float32), self._state_low, self._state_high)
+        x = self._state_rows()
+        a, b = N_READINGS, N_READINGS + core_obs.shape[1] - N_SENSORS
+        x[:, :a] = true_rows(kstate, kparams)  # each part rounded to float32 on its own
+        x[:, a:b] = core_obs[:, N_SENSORS:]
+        x[:, b:] = kstate[:, kn.S_PX : kn.S_VY + 1]
+        return np.clip(x, self._state_low, self._state_high, out=x)

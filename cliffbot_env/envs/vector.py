@@ -159,9 +159,8 @@ class CliffDescentVectorEnv(VectorEnv):
             return obs, reward, terminated, truncated, infos
         for j in np.flatnonzero(done).tolist():  # next-step autoreset: this step resets them
             obs[j], _ = self.envs[j].reset()
-        # the failure codes of the task rows (0 after a reset); a success is an end without one
-        codes = self._task[:, K_FAILURE].astype(np.int64)
-        success = terminated & (codes == 0)
+        codes = self._task[:, K_FAILURE].astype(np.int64)  # 0 after a reset
+        success = self.successes(terminated)
         if not same_step:
             codes[done] = 0
             return obs, reward, terminated, truncated, _lean(success, codes)
@@ -249,12 +248,20 @@ class CliffDescentVectorEnv(VectorEnv):
         # team that resets instead of stepping gets no flags and zeros
         terminated = live & (scored[:, K_TERMINATED] != 0.0)
         truncated = live & (scored[:, K_TRUNCATED] != 0.0)
-        task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
-        reward = np.where(stepping, scored[:, K_REWARD], 0.0)  # Task.after_score's
+        if skip is None:  # every team stepped
+            task, reward = scored[:, _TASK_VALUES], scored[:, K_REWARD].copy()
+        else:
+            task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
+            reward = np.where(stepping, scored[:, K_REWARD], 0.0)  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & stepping).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
         obs = observe_rows(state, params, counts, task, *self._noise)
         return obs, reward, terminated, truncated
+
+    def successes(self, terminated: np.ndarray) -> np.ndarray:
+        """Which teams' last steps (the flags :meth:`advance` returned) are successes: an end
+        without a failure, read from the task rows (``Task.success``)."""
+        return terminated & (self._task[:, K_FAILURE] == 0.0)
 
     @property
     def rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -389,7 +396,7 @@ def _check_actions(actions: Any, n_env: int) -> np.ndarray:
     ``ValueError`` on a wrong shape, a non-numeric array or a NaN or infinity (naming the team
     and the index)."""
     try:
-        a = np.asarray(actions, dtype=np.float64)
+        a = np.array(actions, dtype=np.float64, order="C")  # a copy: clipped in place below
     except (TypeError, ValueError):
         raise ValueError(f"actions must be numeric, got {type(actions).__name__}") from None
     if a.shape != (n_env, N_ACTIONS):
@@ -397,4 +404,4 @@ def _check_actions(actions: Any, n_env: int) -> np.ndarray:
     if not np.isfinite(a).all():
         j, i = map(int, np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"actions[{j}, {i}] is {a[j, i]}: actions must be finite")
-    return np.ascontiguousarray(np.clip(a, -1.0, 1.0))
+    return np.minimum(np.maximum(a, -1.0, out=a), 1.0, out=a)  # np.clip's values, cheaper
