@@ -5,6 +5,10 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export SDL_VIDEODRIVER ?= dummy
 export SDL_AUDIODRIVER ?= dummy
+# bytecode and pytest's assertion rewrites cached in __pycache__ (git-ignored) even where the
+# environment turns them off: without them every test worker and every subprocess a test
+# starts compiles the repository's modules again (about 4 s a pytest process)
+export PYTHONDONTWRITEBYTECODE =
 
 .PHONY: install eval demo paper test test-fast lint typecheck bench mutants clean
 

@@ -269,6 +269,7 @@ def test_fuzz_physics_stays_finite(preset: str) -> None:
     env.close()
 
 
+@pytest.mark.slow
 def test_fuzz_script_runs() -> None:
     proc = _run_script("--steps", "60", "--seed", "3", "--presets", "default", "rock_field")
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -480,8 +480,8 @@ def test_hard_success_rate() -> None:
         ("slope_change", [f"slope_change{d}_{a}" for d in ("", "_diag") for a in (15, 30, 45)], 1,
          1.0),
         # the Fig. 13 angle errors: measured 10/10 seeds on each; asserted >= 4/5
-        ("sensor", ["sensor_0deg_high", "sensor_0deg_low", "sensor_90deg_high",
-                    "sensor_90deg_low"], 5, 0.8),
+        pytest.param("sensor", ["sensor_0deg_high", "sensor_0deg_low", "sensor_90deg_high",
+                                "sensor_90deg_low"], 5, 0.8, marks=pytest.mark.slow),
     ],
 )  # fmt: skip
 def test_paper_preset_families(family: str, presets: list[str], seeds: int, threshold) -> None:
@@ -514,7 +514,9 @@ def test_field_cliff_descent() -> None:
 
 
 # ------------------------------------------------------------------ decentralised form
-@pytest.mark.parametrize("scenario", ["default", "rock_field"])
+@pytest.mark.parametrize(
+    "scenario", ["default", pytest.param("rock_field", marks=pytest.mark.slow)]
+)
 def test_decentralised_form_commands_the_team_forms_actions(scenario: str) -> None:
     """Each robot on its own PettingZoo view (clean radio) = the team policy, whole episodes."""
     from baselines.decentralised import DecentralisedController

@@ -32,17 +32,21 @@ needs_render = pytest.mark.skipif(not HAS_RENDER, reason="cliffbot_env.render is
 # Variants whose preset cannot be built today (see the reason); strict, so a fix shows up.
 BROKEN_VARIANTS: dict[str, str] = {}
 MATCH_STEPS = 400  # several hundred steps per peer comparison
+# the variants every loop checks (the default and the one with rocks); the others are marked
+# slow: `make test` checks them all, `make test-fast` these
+FAST_VARIANTS = ("CliffDescent-v0", "CliffDescentHard-v0")
 
 
 def variants(known_bugs: dict[str, tuple[str, type]] | None = None) -> list:
-    """Every registered id; ``known_bugs`` maps ids to a strict xfail (reason, exception)."""
+    """Every registered id (slow unless in ``FAST_VARIANTS``); ``known_bugs`` maps ids to a
+    strict xfail (reason, exception)."""
     bugs = {k: (v, TypeError) for k, v in BROKEN_VARIANTS.items()} | (known_bugs or {})
     params = []
     for env_id in cliffbot_env.VARIANTS:
-        marks = []
+        marks = [] if env_id in FAST_VARIANTS else [pytest.mark.slow]
         if env_id in bugs:
             reason, raises = bugs[env_id]
-            marks = [pytest.mark.xfail(reason=reason, raises=raises, strict=True)]
+            marks.append(pytest.mark.xfail(reason=reason, raises=raises, strict=True))
         params.append(pytest.param(env_id, marks=marks, id=env_id))
     return params
 
@@ -231,6 +235,7 @@ def _run_fresh(code: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_make_with_module_prefix_in_fresh_interpreter() -> None:
     code = (
         "import sys\n"

@@ -91,6 +91,7 @@ def test_play_a_trained_policy_to_a_gif(tmp_path, route: str, folder: str) -> No
     assert m["return"] == pytest.approx(ret, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_play_refuses_a_route_that_does_not_match_the_run(tmp_path, capsys) -> None:
     spec = f"ppo:{PRETRAINED / 'mappo_train'}"
     code = main(["play", "--policy", spec, "--max-steps", "2", "--out", str(tmp_path / "x.gif")])

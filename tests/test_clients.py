@@ -107,6 +107,7 @@ def test_pettingzoo_tensor_infos_are_per_agent_copies() -> None:
 # ----------------------------------------------------------------------------- TorchRL
 
 
+@pytest.mark.slow
 def test_torchrl_pettingzoo_wrapper_rolls_out_and_passes_check_env_specs() -> None:
     pytest.importorskip("torchrl")
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper

@@ -237,6 +237,7 @@ def test_broken_model_files(ppo_runs: Path, tmp_path: Path) -> None:
 
 
 # ----------------------------------------------------------------------------- bad input
+@pytest.mark.slow
 def test_unknown_policy_is_one_line_from_the_cli(tmp_path: Path) -> None:
     done = cli("--policies", "behaviour", "--scenarios", "default", "--out", str(tmp_path / "o"))
     assert done.returncode == 2

@@ -223,6 +223,7 @@ print(json.dumps(out))
 """
 
 
+@pytest.mark.slow
 def test_the_same_seed_draws_the_same_scenario_in_another_process() -> None:
     here = {
         name: [

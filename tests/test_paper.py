@@ -155,6 +155,7 @@ def test_no_report_cites_the_team_notes(fast_run: tuple[Path, dict]) -> None:
         assert "DESIGN.md" not in text and "CONVENTIONS.md" not in text, name
 
 
+@pytest.mark.slow
 def test_measurements_do_not_load_matplotlib() -> None:
     code = (
         "import sys\n"
@@ -209,6 +210,7 @@ def test_fig4_verdicts_follow_the_run(fig4_on_off: tuple) -> None:
     assert not without.checks["rappeller_held_within_1cm"]  # nothing to hold without a retreat
 
 
+@pytest.mark.slow
 def test_a_failed_check_fails_the_command(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture
 ) -> None:
@@ -272,6 +274,7 @@ def test_fig14_tolerance_verdict_is_computed(fig14_fast: fig14.Fig14Data) -> Non
     assert got.side_by_side[2]["difference"].startswith("over")
 
 
+@pytest.mark.slow
 def test_field_descent_verdict_follows_success(tmp_path: Path) -> None:
     d = field_descent.measure(Context(out=tmp_path, fast=True))
     good = field_descent.explain(d, "x")

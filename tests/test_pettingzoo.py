@@ -274,14 +274,18 @@ def _check_equivalence(
     assert ends == {"terminated", "truncated"}, ends  # both ends are exercised
 
 
-@pytest.mark.parametrize("scenario", ["default", "hard", "lab_triangle_60"])
+@pytest.mark.parametrize(
+    "scenario", ["default", "hard", pytest.param("lab_triangle_60", marks=pytest.mark.slow)]
+)
 def test_equivalent_to_gym_make(scenario: str) -> None:
     gym_id = GYM_IDS[scenario]
     steps = gym.spec(gym_id).max_episode_steps
     _check_equivalence(lambda: gym.make(gym_id), steps, scenario, timelimit=True)
 
 
-@pytest.mark.parametrize("scenario", ["default", "hard", "lab_triangle_60"])
+@pytest.mark.parametrize(
+    "scenario", ["default", "hard", pytest.param("lab_triangle_60", marks=pytest.mark.slow)]
+)
 def test_equivalent_to_unwrapped(scenario: str) -> None:
     _check_equivalence(lambda: CliffDescentEnv(scenario=scenario), None, scenario, False)
 

@@ -40,7 +40,9 @@ def test_rgb_array_frames_have_shape_dtype_and_follow_the_robot() -> None:
     env.close()
 
 
-@pytest.mark.parametrize("scenario", ["lab_triangle_60", "default"])
+@pytest.mark.parametrize(
+    "scenario", [pytest.param("lab_triangle_60", marks=pytest.mark.slow), "default"]
+)
 def test_rendering_does_not_change_observations(scenario: str) -> None:
     """Same seed and actions, one env rendering every step: bit-identical observations."""
     plain = CliffDescentEnv(scenario)
@@ -120,6 +122,7 @@ def test_tension_colours() -> None:
     assert tension_color(200.0, 200.0) == tension_color(900.0, 200.0) == (215, 35, 30)
 
 
+@pytest.mark.slow
 def test_pygame_is_imported_lazily() -> None:
     code = (
         "import sys, cliffbot_env.render, cliffbot_env.envs as e; "
@@ -142,6 +145,7 @@ def test_scripted_policy_reaches_the_triangle() -> None:
     assert info["peak_tension_ratio"] < 1.0
 
 
+@pytest.mark.slow
 def test_play_writes_a_gif(tmp_path) -> None:
     import imageio.v3 as iio
 

@@ -96,6 +96,7 @@ def test_probability_of_improvement_interval_is_the_same_bootstrap() -> None:
     )
 
 
+@pytest.mark.slow
 def test_iqm_interval_covers_the_known_centre_about_95_percent_of_the_time() -> None:
     """For a normal population the IQM and the mean coincide: the centre is known (here 2)."""
     rng = np.random.default_rng(2024)
@@ -225,6 +226,7 @@ def test_seed_bootstrap_rate_spans_the_spread_between_training_runs() -> None:
     np.testing.assert_allclose(seed_bootstrap_rate(runs, n_resamples=20000), expected)
 
 
+@pytest.mark.slow
 def test_seed_bootstrap_rate_of_identical_runs_is_the_binomial_interval() -> None:
     """Five identical runs of 50 episodes at 50%: only episode luck is left, so the interval is
     the normal approximation of a rate over 250 episodes, 0.5 +- 1.96 sqrt(0.25 / 250)."""
@@ -259,6 +261,7 @@ def test_paired_bootstrap_of_constant_runs_is_the_spread_between_them() -> None:
     np.testing.assert_allclose(got, expected)
 
 
+@pytest.mark.slow
 def test_paired_and_unpaired_draws_differ_as_enumerated() -> None:
     """Runs [1, 0] and [1, 1]. A mean below 1/2 needs the first run drawn twice (P 1/4).
     Paired, the two episodes drawn for both: a mean of 0 is both the second, P = 1/4 * 1/4 =
