@@ -253,7 +253,22 @@ class TeamRowsEnv(gym.Env):
 
 class RngAccess(gym.Wrapper):
     """Gives a Gymnasium env the trainer's access :class:`TeamRowsEnv` has: its generator
-    (checkpoints) and the scenario its episodes are drawn from (the curriculum)."""
+    (checkpoints) and the scenario its episodes are drawn from (the curriculum); and the seed
+    of its next reset (failure replay, train/replay.py)."""
+
+    _next_seed: int | None = None
+
+    def set_next_seed(self, seed: int | None) -> None:
+        """The next reset that comes without a seed (an autoreset) resets with ``seed``."""
+        self._next_seed = seed
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset; without a seed, with the one :meth:`set_next_seed` gave (then no more)."""
+        if seed is None and self._next_seed is not None:
+            seed, self._next_seed = self._next_seed, None
+        return self.env.reset(seed=seed, options=options)
 
     def get_rng_state(self) -> dict[str, Any]:
         """The bit-generator state of the env's ``np_random``."""

@@ -266,6 +266,8 @@ def resolve(args: argparse.Namespace) -> dict[str, Any]:
         raise ConfigError(
             "curriculum: widens the copies of --vec-env dummy or subproc, not batched"
         )
+    if hp.get("replay") and a["vec_env"] == "batched":
+        raise ConfigError("replay: seeds the copies of --vec-env dummy or subproc, not batched")
     spec = spec_of(cfg)
     try:
         check_spec(spec)

@@ -189,6 +189,14 @@ def _curriculum(v: Any) -> dict[str, Any] | None:
     return None if v is None else _options(v, CURRICULUM_KEYS, "null or")
 
 
+REPLAY_KEYS = {"p": _number(0.0, 1.0), "size": _positive_int, "tries": _positive_int}
+
+
+def _replay(v: Any) -> dict[str, Any] | None:
+    """``null`` (none) or a mapping of failure replay's options (train/replay.py)."""
+    return None if v is None else _options(v, REPLAY_KEYS, "null or")
+
+
 def _mapping(v: Any) -> dict[str, Any]:
     if not isinstance(v, Mapping):
         raise ValueError("must be a mapping")
@@ -206,6 +214,11 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
         _curriculum,
         None,
         "widen the training ranges as success grows (train/curriculum.py)",
+    ),
+    "replay": (
+        _replay,
+        ("ppo", "residual"),
+        "train again on the train family's seeds that failed (train/replay.py)",
     ),
     # PPO
     "learning_rate": (_schedule(0.0, 1.0), None, "Adam step size, or lin_X"),

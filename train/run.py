@@ -70,6 +70,7 @@ from train.envs import TimedVecEnv, base_scenario, make_learner, make_single, ma
 from train.hyperparams import normalize_arguments, ppo_arguments, spec_of
 from train.modelfiles import Bundle, apply_to_model, build_stats, bundle_of
 from train.policies import TeamPolicy, TeamPPO
+from train.replay import Replay, ReplayRun
 from train.residual import zero_output
 
 REDRAW_S = 60.0  # least seconds between two drawings of the learning curve at checkpoints
@@ -123,6 +124,7 @@ class Trainer:
         self._stopped: float | None = None  # training time when learning ended
         self._paused0 = self._env0 = 0.0
         self.curriculum: CurriculumRun | None = None
+        self.replay: ReplayRun | None = None
 
     # ------------------------------------------------------------------ output
     def say(self, text: str) -> None:
@@ -211,6 +213,10 @@ class Trainer:
             self.curriculum = CurriculumRun(
                 schedule, self.team_venv, base_scenario(self.spec), self.rows, self.run_dir
             )
+        replay = Replay.of(cfg["hyperparams"].get("replay"), self.n_teams, cfg["seed"])
+        if replay is not None:  # (the command line refuses it with --vec-env batched)
+            self.replay = ReplayRun(replay, self.team_venv)
+            self.replay.send()
         self.timed = TimedVecEnv(base)
         norm = normalize_arguments(cfg)
         if self.resume:
@@ -249,6 +255,8 @@ class Trainer:
         self.model.num_timesteps = state["num_timesteps"]
         if self.curriculum is not None and "curriculum" in state:
             self.curriculum.restore(state["curriculum"], state["team_steps"])
+        if self.replay is not None and "replay" in state:
+            self.replay.restore(state["replay"])
         t = state["timers"]
         self.train_time_prev, self.env_time_prev, self.wall_prev = t["train"], t["env"], t["wall"]
         self.next_eval, self.next_save = state["next_eval"], state["next_save"]
@@ -376,6 +384,8 @@ class Trainer:
         }
         if self.curriculum is not None:
             state["curriculum"] = self.curriculum.state()
+        if self.replay is not None:
+            state["replay"] = self.replay.state()
         save_folder(folder, bundle_of(self.model, self.venv), {"state.json": json.dumps(state)})
         self.save_time += time.perf_counter() - t
         return folder
@@ -413,6 +423,8 @@ class Trainer:
                 self.plot()
         if self.curriculum is not None:
             self.curriculum.on_rollout_start()
+        if self.replay is not None:
+            self.replay.on_rollout_start()
         self._rollout_start_state = (
             rng_state(),
             copy.deepcopy(getattr(self.venv, "obs_rms", None)),
@@ -431,6 +443,8 @@ class Trainer:
         rng, obs_rms, ret_rms = self._rollout_start_state
         if self.curriculum is not None:
             self.curriculum.rewind()
+        if self.replay is not None:
+            self.replay.rewind()
         if obs_rms is not None:
             self.venv.obs_rms, self.venv.ret_rms = obs_rms, ret_rms
         return rng
@@ -563,6 +577,7 @@ class Trainer:
             else {k: v for k, v in final.items() if k != "per_episode"},
             "best": self.best,
             "curriculum_scale": None if self.curriculum is None else self.curriculum.scale,
+            "replay": None if self.replay is None else self.replay.summary(),
             "controller": None
             if self.controller is None
             else {k: v for k, v in self.controller.items() if k != "per_episode"},
@@ -596,6 +611,8 @@ class _Callback(BaseCallback):
     def _on_step(self) -> bool:
         if self.trainer.curriculum is not None:
             self.trainer.curriculum.on_step(self.locals["dones"], self.locals["infos"])
+        if self.trainer.replay is not None:
+            self.trainer.replay.on_step(self.locals["dones"], self.locals["infos"])
         bar = self.trainer._bar
         if bar is not None:
             bar.update(self.trainer.n_teams)
