@@ -34,11 +34,12 @@ is not detected, this behavior's output is identical to the output of Motion to 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from baselines.communicate import TeamState
+from baselines.evolve import evolve
 from baselines.headings import triangle
 from baselines.maintain_safe_heading import Disc, WorkspaceMap
 from baselines.motion_to_goal import Estimate, goal_membership
@@ -174,11 +175,11 @@ def detect_catch(
             n + a_noise * (abs(math.remainder(r - q, math.tau)) - n)
             for n, r, q in zip(memory.noise, raw, memory.last)
         )
-    memory = replace(memory, bend=(filt[0], filt[1]), noise=(noise[0], noise[1]), last=raw)
+    memory = evolve(memory, bend=(filt[0], filt[1]), noise=(noise[0], noise[1]), last=raw)
     n_cal = memory.calibrated
     if n_cal < params.calibration_steps:
         cal = (memory.calibration[0] + raw[0], memory.calibration[1] + raw[1])
-        return (False, False), replace(memory, calibration=cal, calibrated=n_cal + 1)
+        return (False, False), evolve(memory, calibration=cal, calibrated=n_cal + 1)
     counts = []
     for i in (0, 1):
         offset = memory.calibration[i] / max(n_cal, 1)
@@ -190,7 +191,7 @@ def detect_catch(
         over = abs(math.remainder(filt[i] - offset, math.tau)) > thr
         counts.append(memory.counts[i] + 1 if over else 0)
     caught = (counts[0] >= params.catch_confirm, counts[1] >= params.catch_confirm)
-    return caught, replace(memory, counts=(counts[0], counts[1]))
+    return caught, evolve(memory, counts=(counts[0], counts[1]))
 
 
 def _clip(q: Point, wmap: WorkspaceMap, pad: float = 0.05) -> Point:
@@ -218,7 +219,7 @@ def _start(state, est, goal, caught, memory, wmap, params, vertices) -> CatchMem
     corners = list(memory.corners)
     for k, old in enumerate(corners):
         if _same(old, c[0], c[1], i, params.obstacle_radius):
-            corner = replace(corner, catches=old.catches + 1)
+            corner = evolve(corner, catches=old.catches + 1)
             corners[k] = corner
             break
     else:
@@ -226,7 +227,7 @@ def _start(state, est, goal, caught, memory, wmap, params, vertices) -> CatchMem
     if corner.catches >= MAX_CATCHES or encloses(
         (state.left.x, state.left.y), (state.right.x, state.right.y), goal, corner
     ):
-        return replace(memory, corners=tuple(corners), accepted=memory.accepted + (corner,))
+        return evolve(memory, corners=tuple(corners), accepted=memory.accepted + (corner,))
     sub = toward(c, (other.x, other.y), params.subgoal_distance)
     anchor, p = (a.x, a.y), (est.x, est.y)
     if side(anchor, corner, sub) == side(anchor, corner, p):
@@ -234,7 +235,7 @@ def _start(state, est, goal, caught, memory, wmap, params, vertices) -> CatchMem
         # (the tether went round the other way): mirror it onto the free side
         sub = mirror(anchor, corner, sub)
     sub = _clip(sub, wmap)
-    return replace(
+    return evolve(
         memory,
         freeing=corner,
         plan=(sub,),
@@ -266,7 +267,7 @@ def _route(state, est, goal, memory, wmap, params) -> CatchMemory:
             sub = _clip(offset_from_line(anchor, corner, toward(c, anchor, back), here, r), wmap)
             ok = not crosses_beyond(p, sub, anchor, corner, r)
             if ok and not crosses_beyond(sub, goal, anchor, corner, r) and wmap.is_safe(*sub):
-                return replace(memory, plan=(sub,), phase=2, steps=0)
+                return evolve(memory, plan=(sub,), phase=2, steps=0)
             back += 0.5 * r
     return _finish(state, est, goal, memory, params)
 
@@ -274,11 +275,11 @@ def _route(state, est, goal, memory, wmap, params) -> CatchMemory:
 def _finish(state, est, goal, memory, params) -> CatchMemory:
     """The catch is dealt with: check that the goal itself can be held without it."""
     corner = memory.freeing
-    memory = replace(memory, freeing=None, plan=(), phase=0, catch_point=None, steps=0)
+    memory = evolve(memory, freeing=None, plan=(), phase=0, catch_point=None, steps=0)
     a = state.anchor(corner.tether)
     if not blocked((a.x, a.y), goal, corner, params.obstacle_radius):
         return memory
-    return replace(memory, pending=corner)
+    return evolve(memory, pending=corner)
 
 
 def _shadow(state, est, goal, corner, memory, config, params) -> CatchMemory:
@@ -286,7 +287,7 @@ def _shadow(state, est, goal, corner, memory, config, params) -> CatchMemory:
     tether to the goal clears the corner; fixed winches accept the catch."""
     i = corner.tether
     a = state.anchor(i)
-    memory = replace(memory, pending=None)
+    memory = evolve(memory, pending=None)
     if not config.fixed_anchors:
         inner = max(goal[1], est.y) if i else min(goal[1], est.y)
         keep = params.side_margin + 0.05  # the goal and the rappeller stay inside the span
@@ -297,8 +298,8 @@ def _shadow(state, est, goal, corner, memory, config, params) -> CatchMemory:
                 if inside and (c >= 2 * CLEARANCE or c <= -2 * params.obstacle_radius - CLEARANCE):
                     targets = list(memory.anchor_target)
                     targets[i] = float(y)
-                    return replace(memory, anchor_target=(targets[0], targets[1]))
-    return replace(memory, accepted=memory.accepted + (corner,))
+                    return evolve(memory, anchor_target=(targets[0], targets[1]))
+    return evolve(memory, accepted=memory.accepted + (corner,))
 
 
 def _update_supports(state, est, caught, memory, params, vertices) -> CatchMemory:
@@ -314,7 +315,7 @@ def _update_supports(state, est, caught, memory, params, vertices) -> CatchMemor
                 c, (a.x, a.y), (est.x, est.y), params.corner_min_distance
             ):
                 sup[i] = snap_corner(c, (a.x, a.y), a.phi_anchor, i, vertices)
-    return replace(memory, supports=(sup[0], sup[1]))
+    return evolve(memory, supports=(sup[0], sup[1]))
 
 
 def _corner_discs(memory: CatchMemory, params: Params) -> tuple[Disc, ...]:
@@ -370,7 +371,7 @@ def avoid_tether_catch(
         straight = memory.straight + 1 if not caught[corner.tether] else 0
         clear = math.dist(p, (corner.x, corner.y)) > params.obstacle_radius + 0.1
         freed = memory.phase == 1 and straight >= params.catch_confirm and clear
-        memory = replace(memory, steps=memory.steps + 1, straight=straight)
+        memory = evolve(memory, steps=memory.steps + 1, straight=straight)
         if reached or freed or memory.steps >= TIMEOUT_STEPS:
             if memory.phase == 1:
                 memory = _route(state, est, goal, memory, wmap, params)
@@ -399,7 +400,7 @@ def avoid_tether_catch(
                 continue
             v = max(-config.anchor_speed, min(config.anchor_speed, params.place_gain * (t - y)))
             vels.append((0.0, v))
-        memory = replace(memory, anchor_target=(targets[0], targets[1]))
+        memory = evolve(memory, anchor_target=(targets[0], targets[1]))
         if any(t is not None for t in targets):
-            out = replace(out, anchor_velocities=(vels[0], vels[1]), wait=True)
+            out = evolve(out, anchor_velocities=(vels[0], vels[1]), wait=True)
     return out, memory

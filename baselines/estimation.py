@@ -15,9 +15,9 @@ lengths is its zero offset, subtracted from then on.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 from baselines.communicate import AnchorReport, TeamState
+from baselines.evolve import evolve
 from baselines.motion_to_goal import Estimate, geometric_length
 from baselines.params import TeamConfig
 from cliffbot_env.geometry import position_from_lengths, tether_angle, tether_unit
@@ -67,9 +67,9 @@ def with_anchors(state: TeamState, anchors: Pair) -> TeamState:
         anchors: left and right anchor positions (m).
     """
     (lx, ly), (rx, ry) = anchors
-    left: AnchorReport = replace(state.left, x=lx, y=ly)
-    right: AnchorReport = replace(state.right, x=rx, y=ry)
-    return replace(state, left=left, right=right)
+    left: AnchorReport = evolve(state.left, x=lx, y=ly)
+    right: AnchorReport = evolve(state.right, x=rx, y=ry)
+    return evolve(state, left=left, right=right)
 
 
 def tether_velocity(state: TeamState, anchors: Pair, slack_tension: float) -> Vec | None:
@@ -157,11 +157,11 @@ def remove_angle_bias(state: TeamState, bias: Bias) -> TeamState:
         state: the team snapshot.
         bias: offsets (rad) in :func:`angle_residuals` order.
     """
-    rap = replace(
+    rap = evolve(
         state.rappeller,
         phi_l=state.rappeller.phi_l - bias[1],
         phi_r=state.rappeller.phi_r - bias[3],
     )
-    left = replace(state.left, phi_anchor=state.left.phi_anchor - bias[0])
-    right = replace(state.right, phi_anchor=state.right.phi_anchor - bias[2])
-    return replace(state, left=left, right=right, rappeller=rap)
+    left = evolve(state.left, phi_anchor=state.left.phi_anchor - bias[0])
+    right = evolve(state.right, phi_anchor=state.right.phi_anchor - bias[2])
+    return evolve(state, left=left, right=right, rappeller=rap)

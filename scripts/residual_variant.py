@@ -13,8 +13,9 @@ decides, the test families are reported beside the decision.
 The options (:data:`VARIANTS`): ``residual_actions`` (the correction changes the rappeller's
 drive and the winches only; ``BASE`` is the study's folder, whose ``residual`` runs correct all
 8 entries), ``residual_context`` (the learner also observes the controller's view; its sweep
-trains both arms, so ``BASE`` and ``SWEEP`` are the same folder) and ``use_sde`` (gSDE
-exploration; ``BASE`` is the residual_context sweep's folder). A run belongs to the option's
+trains both arms, so ``BASE`` and ``SWEEP`` are the same folder), ``use_sde`` (gSDE
+exploration; ``BASE`` is the residual_context sweep's folder) and ``replay`` (failure replay,
+train/replay.py; its sweep trains both arms too). A run belongs to the option's
 arm when its config sets the option, to the base when it sets none of them. Compared seed for
 seed: the selected policies (``best/``) on the train family's validation seeds
 (``best/eval.json``), on the train family widened x2 (validation seeds) and, reported beside
@@ -82,6 +83,15 @@ VARIANTS = {
         "which explore with independent Gaussian noise every cycle",
         "takes `use_sde`.",
         "keeps independent Gaussian exploration.",
+    ),
+    "replay": Variant(
+        "The residual training again on the levels it failed",
+        "training with failure replay (`replay: {p: 0.5, size: 256, tries: 4}`, "
+        "train/replay.py: half of the training episodes replay one of the last 256 training "
+        "seeds whose episode failed, each until it succeeds or has been replayed 4 times)",
+        "whose training episodes are all fresh draws of the family",
+        "takes `replay`.",
+        "keeps drawing every training episode afresh.",
     ),
 }
 
