@@ -77,6 +77,15 @@ def test_rows_of_a_team_count_once() -> None:
     assert c.outcomes == [True]
 
 
+def test_replayed_episodes_do_not_count() -> None:
+    """Failure replay's episodes are the failed levels, no sample of the stage."""
+    c = Curriculum(max_scale=2.0, stages=1, success=0.5, window=2, n_teams=2)
+    c.record(*_ends(2, [0, 1], False), replayed=[True, False])
+    assert c.outcomes == [False]  # copy 1's only
+    c.record(*_ends(2, [0, 1], True), replayed=[False, True])
+    assert c.outcomes == [False, True] and c.advance() == 0.5
+
+
 def test_config_checks_the_curriculum() -> None:
     ok = check_hyperparams({"curriculum": {"max_scale": 3, "window": 10}}, "ppo", "x")
     assert ok["curriculum"] == {"max_scale": 3.0, "window": 10}

@@ -34,8 +34,10 @@ def test_failed_seeds_are_replayed_until_they_succeed() -> None:
     second = _end(r, 0, success=False)  # `first` failed: held, and with p = 1 picked next
     assert r.held == {first: 0} and second >= FRESH  # `second` was picked before it failed
     assert r.pending == [first]
+    assert r.replaying == [False]
     again = _end(r, 0, success=False)  # `second` failed too; `first` replays (its first)
     assert again == first and r.held == {first: 1, second: 0} and r.replayed == 1
+    assert r.replaying == [True]
     _end(r, 0, success=True)  # the replay of `first` succeeded: it leaves
     assert set(r.held) == {second} and r.episodes == 3
 
@@ -107,6 +109,7 @@ def test_each_copy_resets_onto_the_seed_it_was_sent(route: str) -> None:
     ref.close()
 
 
+@pytest.mark.slow
 def test_a_run_with_replay_keeps_it_in_its_checkpoints(tmp_path: Path) -> None:
     from train.cli import main as train_main
 
@@ -124,3 +127,22 @@ def test_a_run_with_replay_keeps_it_in_its_checkpoints(tmp_path: Path) -> None:
     batched = tmp_path / "batched"
     assert train_main([*args, "-n", "512", "--vec-env", "batched", "--out", str(batched)]) == 2
     assert not batched.exists()  # refused before anything is written
+
+
+@pytest.mark.slow
+def test_beside_a_curriculum_replayed_episodes_do_not_widen_it(tmp_path: Path) -> None:
+    """Every episode fails (its time limit) and, once a failure is held, every episode replays
+    (p 1, never dropped): each copy's first three episodes are fresh, 6 in all, the window, so
+    the first rollout widens once; the second rollout's episodes are all replays and widen
+    nothing (counted, they would widen it again: success 0 suffices)."""
+    from train.cli import main as train_main
+
+    out = tmp_path / "run"
+    args = ["--algo", "ppo", "--scenario", "train", "--n-envs", "2", "--seed", "0"]
+    args += ["--eval-freq", "0", "--eval-episodes", "0", "--save-freq", "0", "-n", "1024"]
+    args += ["--hparams", "n_steps=256", "replay={p: 1.0, tries: 100}"]
+    args += ["curriculum={stages: 4, success: 0.0, window: 6}"]
+    args += ["--env-kwargs", "max_episode_steps=40", "--out", str(out)]
+    assert train_main(args) == 0
+    rows = [json.loads(x) for x in (out / "curriculum.jsonl").read_text().splitlines()]
+    assert [r["stage"] for r in rows] == [1]

@@ -8,7 +8,8 @@ after a rollout, once ``W`` training episodes have ended under the current stage
 a share ``p`` of the last ``W`` succeeded, the next stage begins (one stage a rollout, never
 back), in the spirit of automatic domain randomisation (OpenAI et al., 2019: widen a range when
 the policy does well at it). An episode counts for a stage only if it started under it: a team
-copy's first episode to end after a change is skipped.
+copy's first episode to end after a change is skipped; so is an episode that failure replay
+drew from the levels that failed (train/replay.py), which is no sample of the stage.
 
 Only the training copies widen: the in-training evaluation, and so the selection of ``best/``,
 stays on the scenario's own validation episodes. The stage changes are written to
@@ -65,11 +66,19 @@ class Curriculum:
         """``base`` as this stage draws it."""
         return widen(base, self.scale)
 
-    def record(self, dones: np.ndarray, infos: list[dict[str, Any]], rows: int = 1) -> None:
+    def record(
+        self,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+        rows: int = 1,
+        replayed: list[bool] | None = None,
+    ) -> None:
         """Note the team episodes that ended in one VecEnv step (``rows`` agent rows a team:
-        team ``i`` is rows ``i * rows ..``; its ending row 0 carries its outcome)."""
+        team ``i`` is rows ``i * rows ..``; its ending row 0 carries its outcome). An episode
+        that ``replayed[i]`` marks (failure replay's pick of a failed level, train/replay.py)
+        does not count: the window measures the stage's own draws."""
         for team in np.flatnonzero(np.asarray(dones)[::rows]):
-            if self.fresh[team]:
+            if self.fresh[team] and not (replayed and replayed[team]):
                 self.outcomes.append(bool(infos[team * rows].get("is_success", False)))
             self.fresh[team] = True
 
@@ -130,9 +139,11 @@ class CurriculumRun:
         """Every team copy draws its next episodes from the current stage."""
         self.team_venv.env_method("set_scenario", self.curriculum.scenario(self.base))
 
-    def on_step(self, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
-        """Note the team episodes one VecEnv step ended."""
-        self.curriculum.record(dones, infos, self.rows)
+    def on_step(
+        self, dones: np.ndarray, infos: list[dict[str, Any]], replayed: list[bool] | None = None
+    ) -> None:
+        """Note the team episodes one VecEnv step ended (those ``replayed`` marks left out)."""
+        self.curriculum.record(dones, infos, self.rows, replayed)
 
     def on_rollout_start(self) -> None:
         """Remember the state a rewound rollout goes back to."""

@@ -19,7 +19,9 @@ family's episodes, so most of a run's episodes teach nothing about the ones it f
 catches above all, docs/failures.md). Only the training copies replay; the in-training
 evaluation, and so the selection of ``best/``, stays on the validation seeds. The single-agent
 routes on the ``dummy`` and ``subproc`` VecEnvs take it (the seed reaches each copy through
-:meth:`train.adapter.RngAccess.set_next_seed`); checkpoints keep the held seeds.
+:meth:`train.adapter.RngAccess.set_next_seed`); checkpoints keep the held seeds. Beside a
+curriculum, the replayed episodes do not count towards a stage's success window (they are
+the failed levels, no sample of the stage): ``Replay.replaying`` marks them.
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ class Replay:
     held: dict[int, int] = field(default_factory=dict)  # failed seed -> replays so far
     current: list[int | None] = field(default_factory=list)  # copy i's episode (None: unseen)
     pending: list[int] = field(default_factory=list)  # copy i's next episode
+    replaying: list[bool] = field(default_factory=list)  # copy i's episode replays a held seed
     replayed: int = 0  # episodes that replayed a held seed
     episodes: int = 0  # episodes ended (with a known seed)
 
@@ -55,6 +58,8 @@ class Replay:
             self.current = [None] * self.n_teams  # the first episodes: the run's own seeds
         if not self.pending:
             self.pending = [self._pick() for _ in range(self.n_teams)]
+        if not self.replaying:
+            self.replaying = [False] * self.n_teams
 
     @classmethod
     def of(cls, options: dict[str, Any] | None, n_teams: int, seed: int) -> Replay | None:
@@ -79,7 +84,8 @@ class Replay:
             if seed is not None:
                 self._score(seed, success)
             self.current[i] = self.pending[i]
-            if self.current[i] in self.held:
+            self.replaying[i] = self.current[i] in self.held
+            if self.replaying[i]:
                 self.held[self.current[i]] += 1
                 self.replayed += 1
             self.pending[i] = self._pick()
@@ -101,6 +107,7 @@ class Replay:
             "held": [[s, n] for s, n in self.held.items()],
             "current": self.current,
             "pending": self.pending,
+            "replaying": self.replaying,
             "replayed": self.replayed,
             "episodes": self.episodes,
             "rng": copy.deepcopy(self._rng.bit_generator.state),
@@ -111,6 +118,7 @@ class Replay:
         self.held = {int(s): int(n) for s, n in state["held"]}
         self.current = [None if s is None else int(s) for s in state["current"]]
         self.pending = [int(s) for s in state["pending"]]
+        self.replaying = [bool(x) for x in state["replaying"]]
         self.replayed, self.episodes = int(state["replayed"]), int(state["episodes"])
         self._rng.bit_generator.state = state["rng"]
 
@@ -150,6 +158,7 @@ class ReplayRun:
         start from the run's derived seeds (unscored), then the pending ones."""
         self.replay.restore(state)
         self.replay.current = [None] * self.replay.n_teams
+        self.replay.replaying = [False] * self.replay.n_teams  # the derived seeds: fresh
         self.send()
 
     def summary(self) -> dict[str, Any]:

@@ -609,10 +609,12 @@ class _Callback(BaseCallback):
         self.trainer.on_rollout_end()
 
     def _on_step(self) -> bool:
-        if self.trainer.curriculum is not None:
-            self.trainer.curriculum.on_step(self.locals["dones"], self.locals["infos"])
-        if self.trainer.replay is not None:
-            self.trainer.replay.on_step(self.locals["dones"], self.locals["infos"])
+        dones, infos, replay = self.locals["dones"], self.locals["infos"], self.trainer.replay
+        if self.trainer.curriculum is not None:  # before the replay moves on to new episodes
+            replayed = None if replay is None else list(replay.replay.replaying)
+            self.trainer.curriculum.on_step(dones, infos, replayed)
+        if replay is not None:
+            replay.on_step(dones, infos)
         bar = self.trainer._bar
         if bar is not None:
             bar.update(self.trainer.n_teams)
