@@ -241,51 +241,20 @@ def test_the_scenario_condition_runs_a_radio_family(tmp_path: Path) -> None:
 def test_runs_trained_with_radio_faults_pool_as_training_seeds(tmp_path: Path) -> None:
     """Two tiny ppo-roles runs trained with radio faults drawn per episode, evaluated
     decentralised as one policy: every run meets every episode of every condition."""
-    import subprocess
-    import sys
-
     import yaml
-    from conftest import subprocess_env
+
+    from train.cli import main as train_main
 
     faults = ["randomize.radio_latency_s=[0.0,0.3]", "randomize.radio_dropout=[0.0,0.3]"]
-    for seed in (0, 1):
-        done = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "train",
-                "--algo",
-                "ppo-roles",
-                "--scenario",
-                "train",
-                "-n",
-                "128",
-                "--n-envs",
-                "1",
-                "--seed",
-                str(seed),
-                "--hparams",
-                "n_steps=64",
-                "batch_size=64",
-                "n_epochs=1",
-                "net_arch=[16,16]",
-                "--eval-episodes",
-                "1",
-                "--eval-freq",
-                "128",
-                "--env-kwargs",
-                "max_episode_steps=60",
-                *faults,
-                "--out",
-                str(tmp_path / "runs" / f"roles_s{seed}"),
-            ],  # fmt: skip
-            cwd=REPO,
-            env=subprocess_env(),
-            capture_output=True,
-            text=True,
-            timeout=600,
-        )
-        assert done.returncode == 0, done.stderr
+    for seed in (0, 1):  # in this process: a fresh interpreter only adds its imports
+        argv = [
+            "--algo", "ppo-roles", "--scenario", "train", "-n", "128", "--n-envs", "1",
+            "--seed", str(seed), "--hparams", "n_steps=64", "batch_size=64", "n_epochs=1",
+            "net_arch=[16,16]", "--eval-episodes", "1", "--eval-freq", "128",
+            "--env-kwargs", "max_episode_steps=60", *faults,
+            "--out", str(tmp_path / "runs" / f"roles_s{seed}"), "-v", "0",
+        ]  # fmt: skip
+        assert train_main(argv) == 0
         config = yaml.safe_load((tmp_path / "runs" / f"roles_s{seed}" / "config.yaml").read_text())
         assert config["env_kwargs"]["randomize"]["radio_dropout"] == [0.0, 0.3]
     out = tmp_path / "eval"

@@ -110,15 +110,24 @@ def test_each_copy_resets_onto_the_seed_it_was_sent(route: str) -> None:
 
 
 @pytest.mark.slow
-def test_a_run_with_replay_keeps_it_in_its_checkpoints(tmp_path: Path) -> None:
+def test_a_run_keeps_the_replay_in_its_checkpoints_and_out_of_its_curriculum(
+    tmp_path: Path,
+) -> None:
+    """Every episode fails (its time limit) and, once a failure is held, every episode replays
+    (p 1, never dropped). Each copy's first three episodes are fresh, 6 in all, the window, so
+    the first rollout widens the curriculum once; the second rollout's episodes are all
+    replays and widen nothing (counted, they would widen it again: success 0 suffices)."""
     from train.cli import main as train_main
 
     out = tmp_path / "run"
     args = ["--algo", "ppo", "--scenario", "train", "--n-envs", "2", "--seed", "0"]
     args += ["--eval-freq", "0", "--eval-episodes", "0", "--save-freq", "512"]
-    args += ["--hparams", "n_steps=256", "replay={p: 1.0}"]
+    args += ["--hparams", "n_steps=256", "replay={p: 1.0, tries: 100}"]
+    args += ["curriculum={stages: 4, success: 0.0, window: 6}"]
     args += ["--env-kwargs", "max_episode_steps=40"]  # ~25 episodes, each failing at its limit
     assert train_main([*args, "-n", "1024", "--out", str(out)]) == 0
+    rows = [json.loads(x) for x in (out / "curriculum.jsonl").read_text().splitlines()]
+    assert [r["stage"] for r in rows] == [1]
     summary = json.loads((out / "summary.json").read_text())["replay"]
     assert summary["episodes"] >= 20 and summary["replayed"] >= summary["episodes"] // 2
     last = sorted((out / "checkpoints").glob("step_*"))[-1]
@@ -127,22 +136,3 @@ def test_a_run_with_replay_keeps_it_in_its_checkpoints(tmp_path: Path) -> None:
     batched = tmp_path / "batched"
     assert train_main([*args, "-n", "512", "--vec-env", "batched", "--out", str(batched)]) == 2
     assert not batched.exists()  # refused before anything is written
-
-
-@pytest.mark.slow
-def test_beside_a_curriculum_replayed_episodes_do_not_widen_it(tmp_path: Path) -> None:
-    """Every episode fails (its time limit) and, once a failure is held, every episode replays
-    (p 1, never dropped): each copy's first three episodes are fresh, 6 in all, the window, so
-    the first rollout widens once; the second rollout's episodes are all replays and widen
-    nothing (counted, they would widen it again: success 0 suffices)."""
-    from train.cli import main as train_main
-
-    out = tmp_path / "run"
-    args = ["--algo", "ppo", "--scenario", "train", "--n-envs", "2", "--seed", "0"]
-    args += ["--eval-freq", "0", "--eval-episodes", "0", "--save-freq", "0", "-n", "1024"]
-    args += ["--hparams", "n_steps=256", "replay={p: 1.0, tries: 100}"]
-    args += ["curriculum={stages: 4, success: 0.0, window: 6}"]
-    args += ["--env-kwargs", "max_episode_steps=40", "--out", str(out)]
-    assert train_main(args) == 0
-    rows = [json.loads(x) for x in (out / "curriculum.jsonl").read_text().splitlines()]
-    assert [r["stage"] for r in rows] == [1]
