@@ -131,15 +131,15 @@ class ReplayRun:
         self.replay, self.team_venv = replay, team_venv
         self._start = replay.state()
 
-    def send(self) -> None:
-        """Every copy resets onto its pending seed next."""
-        for i, seed in enumerate(self.replay.pending):
+    def send(self, pairs: list[tuple[int, int]] | None = None) -> None:
+        """Copy ``i`` resets onto ``seed`` next, for each ``(i, seed)`` of ``pairs`` (default:
+        every copy onto its pending seed)."""
+        for i, seed in enumerate(self.replay.pending) if pairs is None else pairs:
             self.team_venv.env_method("set_next_seed", seed, indices=[i])
 
     def on_step(self, dones: np.ndarray, infos: list[dict[str, Any]]) -> None:
         """Note the episodes one VecEnv step ended; send the copies their next seeds."""
-        for i, seed in self.replay.record(dones, infos):
-            self.team_venv.env_method("set_next_seed", seed, indices=[i])
+        self.send(self.replay.record(dones, infos))
 
     def state(self) -> dict[str, Any]:
         """What a checkpoint keeps."""
