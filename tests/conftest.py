@@ -1,4 +1,5 @@
-"""Shared test helpers: the repository root and the environment for subprocesses.
+"""Shared test helpers: the repository root, the environment for subprocesses, and
+``cliffbot train`` in the test's own process.
 
 Every test runs headless (``SDL_VIDEODRIVER=dummy``). Tests marked ``slow`` are left out of
 ``make test-fast`` (``pytest -m "not slow"``); ``make test`` runs them all. A run with xdist
@@ -8,7 +9,11 @@ workers fills numba's cache first (:func:`pytest_configure`).
 from __future__ import annotations
 
 import os
+import subprocess
+from collections.abc import Callable
 from pathlib import Path
+
+import pytest
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -43,3 +48,21 @@ def process_alive(pid: int) -> bool:
     except OSError:
         return False
     return state not in "ZX"
+
+
+@pytest.fixture
+def train_here(capsys: pytest.CaptureFixture) -> Callable[..., subprocess.CompletedProcess]:
+    """``cliffbot train ARGS`` in this process (``train.cli.main``): its exit status and what
+    it printed. A fresh interpreter pays about ten seconds before it trains (torch, the
+    compiler front end torch's optimizer imports, numba's cache, matplotlib's first figure),
+    so tests start one only where the process itself is under test."""
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        from train.cli import main
+
+        capsys.readouterr()
+        code = main(list(args))
+        out, err = capsys.readouterr()
+        return subprocess.CompletedProcess(["cliffbot", "train", *args], code, out, err)
+
+    return run

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
+from collections.abc import Callable
 from pathlib import Path
+from subprocess import CompletedProcess
 
 import numpy as np
 import pytest
@@ -38,11 +38,13 @@ def test_a_shared_actor_exports_per_type(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_separate_role_actors_export_apart(tmp_path: Path) -> None:
+def test_separate_role_actors_export_apart(
+    tmp_path: Path, train_here: Callable[..., CompletedProcess]
+) -> None:
     run = tmp_path / "run"
     args = ["--algo", "ppo-roles", "-n", "256", "--n-envs", "1", "--eval-episodes", "0"]
     args += ["--hparams", "n_steps=128", "batch_size=384", "n_epochs=1", "--out", str(run)]
-    r = subprocess.run([sys.executable, "-m", "train", *args], cwd=REPO, capture_output=True)
+    r = train_here(*args)
     assert r.returncode == 0, r.stderr
     _check_against_team(run, tmp_path / "roles")
 

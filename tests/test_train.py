@@ -1,19 +1,21 @@
 """``cliffbot train``: every route through the CLI on tiny budgets, resume, Ctrl-C, seeds,
 the adapter and the multi-agent policy, and one-line errors for bad flags and broken files.
 
-The CLI runs in subprocesses (``python -m train``) on budgets of a few hundred team steps with
-one env, 64-step rollouts and 100-step episodes, so the whole file stays well under three
-minutes on two cores.
+The CLI runs in this process (``cli.main``) on budgets of a few hundred team steps with one env,
+64-step rollouts and 100-step episodes (``train_here``, tests/conftest.py); a fresh interpreter
+(``python -m train``) pays about ten seconds before it trains, so only the tests about the
+process itself start one: Ctrl-C, and the second run of the cross-process reproducibility
+pairs.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -41,15 +43,13 @@ TINY = [
 
 
 def run_cli(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    """``python -m train ARGS`` from the repository root."""
-    env = {**os.environ, "PYTHONHASHSEED": "0"}
+    """``python -m train ARGS`` from the repository root, in a fresh interpreter."""
     return subprocess.run(
         [sys.executable, "-m", "train", *args],
         cwd=REPO,
         capture_output=True,
         text=True,
         timeout=timeout,
-        env=env,
     )
 
 
@@ -71,9 +71,11 @@ def evals(run: Path) -> list[dict]:
 # ----------------------------------------------------------------------------- every route
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", ROUTES)
-def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None:
+def test_route_trains_checkpoints_and_resumes(
+    tmp_path: Path, algo: str, train_here: Callable[..., subprocess.CompletedProcess]
+) -> None:
     run = tmp_path / "run"
-    r = run_cli("--algo", algo, "-n", "256", *TINY, "--out", str(run))
+    r = train_here("--algo", algo, "-n", "256", *TINY, "--out", str(run))
     assert r.returncode == 0, r.stderr
     assert "team steps" in r.stdout
     if algo in config.MULTI_AGENT:
@@ -103,7 +105,7 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
     assert summary["sb3_timesteps"] == 256 * (3 if algo in config.MULTI_AGENT else 1)
     assert 0.0 < summary["env_time_fraction"] < 1.0 and summary["team_steps_per_s"] > 0
 
-    r = run_cli("--resume", str(run), "-n", "384")
+    r = train_here("--resume", str(run), "-n", "384")
     assert r.returncode == 0, r.stderr
     assert "from 256" in r.stdout
     assert [e["team_steps"] for e in evals(run)] == [0, 128, 256, 384]
@@ -112,18 +114,23 @@ def test_route_trains_checkpoints_and_resumes(tmp_path: Path, algo: str) -> None
     assert (run / "progress.resume-256.csv").is_file()
     assert (run / "command.txt").read_text().count("cliffbot train") == 2
     if algo in ("ppo", "mappo"):  # a finished run says so instead of training again (the
-        r = run_cli("--resume", str(run))  # CLI's check, before any route's code runs)
+        r = train_here("--resume", str(run))  # CLI's check, before any route's code runs)
         assert r.returncode == 2 and "complete at 384 team steps" in r.stderr
 
 
 # ----------------------------------------------------------------------------- reproducibility
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "residual", "mappo", "residual-roles"])
-def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
+def test_same_seed_same_weights(
+    tmp_path: Path, algo: str, train_here: Callable[..., subprocess.CompletedProcess]
+) -> None:
+    """Two runs of one seed, the second in a fresh interpreter for the two base routes (no
+    state carried in the process: hash seed, global RNGs, caches), give the same weights."""
     args = ["--algo", algo, "-n", "192", *TINY, "--eval-episodes", "0", "--save-freq", "0"]
     a, b = tmp_path / "a", tmp_path / "b"
-    assert run_cli(*args, "--out", str(a)).returncode == 0
-    assert run_cli(*args, "--out", str(b)).returncode == 0
+    assert train_here(*args, "--out", str(a)).returncode == 0
+    again = run_cli if algo in ("ppo", "mappo") else train_here
+    assert again(*args, "--out", str(b)).returncode == 0
     assert policy_bytes(a / "final") == policy_bytes(b / "final")
     assert (a / "final/vecnormalize.npz").read_bytes() == (
         b / "final/vecnormalize.npz"
@@ -131,27 +138,31 @@ def test_same_seed_same_weights(tmp_path: Path, algo: str) -> None:
     if algo in ("ppo", "mappo"):  # the seed reaches PPO the same way in every route
         c = tmp_path / "c"
         other = [x if x != "3" else "4" for x in args]  # --seed 4
-        assert run_cli(*other, "--out", str(c)).returncode == 0
+        assert train_here(*other, "--out", str(c)).returncode == 0
         assert policy_bytes(a / "final") != policy_bytes(c / "final")
 
 
 @pytest.mark.slow
-def test_resume_is_reproducible(tmp_path: Path) -> None:
+def test_resume_is_reproducible(
+    tmp_path: Path, train_here: Callable[..., subprocess.CompletedProcess]
+) -> None:
     import shutil
 
     run = tmp_path / "run"
     args = ["--algo", "ppo-shared", "-n", "128", *TINY, "--eval-episodes", "0"]
     args += ["--env-kwargs", "max_cycles=100", "radio.dropout=0.3"]  # radio RNG reseeded too
-    assert run_cli(*args, "--out", str(run)).returncode == 0
+    assert train_here(*args, "--out", str(run)).returncode == 0
     copy = tmp_path / "copy"
     shutil.copytree(run, copy)
     for r in (run, copy):
-        assert run_cli("--resume", str(r), "-n", "256", "-v", "0").returncode == 0
+        assert train_here("--resume", str(r), "-n", "256", "-v", "0").returncode == 0
     assert policy_bytes(run / "final") == policy_bytes(copy / "final")
 
 
 @pytest.mark.slow
-def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
+def test_ctrl_c_saves_a_checkpoint_and_resume_continues(
+    tmp_path: Path, train_here: Callable[..., subprocess.CompletedProcess]
+) -> None:
     run = tmp_path / "run"
     args = ["-n", "100000", *TINY, "--eval-freq", "64", "--save-freq", "0", "--out", str(run)]
     proc = subprocess.Popen(
@@ -174,24 +185,26 @@ def test_ctrl_c_saves_a_checkpoint_and_resume_continues(tmp_path: Path) -> None:
     state = json.loads((ckpts[-1] / "state.json").read_text())
     assert state["reason"] == "interrupted" and state["team_steps"] % 64 == 0
     steps = state["team_steps"]
-    r = run_cli("--resume", str(run), "-n", str(steps + 64), "-v", "0")
+    r = train_here("--resume", str(run), "-n", str(steps + 64), "-v", "0")
     assert r.returncode == 0, r.stderr
     assert json.loads((run / "summary.json").read_text())["team_steps"] == steps + 64
 
 
 # ----------------------------------------------------------------------------- loading
 @pytest.mark.slow
-def test_load_policy_predicts_joint_and_team_actions(tmp_path: Path) -> None:
+def test_load_policy_predicts_joint_and_team_actions(
+    tmp_path: Path, train_here: Callable[..., subprocess.CompletedProcess]
+) -> None:
     from cliffbot_env import cliff_descent_v0
 
     run, export = tmp_path / "run", tmp_path / "export"
     args = ["--algo", "ppo-roles", "-n", "64", *TINY, "--eval-episodes", "0"]
-    r = run_cli(*args, "--out", str(run), "--export", str(export))
+    r = train_here(*args, "--out", str(run), "--export", str(export))
     assert r.returncode == 0, r.stderr
     assert {p.name for p in export.iterdir()} >= {"model.pt", "vecnormalize.npz", "config.yaml"}
     assert not (export / "checkpoints").exists()
     (export / "stray.txt").write_text("x")
-    r = run_cli(*args, "--out", str(tmp_path / "run2"), "--export", str(export))
+    r = train_here(*args, "--out", str(tmp_path / "run2"), "--export", str(export))
     assert r.returncode == 2 and "not an exported policy" in r.stderr
     policy = load_policy(export)
     par = cliff_descent_v0.parallel_env()
@@ -224,9 +237,11 @@ def test_export_of_best_copies_the_selected_policy(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_broken_model_and_stats_files_give_one_line(tmp_path: Path) -> None:
+def test_broken_model_and_stats_files_give_one_line(
+    tmp_path: Path, train_here: Callable[..., subprocess.CompletedProcess]
+) -> None:
     run = tmp_path / "run"
-    assert run_cli("-n", "64", *TINY, "--eval-episodes", "0", "--out", str(run)).returncode == 0
+    assert train_here("-n", "64", *TINY, "--eval-episodes", "0", "--out", str(run)).returncode == 0
     for name in ("model.pt", "model.json", "vecnormalize.npz"):
         f = run / "final" / name
         good = f.read_bytes()
@@ -241,7 +256,7 @@ def test_broken_model_and_stats_files_give_one_line(tmp_path: Path) -> None:
     # through the CLI: resume with every checkpoint broken
     for ckpt in (run / "checkpoints").glob("step_*"):
         (ckpt / "model.pt").write_bytes(b"junk")
-    r = run_cli("--resume", str(run), "-n", "128")
+    r = train_here("--resume", str(run), "-n", "128")
     assert r.returncode == 2
     assert r.stderr.splitlines()[-1].count("model.pt") >= 1
     assert "has no loadable checkpoint" in r.stderr and "Traceback" not in r.stderr

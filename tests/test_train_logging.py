@@ -6,20 +6,24 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Callable
 from pathlib import Path
+from subprocess import CompletedProcess
 
 import pytest
 
 pytest.importorskip("stable_baselines3")
 event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator")
 
-from test_train import TINY, evals, run_cli  # noqa: E402
+from test_train import TINY, evals  # noqa: E402
 
 
 @pytest.mark.slow
-def test_evaluations_are_logged_at_their_own_step_and_the_clock_is_one(tmp_path: Path) -> None:
+def test_evaluations_are_logged_at_their_own_step_and_the_clock_is_one(
+    tmp_path: Path, train_here: Callable[..., CompletedProcess]
+) -> None:
     run = tmp_path / "run"
-    r = run_cli("-n", "384", *TINY, "--out", str(run))  # one env, 64-step rollouts
+    r = train_here("-n", "384", *TINY, "--out", str(run))  # one env, 64-step rollouts
     assert r.returncode == 0, r.stderr
     assert "rounded up" not in r.stdout  # 384 is six whole rollouts
     expected = [0, 128, 256, 384]  # --eval-freq 128 over a 384-step budget, the end included
@@ -52,8 +56,10 @@ def test_evaluations_are_logged_at_their_own_step_and_the_clock_is_one(tmp_path:
 
 
 @pytest.mark.slow
-def test_a_budget_below_one_rollout_says_it_was_rounded_up(tmp_path: Path) -> None:
-    r = run_cli("-n", "10", *TINY, "--eval-episodes", "0", "--out", str(tmp_path / "run"))
+def test_a_budget_below_one_rollout_says_it_was_rounded_up(
+    tmp_path: Path, train_here: Callable[..., CompletedProcess]
+) -> None:
+    r = train_here("-n", "10", *TINY, "--eval-episodes", "0", "--out", str(tmp_path / "run"))
     assert r.returncode == 0, r.stderr
     assert "budget 10 team steps" in r.stdout
     assert "rounded up to 64 team steps" in r.stdout  # one env x 64-step rollouts
