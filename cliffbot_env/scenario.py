@@ -32,17 +32,30 @@ class ScenarioError(ValueError):
     """A scenario is invalid; the message names the field."""
 
 
+_RANGES: dict[type, tuple[tuple[str, Any, Any, str], ...]] = {}
+
+
+def _ranges(cls: type) -> tuple[tuple[str, Any, Any, str], ...]:
+    """Each field of a dataclass with its documented range, ``(name, lo, hi, doc)`` (read
+    once per class: every scenario a reset draws is checked)."""
+    ranges = _RANGES.get(cls)
+    if ranges is None:
+        ranges = _RANGES[cls] = tuple(
+            (f.name, f.metadata.get("lo"), f.metadata.get("hi"), f.metadata.get("doc", ""))
+            for f in dataclasses.fields(cls)
+        )
+    return ranges
+
+
 def _validate(obj: Any, where: str) -> None:
-    for f in dataclasses.fields(obj):
-        v = getattr(obj, f.name)
-        lo, hi = f.metadata.get("lo"), f.metadata.get("hi")
-        name = f"{where}.{f.name}"
+    for field_name, lo, hi, doc in _ranges(type(obj)):
+        v = getattr(obj, field_name)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             continue
         if not math.isfinite(v):
-            raise ScenarioError(f"{name} must be finite, got {v}")
+            raise ScenarioError(f"{where}.{field_name} must be finite, got {v}")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise ScenarioError(f"{name}={v} is out of range [{lo}, {hi}] ({f.metadata['doc']})")
+            raise ScenarioError(f"{where}.{field_name}={v} is out of range [{lo}, {hi}] ({doc})")
     check = getattr(obj, "_check", None)
     if check is not None:
         check(where)
@@ -356,7 +369,12 @@ class Scenario:
 
     def noise_for(self, sensor: str) -> Noise:
         """The noise model of a sensor channel (no noise when not listed)."""
-        return dict(self.noise).get(sensor, _NO_NOISE)
+        return self.noise_models((sensor,))[0]
+
+    def noise_models(self, sensors: tuple[str, ...]) -> list[Noise]:
+        """The noise models of several sensor channels (:meth:`noise_for` of each)."""
+        noise = dict(self.noise)
+        return [noise.get(name, _NO_NOISE) for name in sensors]
 
 
 _NO_NOISE = Noise()

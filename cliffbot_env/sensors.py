@@ -140,7 +140,7 @@ class SensorSuite:
     """
 
     def __init__(self, s: Scenario, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
-        models = [s.noise_for(name) for name in SENSOR_NAMES]
+        models = s.noise_models(SENSOR_NAMES)
         self.std = np.array([m.std for m in models])
         self.bias = np.array([m.bias for m in models])
         self.lo = np.array([m.uniform[0] for m in models])

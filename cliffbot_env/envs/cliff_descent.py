@@ -214,6 +214,10 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         )
         self._renderer: Renderer | None = None
         self.sim: Sim | None = None
+        #: ``[True]`` once :meth:`reset` or :meth:`set_state` has replaced the episode's sim,
+        #: task and sensors; a batch holding their rows shares one such list among its teams
+        #: and clears it when it has bound the new ones (:class:`CliffDescentVectorEnv`)
+        self.replaced = [True]
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -224,6 +228,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         self.sim = Sim(self.scenario)
         self.task = Task(self.scenario, self.sim)
         self.sensors = SensorSuite(self.scenario, self._bounds)
+        self.replaced[0] = True
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
@@ -310,6 +315,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         s = copy.deepcopy(dict(state))
         self.scenario, self.sim, self.task = s["scenario"], s["sim"], s["task"]
         self.sensors, self._np_random = s["sensors"], s["np_random"]
+        self.replaced[0] = True
 
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:

@@ -110,6 +110,9 @@ class CliffDescentVectorEnv(VectorEnv):
         self._noise = noise_rows(num_envs, width)  # every team's sensor noise rows
         self._task = np.zeros((num_envs, N_TASK))  # every team's task row
         self._bound: list[Any] = [(None,) * 3] * num_envs  # the (sim, task, sensors) each row holds
+        self._replaced = [True]  # set by any team's reset or set_state (CliffDescentEnv.replaced)
+        for env in self.envs:
+            env.replaced = self._replaced
         self._sims: list[Any] = [None] * num_envs  # the sims whose rows these are
         self._rocky: list[int] = []  # the teams whose faces have rocks
         self._bumpy: list[int] = []  # the teams whose faces have bumps
@@ -157,8 +160,9 @@ class CliffDescentVectorEnv(VectorEnv):
         if self.full_info:
             infos = self._infos(obs, reward, done, ended, same_step)
             return obs, reward, terminated, truncated, infos
-        for j in np.flatnonzero(done).tolist():  # next-step autoreset: this step resets them
-            obs[j], _ = self.envs[j].reset()
+        if done.any():
+            for j in np.flatnonzero(done).tolist():  # next-step autoreset: this step resets them
+                obs[j], _ = self.envs[j].reset()
         codes = self._task[:, K_FAILURE].astype(np.int64)  # 0 after a reset
         success = self.successes(terminated)
         if not same_step:
@@ -242,8 +246,10 @@ class CliffDescentVectorEnv(VectorEnv):
         score(state, self._task, counts)  # every team's task (Task.update)
         scored = self._task
         stepping = counts > 0
-        for j in np.flatnonzero(stepping & (scored[:, K_REACHED] != 0.0)).tolist():
-            envs[j].task.after_score()  # the next leg
+        reached = stepping & (scored[:, K_REACHED] != 0.0)
+        if reached.any():
+            for j in np.flatnonzero(reached).tolist():
+                envs[j].task.after_score()  # the next leg
         # every team's end flags and task values from its row (Task.ends, Task.values); a
         # team that resets instead of stepping gets no flags and zeros
         terminated = live & (scored[:, K_TERMINATED] != 0.0)
@@ -272,6 +278,9 @@ class CliffDescentVectorEnv(VectorEnv):
         """Keep each team's kernel, task and noise rows in the batch's arrays (again after a
         reset made a new sim, task and sensor suite, or a snapshot replaced them); the teams'
         sims."""
+        if not self._replaced[0]:  # no team replaced its sim, task or sensors since the last
+            return self._sims  # binding
+        self._replaced[0] = False
         held = [(env.sim, env.task, env.sensors) for env in self.envs]
         if held == self._bound:  # the same objects (plain classes: equal only if identical)
             return self._sims

@@ -118,16 +118,18 @@ class Sim:
         self._traction = a.traction_mu * a.mass * s.gravity
         self.fixed_anchors = a.max_speed == 0.0
         self.paths = [TetherPath(), TetherPath()]
-        for i in (0, 1):  # a start whose straight line crosses a rock starts wrapped
-            hulls = [self._vertices[a:b] for *_, a, b in self._boxes]
-            ax, ay = self.anchor_pos[i]
-            self.paths[i].lay((ax, ay), self.pos, hulls, self._vertices, self._boxes)
+        # a start whose straight line crosses a rock starts wrapped
+        hulls = [self._vertices[a:b] for *_, a, b in self._boxes]
+        for path, (ax, ay) in zip(self.paths, self.anchor_pos):
+            path.lay((ax, ay), self.pos, hulls, self._vertices, self._boxes)
         self._winch_force = s.tether.winch_force
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
-        self.length = [self._static_length(i) for i in (0, 1)]
-        tension = [0.0 if b else f for f, b in zip(self.static_tensions(), self.broken)]
+        static, broken = self.static_tensions(), self.broken
+        paths = [self.path_length(i) for i in (0, 1)]
+        self.length = [self._static_length(paths[i], static[i], broken[i]) for i in (0, 1)]
+        tension = [0.0 if b else f for f, b in zip(static, broken)]
         for i, t in ((0, _T0), (1, _T1)):
-            st[t + kn.T_STRETCH] = self.path_length(i) - self.length[i]  # last substep's
+            st[t + kn.T_STRETCH] = paths[i] - self.length[i]  # last substep's
             # last substep's tether force (the implicit predictor): the static tension
             st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension[i]
         st[kn.S_NLAST] = s.substeps
@@ -333,12 +335,11 @@ class Sim:
         t = self.scenario.tether
         return t.ea / max(self.length[i], t.min_length)
 
-    def _static_length(self, i: int) -> float:
-        """Paid-out length that holds the start position in static equilibrium (no wheel help)."""
-        d = self.path_length(i)
-        if self.broken[i]:
+    def _static_length(self, d: float, f: float, broken: bool) -> float:
+        """Paid-out length that holds the start position in static equilibrium (no wheel help):
+        of a tether whose path is ``d`` m long and whose static tension is ``f``."""
+        if broken:
             return d
-        f = self.static_tensions()[i]
         t = self.scenario.tether
         length = d / (1.0 + f / t.ea)
         if length < t.min_length:
