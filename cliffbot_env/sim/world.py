@@ -125,11 +125,11 @@ class Sim:
         self._winch_force = s.tether.winch_force
         self.steer = 0.0  # rad, wheel heading (0 = down the slope)
         static, broken = self.static_tensions(), self.broken
-        paths = [self.path_length(i) for i in (0, 1)]
-        self.length = [self._static_length(paths[i], static[i], broken[i]) for i in (0, 1)]
+        spans = [self.path_length(i) for i in (0, 1)]  # each line's path, winch to rappeller
+        self.length = [self._static_length(spans[i], static[i], broken[i]) for i in (0, 1)]
         tension = [0.0 if b else f for f, b in zip(static, broken)]
         for i, t in ((0, _T0), (1, _T1)):
-            st[t + kn.T_STRETCH] = paths[i] - self.length[i]  # last substep's
+            st[t + kn.T_STRETCH] = spans[i] - self.length[i]  # last substep's
             # last substep's tether force (the implicit predictor): the static tension
             st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension[i]
         st[kn.S_NLAST] = s.substeps
