@@ -114,6 +114,7 @@ class CliffDescentVectorEnv(VectorEnv):
         for env in self.envs:
             env.replaced = self._replaced
         self._sims: list[Any] = [None] * num_envs  # the sims whose rows these are
+        self._parts = np.zeros((3, num_envs), np.bool_)  # per team: rocks, bumps, unsafe regions
         self._rocky: list[int] = []  # the teams whose faces have rocks
         self._bumpy: list[int] = []  # the teams whose faces have bumps
         self._unsafe: list[int] = []  # the teams whose tasks have unsafe regions
@@ -254,10 +255,10 @@ class CliffDescentVectorEnv(VectorEnv):
         # team that resets instead of stepping gets no flags and zeros
         terminated = live & (scored[:, K_TERMINATED] != 0.0)
         truncated = live & (scored[:, K_TRUNCATED] != 0.0)
+        task = scored[:, _TASK_VALUES]  # observe_rows reads the rows of the teams that stepped
         if skip is None:  # every team stepped
-            task, reward = scored[:, _TASK_VALUES], scored[:, K_REWARD].copy()
+            reward = scored[:, K_REWARD].copy()
         else:
-            task = np.where(live[:, None], scored[:, _TASK_VALUES], 0.0)
             reward = np.where(stepping, scored[:, K_REWARD], 0.0)  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & stepping).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
@@ -295,11 +296,12 @@ class CliffDescentVectorEnv(VectorEnv):
             task.bind(self._task[j : j + 1])
             sensors.bind(tuple(a[j : j + 1] for a in noise))
             bound[j], sims[j], rebound = (sim, task, sensors), sim, True
+            self._parts[:, j] = sim.has_rocks, sim.has_bumps, task.has_unsafe
         if rebound:
-            self._rocky = [j for j, sim in enumerate(sims) if sim.has_rocks]
-            self._bumpy = [j for j, sim in enumerate(sims) if sim.has_bumps]
-            self._unsafe = [j for j, env in enumerate(self.envs) if env.task.has_unsafe]
-            self._python = bool(self._rocky or self._bumpy or self._unsafe)
+            self._rocky, self._bumpy, self._unsafe = (
+                np.flatnonzero(p).tolist() for p in self._parts
+            )
+            self._python = bool(self._parts.any())
         return sims
 
     def _stack(self, infos: list[dict[str, Any]]) -> dict[str, Any]:
