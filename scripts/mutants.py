@@ -107,8 +107,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "batched env: no bump forces",
         "cliffbot_env/envs/vector.py",
-        "self._bumpy = [j for j, sim in enumerate(sims) if sim.has_bumps]",
-        "self._bumpy = []",
+        "self._parts[:, j] = sim.has_rocks, sim.has_bumps, task.has_unsafe",
+        "self._parts[:, j] = sim.has_rocks, False, task.has_unsafe",
         ("tests/test_vector.py::test_teams_follow_the_single_env_with_next_step_autoreset",),
     ),
     # ------------------------------------------------------------------ statistics (eval/)
@@ -469,6 +469,22 @@ MUTATIONS: tuple[Mutation, ...] = (
         ),
     ),
     # ------------------------------------------------------------------ the batched env
+    Mutation(
+        "batched env: a team's reset not flagged for rebinding",
+        "cliffbot_env/envs/cliff_descent.py",
+        "        self.sensors = SensorSuite(self.scenario, self._bounds)\n"
+        "        self.replaced[0] = True\n",
+        "        self.sensors = SensorSuite(self.scenario, self._bounds)\n",
+        (f"{VEC}::test_teams_follow_the_single_env_with_next_step_autoreset[default]",),
+    ),
+    Mutation(
+        "batched env: a team's restored snapshot not flagged for rebinding",
+        "cliffbot_env/envs/cliff_descent.py",
+        '        self.sensors, self._np_random = s["sensors"], s["np_random"]\n'
+        "        self.replaced[0] = True\n",
+        '        self.sensors, self._np_random = s["sensors"], s["np_random"]\n',
+        (f"{VEC}::test_a_team_snapshot_is_its_own_and_a_restored_team_steps_in_the_batch",),
+    ),
     Mutation(
         "batched env: the unsafe regions never scored",
         "cliffbot_env/envs/vector.py",
