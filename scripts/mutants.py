@@ -361,8 +361,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "physics: the motor caps braking (no separate brake)",
         KERNEL,
-        "    cap = pr[P_MOTOR] if drive > 0.0 and v_cmd else pr[P_BRAKE]",
-        "    cap = pr[P_MOTOR] if v_cmd else pr[P_BRAKE]",
+        "    cap = motor if drive > 0.0 and v_cmd else brake",
+        "    cap = motor if v_cmd else brake",
         (f"{ACT}::test_brake_holds_a_downhill_crawl_that_the_motor_cannot",),
     ),
     Mutation(

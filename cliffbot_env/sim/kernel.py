@@ -18,9 +18,9 @@ near a rock, :func:`contact_advance`, then :func:`finish` (load cells, breaks, r
 encoders, clock, the slope at the rappeller).
 ``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
 rappeller is integrated here with pymunk's semi-implicit Euler update (position first, then
-velocity), bit for bit; without it each call runs one substep's forces and leaves the total
-force on the rappeller in ``S_FX, S_FY`` for pymunk to integrate (the teams near a rock, whose
-contacts pymunk resolves).
+velocity), bit for bit; without it a substep computes the forces and leaves the total force on
+the rappeller in ``S_FX, S_FY`` for pymunk to integrate (:func:`contact_substep`, for the
+teams near a rock, whose contacts pymunk resolves).
 """
 
 from __future__ import annotations
@@ -192,118 +192,158 @@ def slope_at(pr: np.ndarray, x: float) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def _tether(st: np.ndarray, pr: np.ndarray, i: int, fx: float, fy: float) -> tuple:
-    """Tether ``i``'s pull this substep, then its anchor and winch; returns the new ``fx, fy``."""
-    t, q = S_TETHER + i * T_STRIDE, P_TETHER + i * Q_STRIDE
-    h = pr[P_H]
-    f = 0.0
-    ex0 = ey0 = 0.0
-    ax, ay = st[t + T_AX], st[t + T_AY]
-    if pr[q + Q_LIVE]:
-        px, py, vx, vy = st[S_PX], st[S_PY], st[S_VX], st[S_VY]
-        if pr[q + Q_WRAPPED]:
-            sx, sy = pr[q + Q_SX], pr[q + Q_SY]
-            ex0, ey0 = pr[q + Q_CX] - ax, pr[q + Q_CY] - ay
-            d0 = math.sqrt(ex0 * ex0 + ey0 * ey0)
-            ex0 /= d0
-            ey0 /= d0
-        else:
-            sx, sy = ax, ay
-            d0 = 0.0
-        ex, ey = sx - px, sy - py
-        d = math.sqrt(ex * ex + ey * ey)
-        ex /= d
-        ey /= d
-        if not d0:
-            ex0, ey0 = -ex, -ey
-        stretch = d + d0 + pr[q + Q_FIXED_LENGTH] - st[t + T_LENGTH]
-        if stretch > 0.0:
-            if st[t + T_STRETCH] <= 0.0:
-                st[S_TAUT] = 1.0
-            avx, avy = st[t + T_AVX], st[t + T_AVY]
-            if d0:
-                rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - st[t + T_SPEED]
-            else:
-                rate = -((vx - avx) * ex + (vy - avy) * ey) - st[t + T_SPEED]
-            rate -= pr[P_HM] * (st[S_FX] * ex + st[S_FY] * ey - st[t + T_FORCE])  # predicted: r*
-            f = pr[q + Q_K] * stretch + pr[q + Q_B] * rate
-            if f < 0.0:
-                f = 0.0
-            else:
-                fx += f * ex
-                fy += f * ey
-                if f > st[t + T_PEAK]:
-                    st[t + T_PEAK] = f
-                st[t + T_SUM] += f
-        st[t + T_STRETCH] = stretch
-        st[t + T_FORCE] = f
-    # anchor: rigid at its commanded velocity unless the pull beats its traction
-    if not pr[P_FIXED]:
-        st[t + T_CVX] += st[t + T_DCVX]
-        st[t + T_CVY] += st[t + T_DCVY]
-        cvx, cvy = st[t + T_CVX], st[t + T_CVY]
-        ax_f, ay_f = (f * ex0, f * ey0) if f else (0.0, 0.0)
-        avx, avy = st[t + T_AVX], st[t + T_AVY]
-        am, traction = pr[P_ANCHOR_MASS], pr[P_TRACTION]
-        rx = am * (cvx - avx) / h - ax_f
-        ry = am * (cvy - avy) / h - ay_f
-        req2 = rx * rx + ry * ry
-        if req2 > pr[P_TRACTION2]:
-            s = traction / math.sqrt(req2)
-            avx += h * (ax_f + rx * s) / am
-            avy += h * (ay_f + ry * s) / am
-            dvx, dvy = avx - cvx, avy - cvy
-            st[t + T_SLIP] += h * norm(dvx, dvy)
-        else:
-            avx, avy = cvx, cvy
-        st[t + T_AVX], st[t + T_AVY] = avx, avy
-        st[t + T_AX] = ax + avx * h
-        st[t + T_AY] = ay + avy * h
-    # winch: ramps toward its command; stops at the drum's end, at the floor, and
-    # when reeling in against more than its rated pull (its brake then holds)
-    if st[t + T_STALLED]:
-        return fx, fy
-    length, lmin, lmax = st[t + T_LENGTH], pr[P_LMIN], pr[P_LMAX]
-    w = st[t + T_SPEED] + pr[q + Q_DWS]
-    if w < 0.0 and f > pr[P_PULL]:
-        st[t + T_STALLED], st[t + T_SPEED] = 1.0, 0.0
-        return fx, fy
-    L = length + w * h
-    if L > lmax and w > 0.0:
-        L, w, st[t + T_STALLED] = lmax, 0.0, 1.0
-    elif L < lmin and w < 0.0:
-        L, w, st[t + T_STALLED] = (length if length < lmin else lmin), 0.0, 1.0
-    if f:
-        if w < 0.0:
-            st[S_MOTORING] -= f * w * h
-        else:
-            st[S_BRAKING] += f * w * h
-    st[t + T_SPEED], st[t + T_LENGTH] = w, L
-    return fx, fy
+def advance(state: np.ndarray, params: np.ndarray, n: np.ndarray, free: bool) -> None:
+    """Run ``n[j]`` substeps of every team ``j`` (rows of ``state`` and ``params``), in place."""
+    for j in range(state.shape[0]):
+        _substeps(state[j], params[j], n[j], free)
 
 
 @njit(cache=True)
-def _wheels(st: np.ndarray, pr: np.ndarray, fx: float, fy: float) -> tuple:
+def _substeps(st: np.ndarray, pr: np.ndarray, n: int, free: bool) -> None:
+    """``n`` substeps of one team (``st``, ``pr``: its rows): each tether's pull, then its
+    anchor and winch, then the wheels; the total force on the rappeller into ``S_FX, S_FY`` and,
+    with ``free``, pymunk's update of the rappeller (position first, then velocity), bit for bit.
+
+    Only this function reads and writes the rows; its helpers take and return numbers. numba
+    counts the references of every array it passes to a function, and while the tethers and the
+    wheels were functions of the rows those counts took a third of each substep (docs/speed.md,
+    round 10)."""
+    h, inv_m, hm, m = pr[P_H], pr[P_INV_M], pr[P_HM], pr[P_MASS]
+    v_cmd, ux, uy, roll = pr[P_V_CMD], pr[P_UX], pr[P_UY], pr[P_ROLL]
+    for _ in range(n):
+        fx, fy = pr[P_EXT_X], pr[P_EXT_Y]
+        for i in range(2):
+            t, q = S_TETHER + i * T_STRIDE, P_TETHER + i * Q_STRIDE
+            f = ex0 = ey0 = 0.0
+            ax, ay = st[t + T_AX], st[t + T_AY]
+            if pr[q + Q_LIVE]:
+                px, py, vx, vy = st[S_PX], st[S_PY], st[S_VX], st[S_VY]
+                if pr[q + Q_WRAPPED]:
+                    sx, sy = pr[q + Q_SX], pr[q + Q_SY]
+                    ex0, ey0 = pr[q + Q_CX] - ax, pr[q + Q_CY] - ay
+                    d0 = math.sqrt(ex0 * ex0 + ey0 * ey0)
+                    ex0 /= d0
+                    ey0 /= d0
+                else:
+                    sx, sy = ax, ay
+                    d0 = 0.0
+                ex, ey = sx - px, sy - py
+                d = math.sqrt(ex * ex + ey * ey)
+                ex /= d
+                ey /= d
+                if not d0:
+                    ex0, ey0 = -ex, -ey
+                stretch = d + d0 + pr[q + Q_FIXED_LENGTH] - st[t + T_LENGTH]
+                if stretch > 0.0:
+                    if st[t + T_STRETCH] <= 0.0:
+                        st[S_TAUT] = 1.0
+                    avx, avy = st[t + T_AVX], st[t + T_AVY]
+                    if d0:
+                        rate = -(vx * ex + vy * ey) - (avx * ex0 + avy * ey0) - st[t + T_SPEED]
+                    else:
+                        rate = -((vx - avx) * ex + (vy - avy) * ey) - st[t + T_SPEED]
+                    rate -= hm * (st[S_FX] * ex + st[S_FY] * ey - st[t + T_FORCE])  # predicted: r*
+                    f = pr[q + Q_K] * stretch + pr[q + Q_B] * rate
+                    if f < 0.0:
+                        f = 0.0
+                    else:
+                        fx += f * ex
+                        fy += f * ey
+                        if f > st[t + T_PEAK]:
+                            st[t + T_PEAK] = f
+                        st[t + T_SUM] += f
+                st[t + T_STRETCH] = stretch
+                st[t + T_FORCE] = f
+            if not pr[P_FIXED]:  # the anchor
+                st[t + T_CVX] += st[t + T_DCVX]
+                st[t + T_CVY] += st[t + T_DCVY]
+                pull_x, pull_y = (f * ex0, f * ey0) if f else (0.0, 0.0)
+                avx, avy, slid = _anchor(
+                    st[t + T_CVX], st[t + T_CVY], st[t + T_AVX], st[t + T_AVY], pull_x, pull_y,
+                    pr[P_ANCHOR_MASS], pr[P_TRACTION], pr[P_TRACTION2], h,
+                )  # fmt: skip
+                st[t + T_SLIP] += slid
+                st[t + T_AVX], st[t + T_AVY] = avx, avy
+                st[t + T_AX] = ax + avx * h
+                st[t + T_AY] = ay + avy * h
+            # winch: ramps toward its command; stops at the drum's end, at the floor, and
+            # when reeling in against more than its rated pull (its brake then holds)
+            if st[t + T_STALLED]:
+                continue
+            length, lmin, lmax = st[t + T_LENGTH], pr[P_LMIN], pr[P_LMAX]
+            w = st[t + T_SPEED] + pr[q + Q_DWS]
+            if w < 0.0 and f > pr[P_PULL]:
+                st[t + T_STALLED], st[t + T_SPEED] = 1.0, 0.0
+                continue
+            L = length + w * h
+            if L > lmax and w > 0.0:
+                L, w, st[t + T_STALLED] = lmax, 0.0, 1.0
+            elif L < lmin and w < 0.0:
+                L, w, st[t + T_STALLED] = (length if length < lmin else lmin), 0.0, 1.0
+            if f:
+                if w < 0.0:
+                    st[S_MOTORING] -= f * w * h
+                else:
+                    st[S_BRAKING] += f * w * h
+            st[t + T_SPEED], st[t + T_LENGTH] = w, L
+        fx, fy, slipped, rim = _wheels(
+            st[S_VX], st[S_VY], fx, fy, m, h, v_cmd, ux, uy, roll,
+            pr[P_INV_ALONG], pr[P_INV_ACROSS], pr[P_MOTOR], pr[P_BRAKE],
+        )  # fmt: skip
+        if slipped:
+            st[S_SLIPS] += 1.0
+        st[S_RIM] += rim  # encoders
+        if free:
+            st[S_PX] = st[S_PX] + st[S_VX] * h
+            st[S_PY] = st[S_PY] + st[S_VY] * h
+            st[S_VX] = st[S_VX] + (fx * inv_m) * h
+            st[S_VY] = st[S_VY] + (fy * inv_m) * h
+        st[S_FX], st[S_FY] = fx, fy
+
+
+@njit(cache=True)
+def _anchor(
+    cvx: float, cvy: float, avx: float, avy: float, pull_x: float, pull_y: float,
+    mass: float, traction: float, traction2: float, h: float,
+) -> tuple:  # fmt: skip
+    """An anchor's velocity after a substep, and the metres it slid: rigid at its commanded
+    velocity ``cv`` unless the force that takes, beside the line's pull, beats its traction
+    (``traction2`` its square); then it slides within it."""
+    rx = mass * (cvx - avx) / h - pull_x
+    ry = mass * (cvy - avy) / h - pull_y
+    req2 = rx * rx + ry * ry
+    if req2 <= traction2:
+        return cvx, cvy, 0.0
+    s = traction / math.sqrt(req2)
+    avx += h * (pull_x + rx * s) / mass
+    avy += h * (pull_y + ry * s) / mass
+    return avx, avy, h * norm(avx - cvx, avy - cvy)
+
+
+@njit(cache=True)
+def _wheels(
+    vx: float, vy: float, fx: float, fy: float, m: float, h: float, v_cmd: float, ux: float,
+    uy: float, roll: float, inv_along: float, inv_across: float, motor: float, brake: float,
+) -> tuple:  # fmt: skip
     """The wheels' force that reaches the command this substep, within the actuator (motor when
-    driving, brake when holding or overspeeding) and the friction ellipse; the total force."""
-    m, h, v_cmd, ux, uy = pr[P_MASS], pr[P_H], pr[P_V_CMD], pr[P_UX], pr[P_UY]
-    vx, vy = st[S_VX], st[S_VY]
+    driving, brake when holding or overspeeding) and the friction ellipse: the total force,
+    whether the wheels slipped or the actuator limited them, and the encoders' wheel speed."""
     vu = vx * ux + vy * uy
     vt = vy * ux - vx * uy
-    fu = fx * ux + fy * uy + pr[P_ROLL]
+    fu = fx * ux + fy * uy + roll
     ft = fy * ux - fx * uy
     drive = m * (v_cmd - vu) / h - fu
     side = -m * vt / h - ft
-    qa, qs = drive * pr[P_INV_ALONG], side * pr[P_INV_ACROSS]
+    qa, qs = drive * inv_along, side * inv_across
     q = qa * qa + qs * qs
     scale = 1.0 / math.sqrt(q) if q > 1.0 else 1.0  # onto the ellipse, same direction
-    cap = pr[P_MOTOR] if drive > 0.0 and v_cmd else pr[P_BRAKE]
+    cap = motor if drive > 0.0 and v_cmd else brake
     limited = abs(drive * scale) > cap
     if limited:  # the actuator, not the ground, limits: sideways grip gets the rest
         drive = cap if drive > 0.0 else -cap
-        qa = drive * pr[P_INV_ALONG]
+        qa = drive * inv_along
         room = 1.0 - qa * qa
-        grip = math.sqrt(room) / pr[P_INV_ACROSS] if room > 0.0 else 0.0
+        grip = math.sqrt(room) / inv_across if room > 0.0 else 0.0
         slipped = abs(side) > grip
         if slipped:
             side = grip if side > 0.0 else -grip
@@ -311,32 +351,11 @@ def _wheels(st: np.ndarray, pr: np.ndarray, fx: float, fy: float) -> tuple:
         slipped = q > 1.0  # outside the ellipse: the wheels slip, along its boundary
         drive *= scale
         side *= scale
-    if slipped or limited:
-        st[S_SLIPS] += 1.0
     fu += drive
     fx = fu * ux - (ft + side) * uy
     fy = fu * uy + (ft + side) * ux
     # encoders: slipping wheels spin at the command; otherwise they roll with the body
-    st[S_RIM] += v_cmd if slipped else vu + h * fu / m
-    return fx, fy
-
-
-@njit(cache=True)
-def advance(state: np.ndarray, params: np.ndarray, n: np.ndarray, free: bool) -> None:
-    """Run ``n[j]`` substeps of every team ``j`` (rows of ``state`` and ``params``), in place."""
-    for j in range(state.shape[0]):
-        st, pr = state[j], params[j]
-        h, inv_m = pr[P_H], pr[P_INV_M]
-        for _ in range(n[j]):
-            fx, fy = _tether(st, pr, 0, pr[P_EXT_X], pr[P_EXT_Y])
-            fx, fy = _tether(st, pr, 1, fx, fy)
-            fx, fy = _wheels(st, pr, fx, fy)
-            if free:  # pymunk's own update (position first, then velocity), bit for bit
-                st[S_PX] = st[S_PX] + st[S_VX] * h
-                st[S_PY] = st[S_PY] + st[S_VY] * h
-                st[S_VX] = st[S_VX] + (fx * inv_m) * h
-                st[S_VY] = st[S_VY] + (fy * inv_m) * h
-            st[S_FX], st[S_FY] = fx, fy
+    return fx, fy, slipped or limited, v_cmd if slipped else vu + h * fu / m
 
 
 @njit(cache=True)
@@ -344,11 +363,8 @@ def contact_substep(st: np.ndarray, pr: np.ndarray, px: float, py: float, vx: fl
     """One substep of one team (``st``, ``pr``: its rows) at pymunk's position and velocity: the
     total force on the rappeller, for pymunk to integrate with the contacts."""
     st[S_PX], st[S_PY], st[S_VX], st[S_VY] = px, py, vx, vy
-    fx, fy = _tether(st, pr, 0, pr[P_EXT_X], pr[P_EXT_Y])
-    fx, fy = _tether(st, pr, 1, fx, fy)
-    fx, fy = _wheels(st, pr, fx, fy)
-    st[S_FX], st[S_FY] = fx, fy
-    return fx, fy
+    _substeps(st, pr, 1, False)
+    return st[S_FX], st[S_FY]
 
 
 @njit(cache=True)
