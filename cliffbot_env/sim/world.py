@@ -85,18 +85,13 @@ class Sim:
         self._bumps = BumpField(s.bumps, r.wheel_diameter / 2)
         self._unsafe = [convex_hull(reg.vertices) for reg in s.unsafe]
 
-        self.space = pymunk.Space()
-        self.space.collision_slop = 0.002
-        self.body = pymunk.Body(r.mass, float("inf"))
-        self.body.position = s.start
         self.pos = (float(s.start[0]), float(s.start[1]))  # rappeller state, in the row
+        self._world: tuple[pymunk.Space, pymunk.Body] | None = None  # pymunk's, when needed
         self._body_stale = False  # True while the body lags pos/vel (steps with no contact)
-        self.space.add(self.body, pymunk.Circle(self.body, r.radius))
         self._vertices: list[tuple[float, float]] = []
         self._boxes = []
         for rock in s.rocks:
             hull = convex_hull(rock.vertices)
-            self.space.add(pymunk.Poly(self.space.static_body, hull))
             xs, ys = [p[0] for p in hull], [p[1] for p in hull]
             start = len(self._vertices)
             self._vertices.extend(hull)
@@ -513,6 +508,30 @@ class Sim:
             st[t + kn.T_STRETCH], st[t + kn.T_SPEED] = stretch, 0.0
             st[t + kn.T_TENSION] = st[t + kn.T_FORCE] = tension
         st[kn.S_FX] = st[kn.S_FY] = 0.0
+
+    @property
+    def space(self) -> pymunk.Space:
+        """pymunk's world: the rappeller's body, then the rocks (:meth:`body`)."""
+        return (self._world or self._build_world())[0]
+
+    @property
+    def body(self) -> pymunk.Body:
+        """The rappeller's pymunk body, which integrates it and resolves its contacts in the
+        steps near a rock. pymunk's world is built when first needed (on a face without
+        rocks, never: it cost a third of a reset), at ``pos`` and ``vel`` then."""
+        return (self._world or self._build_world())[1]
+
+    def _build_world(self) -> tuple[pymunk.Space, pymunk.Body]:
+        r = self._scenario.rappeller
+        space = pymunk.Space()
+        space.collision_slop = 0.002
+        body = pymunk.Body(r.mass, float("inf"))
+        body.position, body.velocity = self.pos, self.vel
+        space.add(body, pymunk.Circle(body, r.radius))
+        for *_, a, b in self._boxes:
+            space.add(pymunk.Poly(space.static_body, self._vertices[a:b]))
+        self._world = (space, body)
+        return self._world
 
     def sync_body(self) -> None:
         """Write ``pos`` and ``vel`` to the pymunk body (stale while no contact is possible)."""
