@@ -378,9 +378,10 @@ def contact_advance(
     ``space_step`` chipmunk's ``cpSpaceStep`` and ``space`` the space's address."""
     p, v, f = offsets[0], offsets[1], offsets[2]
     h = pr[P_H]
-    for _ in range(n):
-        fx, fy = contact_substep(st, pr, body[p], body[p + 1], body[v], body[v + 1])
-        body[f], body[f + 1] = fx, fy
+    for _ in range(n):  # contact_substep's steps, without the call (numba's reference counts)
+        st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]
+        _substeps(st, pr, 1, False)
+        body[f], body[f + 1] = st[S_FX], st[S_FY]
         space_step(space, h)
     st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]
 
