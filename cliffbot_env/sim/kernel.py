@@ -301,7 +301,7 @@ def _substeps(st: np.ndarray, pr: np.ndarray, n: int, free: bool) -> None:
         st[S_FX], st[S_FY] = fx, fy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _anchor(
     cvx: float, cvy: float, avx: float, avy: float, pull_x: float, pull_y: float,
     mass: float, traction: float, traction2: float, h: float,
@@ -320,7 +320,7 @@ def _anchor(
     return avx, avy, h * norm(avx - cvx, avy - cvy)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _wheels(
     vx: float, vy: float, fx: float, fy: float, m: float, h: float, v_cmd: float, ux: float,
     uy: float, roll: float, inv_along: float, inv_across: float, motor: float, brake: float,
