@@ -442,11 +442,12 @@ class Sim:
     def contact_next(self) -> bool:
         """Whether pymunk must resolve contacts in this step (a rock within reach; the body
         brought up to date then), and the positions the wraps start from."""
-        px, py = pos = self.pos
-        if self._vertices:
-            (a0x, a0y), (a1x, a1y) = self.anchor_pos
-            self._before = (pos, ((a0x, a0y), (a1x, a1y)))  # for the wraps
-        contact = self._contact_possible(px, py)
+        if not self._vertices:
+            self._body_stale = True  # no contact: the body (if built) lags
+            return False
+        px, py, vx, vy, (a0x, a0y), (a1x, a1y) = self._ends()
+        self._before = ((px, py), ((a0x, a0y), (a1x, a1y)))  # for the wraps
+        contact = self._contact_possible(px, py, vx, vy)
         if contact and self._body_stale:
             self.sync_body()
         self._body_stale = not contact
@@ -539,11 +540,13 @@ class Sim:
         self.body.velocity = self.vel
         self._body_stale = False
 
-    def _contact_possible(self, px: float, py: float) -> bool:
+    def _ends(self) -> tuple:
+        """``(px, py, vx, vy, left anchor, right anchor)`` from one read of the state row."""
+        st, a, b = self._st.tolist(), _T0 + kn.T_AX, _T1 + kn.T_AX
+        return (st[kn.S_PX], st[kn.S_PY], st[kn.S_VX], st[kn.S_VY], st[a : a + 2], st[b : b + 2])
+
+    def _contact_possible(self, px: float, py: float, vx: float, vy: float) -> bool:
         """Whether the rappeller can touch a rock within the next control step."""
-        if not self._boxes:
-            return False
-        vx, vy = self.vel
         reach = self.scenario.rappeller.radius + 0.05 + 2.0 * norm(vx, vy) * CONTROL_DT
         bx0, by0, bx1, by1 = self._rock_bounds  # out of reach of the box around all rocks:
         if not (bx0 - reach <= px <= bx1 + reach and by0 - reach <= py <= by1 + reach):
@@ -556,8 +559,8 @@ class Sim:
     def _update_wraps(self, old: tuple[float, float], old_anchors: tuple) -> None:
         if not self._vertices:
             return
-        new = self.pos
-        (a0x, a0y), (a1x, a1y) = self.anchor_pos
+        nx, ny, _, _, (a0x, a0y), (a1x, a1y) = self._ends()
+        new = (nx, ny)
         p0, p1 = self.paths
         if not (p0.corners or p1.corners):  # straight lines: is the whole step clear of rocks?
             (o0x, o0y), (o1x, o1y) = old_anchors
