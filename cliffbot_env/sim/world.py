@@ -60,7 +60,8 @@ _SIN, _COS = kn.S_SIN, kn.S_COS
 
 
 class Sim:
-    """A fresh pymunk world for one scenario (build a new one on every reset).
+    """The world of one episode of a scenario (build a new one on every reset); pymunk's
+    space and body when first needed (:attr:`body`).
 
     The state the substeps change lives in the kernel's rows (:mod:`cliffbot_env.sim.kernel`:
     one state row, one parameter row, the substep count); the attributes read by the task,
