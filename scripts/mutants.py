@@ -401,6 +401,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         (f"{ACT}::test_winch_work_of_a_lift_and_a_descent",),
     ),
     Mutation(
+        "physics: pymunk's world built at the start, at rest (not where the sim is)",
+        "cliffbot_env/sim/world.py",
+        "        body.position, body.velocity = self.pos, self.vel",
+        "        body.position, body.velocity = self._scenario.start, (0.0, 0.0)",
+        ("tests/test_physics.py::test_inline_integration_equals_pymunk",),
+    ),
+    Mutation(
         "physics: anchors do not wrap their lines",
         "cliffbot_env/sim/tether_path.py",
         "        if old_anchor != anchor:",
