@@ -122,7 +122,9 @@ def test_direct_chipmunk_substeps_equal_pymunk_api_substeps() -> None:
             body, space = ref.body, ref.space
             for _ in range(n):
                 (px, py), (vx, vy) = body.position, body.velocity
-                body.force = kn.contact_substep(row, par, px, py, vx, vy)
+                row[kn.S_PX], row[kn.S_PY], row[kn.S_VX], row[kn.S_VY] = px, py, vx, vy
+                kn._substeps(row, par, 1, False)  # one substep's forces, pymunk integrates
+                body.force = row[kn.S_FX], row[kn.S_FY]
                 space.step(par[kn.P_H])
         env.step(a)
         if contact:

@@ -19,7 +19,7 @@ encoders, clock, the slope at the rappeller).
 ``advance(state, params, n, free)`` runs ``n[j]`` substeps of team ``j``. With ``free`` set the
 rappeller is integrated here with pymunk's semi-implicit Euler update (position first, then
 velocity), bit for bit; without it a substep computes the forces and leaves the total force on
-the rappeller in ``S_FX, S_FY`` for pymunk to integrate (:func:`contact_substep`, for the
+the rappeller in ``S_FX, S_FY`` for pymunk to integrate (:func:`contact_advance`, for the
 teams near a rock, whose contacts pymunk resolves).
 """
 
@@ -359,15 +359,6 @@ def _wheels(
 
 
 @njit(cache=True)
-def contact_substep(st: np.ndarray, pr: np.ndarray, px: float, py: float, vx: float, vy: float):
-    """One substep of one team (``st``, ``pr``: its rows) at pymunk's position and velocity: the
-    total force on the rappeller, for pymunk to integrate with the contacts."""
-    st[S_PX], st[S_PY], st[S_VX], st[S_VY] = px, py, vx, vy
-    _substeps(st, pr, 1, False)
-    return st[S_FX], st[S_FY]
-
-
-@njit(cache=True)
 def contact_advance(
     st: np.ndarray, pr: np.ndarray, n: int, body: np.ndarray, offsets: np.ndarray, space: int,
     space_step,
@@ -378,7 +369,7 @@ def contact_advance(
     ``space_step`` chipmunk's ``cpSpaceStep`` and ``space`` the space's address."""
     p, v, f = offsets[0], offsets[1], offsets[2]
     h = pr[P_H]
-    for _ in range(n):  # contact_substep's steps, without the call (numba's reference counts)
+    for _ in range(n):  # the forces at chipmunk's position and velocity, then its step
         st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]
         _substeps(st, pr, 1, False)
         body[f], body[f + 1] = st[S_FX], st[S_FY]
