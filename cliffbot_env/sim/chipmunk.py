@@ -15,25 +15,22 @@ import error says so if pymunk's layout ever differs.
 
 from __future__ import annotations
 
-import ctypes
-
 import numpy as np
 import pymunk
 from pymunk._chipmunk_cffi import ffi, lib
 
 BODY_DOUBLES = 32  # doubles of the cpBody struct searched and viewed (its vectors come first)
 
-SPACE_STEP = ctypes.CFUNCTYPE(None, ctypes.c_size_t, ctypes.c_double)(
-    int(ffi.cast("uintptr_t", ffi.addressof(lib, "cpSpaceStep")))
-)
-"""chipmunk's ``cpSpaceStep(space, dt)``, callable from compiled code (the space's address)."""
+SPACE_STEP = int(ffi.cast("uintptr_t", ffi.addressof(lib, "cpSpaceStep")))
+"""The address of chipmunk's ``cpSpaceStep(space, dt)``, for compiled code
+(:func:`cliffbot_env.sim.native.call_step`)."""
 
 
-def body_view(body: pymunk.Body) -> np.ndarray:
-    """The chipmunk body's memory as float64 (index with :data:`OFFSETS`); valid while ``body``
-    lives: make it for each use, never store it (a copied env would keep a stale view)."""
-    raw = ffi.buffer(ffi.cast("char *", body._body), 8 * BODY_DOUBLES)
-    return np.frombuffer(raw, dtype=np.float64)
+def body_address(body: pymunk.Body) -> int:
+    """The address of the chipmunk body's memory (float64s; index with :data:`OFFSETS`);
+    valid while ``body`` lives: read it for each use, never store it (a copied env would keep
+    a stale one)."""
+    return int(ffi.cast("uintptr_t", body._body))
 
 
 def space_address(space: pymunk.Space) -> int:
@@ -41,9 +38,14 @@ def space_address(space: pymunk.Space) -> int:
     return int(ffi.cast("uintptr_t", space._space))
 
 
+def _view(body: pymunk.Body) -> np.ndarray:
+    raw = ffi.buffer(ffi.cast("char *", body._body), 8 * BODY_DOUBLES)
+    return np.frombuffer(raw, dtype=np.float64)
+
+
 def _find_offsets() -> tuple[int, int, int]:
     body = pymunk.Body(1.0, float("inf"))
-    view = body_view(body)
+    view = _view(body)
     found = []
     for k, name in enumerate(("position", "velocity", "force")):
         value = (0.123456789 + k, -9.87654321 - k)
@@ -64,4 +66,5 @@ def _find_offsets() -> tuple[int, int, int]:
 
 
 OFFSETS = np.array(_find_offsets(), np.int64)
-"""Indices in :func:`body_view` of the body's position, velocity and force (x; y follows)."""
+"""Indices in the body's memory (float64s at :func:`body_address`) of its position, velocity
+and force (x; y follows)."""

@@ -28,11 +28,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import carray, njit
 
 from cliffbot_env import geometry
 from cliffbot_env.compiled_cache import keep_fresh
 from cliffbot_env.scenario import MAX_SLOPE_SEGMENTS
+from cliffbot_env.sim.native import call_step, doubles
 
 CONTROL_DT = 0.1  # s, the control step (the paper's 10 Hz)
 RING_STEPS = 1  # steps after a line goes taut that still run at the snatch substeps
@@ -360,20 +361,22 @@ def _wheels(
 
 @njit(cache=True)
 def contact_advance(
-    st: np.ndarray, pr: np.ndarray, n: int, body: np.ndarray, offsets: np.ndarray, space: int,
-    space_step,
+    st: np.ndarray, pr: np.ndarray, n: int, body_at: int, offsets: np.ndarray, space: int,
+    space_step: int,
 ) -> None:  # fmt: skip
     """``n`` substeps of one team (``st``, ``pr``: its rows) with chipmunk integrating the
-    rappeller and resolving its contacts: ``body`` is the chipmunk body's memory
-    (:func:`cliffbot_env.sim.chipmunk.body_view`, position, velocity and force at ``offsets``),
-    ``space_step`` chipmunk's ``cpSpaceStep`` and ``space`` the space's address."""
+    rappeller and resolving its contacts: ``body_at`` is the address of the chipmunk body's
+    memory (:func:`cliffbot_env.sim.chipmunk.body_address`, position, velocity and force at
+    ``offsets``), ``space_step`` the address of chipmunk's ``cpSpaceStep`` and ``space`` the
+    space's (:mod:`cliffbot_env.sim.native`)."""
+    body = carray(doubles(body_at), offsets.max() + 2)  # through the last vector used
     p, v, f = offsets[0], offsets[1], offsets[2]
     h = pr[P_H]
     for _ in range(n):  # the forces at chipmunk's position and velocity, then its step
         st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]
         _substeps(st, pr, 1, False)
         body[f], body[f + 1] = st[S_FX], st[S_FY]
-        space_step(space, h)
+        call_step(space_step, space, h)
     st[S_PX], st[S_PY], st[S_VX], st[S_VY] = body[p], body[p + 1], body[v], body[v + 1]
 
 

@@ -458,11 +458,11 @@ class Sim:
         """Run the ``n`` substeps of the sim's rows with chipmunk (pymunk's C library)
         integrating the rappeller and resolving its contacts; the kernel uses chipmunk's body
         fields and step directly (cliffbot_env.sim.chipmunk)."""
-        view = chipmunk.body_view(self.body)
-        space = chipmunk.space_address(self.space)
+        space, body = self._world or self._build_world()
         kn.contact_advance(
-            self._st, self._pr, n, view, chipmunk.OFFSETS, space, chipmunk.SPACE_STEP
-        )
+            self._st, self._pr, n, chipmunk.body_address(body), chipmunk.OFFSETS,
+            chipmunk.space_address(space), chipmunk.SPACE_STEP,
+        )  # fmt: skip
 
     def end_step(self) -> None:
         """The last part of :meth:`step`: the tether wraps (on a face with rocks; the batched
