@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from cliffbot_env.envs.actions import command_rows
+from cliffbot_env.envs.actions import command_checked, command_rows
 from cliffbot_env.layout import N_ACTIONS
 from cliffbot_env.randomize import sample
 from cliffbot_env.scenario import Scenario, make_scenario, scenario_from_dict
@@ -33,6 +33,7 @@ def resolve_scenario(scenario: Any, overrides: Mapping[str, Any]) -> Scenario:
 
 
 _STEPPING = np.ones(1, np.int64)  # the single env's batch of one steps (command_rows)
+_SHAPE = (N_ACTIONS,)
 
 
 def check_action(action: Any, shape: tuple[int, ...], who: str = "action") -> list[float]:
@@ -238,8 +239,13 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
         sim = self.sim
-        a = np.array((check_action(action, (N_ACTIONS,)),), np.float64)  # int actions too
-        command_rows(sim.rows[1], _STEPPING, a)  # its physical commands (the batch of one)
+        if type(action) is np.ndarray and action.shape == _SHAPE and action.dtype.char in "fd":
+            bad = command_checked(sim.rows[1], action)  # checked and written in one call
+            if bad >= 0:
+                raise ValueError(f"action[{bad}] is {float(action[bad])}: actions must be finite")
+        else:  # lists, ints, wrong shapes: checked in Python (one clear line for each)
+            a = np.array((check_action(action, _SHAPE),), np.float64)
+            command_rows(sim.rows[1], _STEPPING, a)  # its physical commands (the batch of one)
         sim.step_commanded()
         return self.after_physics()
 
