@@ -4,9 +4,11 @@
 
 ``gym.make("CliffDescent-v0", scenario=SCENARIO)`` (default ``rock_field``) under seeded
 random actions: 300 untimed steps, then ``STEPS`` (default 3,000) timed ones, with timers
-around the sim's start of a step (:meth:`Sim.begin_step`), its contact substeps, the free
-substeps (:func:`kernel.advance`), the wraps (:meth:`Sim.end_step`), and the env's score,
-observation and info; the rest is what is left of the step. docs/speed.md (round 10) quotes it.
+around the sim's parts (whether a rock is within reach, :meth:`Sim.contact_next`; a step near
+one: its start, :func:`begin.begin`, and its contact substeps; a
+step away from rocks, :func:`free_step.free_step`; the wraps, :meth:`Sim.end_step`) and the
+env's score, observation and info; the rest is what is left of the step. docs/speed.md
+(rounds 10 and 11) quotes it.
 """
 
 from __future__ import annotations
@@ -18,12 +20,13 @@ import gymnasium as gym
 
 import cliffbot_env  # noqa: F401  (registers the ids)
 from cliffbot_env.envs import cliff_descent
-from cliffbot_env.sim import kernel, world
+from cliffbot_env.sim import world
 
 PARTS = (
-    (world.Sim, "begin_step"), (world.Sim, "contact_substeps"), (kernel, "advance"),
-    (world.Sim, "end_step"), (cliff_descent.CliffDescentEnv, "score"),
-    (cliff_descent.CliffDescentEnv, "_observe"), (cliff_descent.CliffDescentEnv, "_info"),
+    (world.Sim, "contact_next"), (world, "begin"), (world.Sim, "contact_substeps"),
+    (world, "free_step"), (world.Sim, "end_step"),
+    (cliff_descent.CliffDescentEnv, "score"), (cliff_descent.CliffDescentEnv, "_observe"),
+    (cliff_descent.CliffDescentEnv, "_info"),
 )  # fmt: skip
 
 

@@ -50,6 +50,7 @@ from cliffbot_env.scenario import Scenario
 from cliffbot_env.sim import chipmunk
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
+from cliffbot_env.sim.free_step import free_step
 from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
 from cliffbot_env.sim.tether_path import TetherPath
 
@@ -386,25 +387,28 @@ class Sim:
     def step_commanded(self) -> None:
         """:meth:`step` once the step's commands are in the parameter row (:meth:`command`, or
         an env's compiled write, :func:`cliffbot_env.envs.actions.command_rows`)."""
-        n, contact = self.begin_step()
+        self.write_bumps()
         state, params, counts = self._rows
-        kn.prepare(state, params, counts)
-        if contact:
-            self.contact_substeps(n)
-        else:
-            kn.advance(state, params, counts, True)
-        kn.finish(state, params, counts)
+        counts[0] = 1  # steps: begin() writes the count
+        if self.contact_next():  # as begin_step, which runs begin() first: begin moves nothing
+            begin(state, params, counts)
+            kn.prepare(state, params, counts)
+            self.contact_substeps(int(counts[0]))
+            kn.finish(state, params, counts)
+        else:  # the same four compiled functions in one call
+            free_step(state, params, counts)
         self.end_step()
 
     def begin_step(self) -> tuple[int, bool]:
-        """The first part of :meth:`step_commanded`: :meth:`write_bumps`, then
-        :func:`cliffbot_env.sim.begin.begin` on the sim's rows (this step's substep count,
-        steering, slope and bump forces), then :meth:`contact_next`; returns the substep count
-        and whether pymunk must resolve contacts. Then :func:`kernel.prepare` derives the rest
-        of the step's constants, :func:`kernel.advance` (with ``free``) or
-        :meth:`contact_substeps` runs the substeps, :func:`kernel.finish` reads the load cells
-        and :meth:`end_step` the wraps; a batched env runs each of the compiled functions over
-        all its teams."""
+        """The start of a step's parts run one by one (tests and scripts that check them):
+        :meth:`write_bumps`, :func:`cliffbot_env.sim.begin.begin` on the sim's rows (this
+        step's substep count, steering, slope and bump forces), then :meth:`contact_next`;
+        returns the substep count and whether pymunk must resolve contacts. Then
+        :func:`kernel.prepare` derives the rest of the step's constants, :func:`kernel.advance`
+        (with ``free``) or :meth:`contact_substeps` runs the substeps, :func:`kernel.finish`
+        reads the load cells and :meth:`end_step` the wraps: :meth:`step_commanded` (away from
+        rocks, in one call: :func:`cliffbot_env.sim.free_step.free_step`); a batched env runs
+        each of the compiled functions over all its teams."""
         self.write_bumps()
         state, params, counts = self._rows
         counts[0] = 1  # steps: begin() writes the count
