@@ -408,6 +408,33 @@ MUTATIONS: tuple[Mutation, ...] = (
         ("tests/test_physics.py::test_inline_integration_equals_pymunk",),
     ),
     Mutation(
+        "physics: a free substep integrates velocity before position (pymunk: position first)",
+        KERNEL,
+        "            st[S_PX] = st[S_PX] + st[S_VX] * h\n"
+        "            st[S_PY] = st[S_PY] + st[S_VY] * h\n"
+        "            st[S_VX] = st[S_VX] + (fx * inv_m) * h\n"
+        "            st[S_VY] = st[S_VY] + (fy * inv_m) * h\n",
+        "            st[S_VX] = st[S_VX] + (fx * inv_m) * h\n"
+        "            st[S_VY] = st[S_VY] + (fy * inv_m) * h\n"
+        "            st[S_PX] = st[S_PX] + st[S_VX] * h\n"
+        "            st[S_PY] = st[S_PY] + st[S_VY] * h\n",
+        ("tests/test_physics.py::test_inline_integration_equals_pymunk",),
+    ),
+    Mutation(
+        "physics: pymunk engaged only when the rappeller already touches a rock's box",
+        "cliffbot_env/sim/reach.py",
+        "    reach = radius + MARGIN + 2.0 * kn.norm(st[kn.S_VX], st[kn.S_VY]) * kn.CONTROL_DT",
+        "    reach = 0.0",
+        ("tests/test_physics.py::test_wheels_slip_against_a_rock_and_encoders_show_it",),
+    ),
+    Mutation(
+        "physics: straight lines' wraps never checked",
+        "cliffbot_env/sim/reach.py",
+        "    return x1 < min(xs) or x0 > max(xs) or y1 < min(ys) or y0 > max(ys)",
+        "    return True",
+        (f"{WRAP}::test_anchor_sweep_catches_the_corner",),
+    ),
+    Mutation(
         "physics: anchors do not wrap their lines",
         "cliffbot_env/sim/tether_path.py",
         "        if old_anchor != anchor:",

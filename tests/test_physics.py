@@ -200,7 +200,7 @@ def test_inline_integration_equals_pymunk() -> None:
     """Away from rocks the hot loop applies pymunk's update itself: bit-identical to pymunk."""
     s = hanging(60.0, 1.0, rappeller=Rappeller())
     fast, solver = Sim(s), Sim(s)
-    solver._contact_possible = lambda px, py: True  # force the pymunk path every substep
+    solver.contact_next = lambda: True  # force the pymunk path every substep (no rocks here)
     rng = np.random.default_rng(3)
     for _ in range(200):
         cmd = tuple(map(float, rng.uniform(-0.1, 0.1, 8)))

@@ -51,6 +51,7 @@ from cliffbot_env.sim import chipmunk
 from cliffbot_env.sim import kernel as kn
 from cliffbot_env.sim.begin import begin
 from cliffbot_env.sim.free_step import free_step
+from cliffbot_env.sim.reach import contact_possible, sweeps_clear
 from cliffbot_env.sim.terrain import BumpField, convex_hull, point_in_polygon, slope_profile
 from cliffbot_env.sim.tether_path import TetherPath
 
@@ -100,12 +101,14 @@ class Sim:
             self._boxes.append((min(xs), min(ys), max(xs), max(ys), start, len(self._vertices)))
 
         boxes = self._boxes
-        self._rock_bounds = (  # the box around all rocks (an empty one without rocks)
+        bounds = (  # the box around all rocks (an empty one without rocks)
             min([b[0] for b in boxes], default=math.inf),
             min([b[1] for b in boxes], default=math.inf),
             max([b[2] for b in boxes], default=-math.inf),
             max([b[3] for b in boxes], default=-math.inf),
         )
+        self._box_rows = np.array([bounds, *(b[:4] for b in boxes)], np.float64)  # (reach)
+        self._before = np.zeros(6)  # the ends at the step's start, for the wraps (reach)
 
         # anchors (index 0 left at y = 0, 1 right at y = w) and winches
         st = self._st
@@ -450,9 +453,8 @@ class Sim:
         if not self._vertices:
             self._body_stale = True  # no contact: the body (if built) lags
             return False
-        px, py, vx, vy, (a0x, a0y), (a1x, a1y) = self._ends()
-        self._before = ((px, py), ((a0x, a0y), (a1x, a1y)))  # for the wraps
-        contact = self._contact_possible(px, py, vx, vy)
+        radius = self._scenario.rappeller.radius
+        contact = contact_possible(self._st, self._box_rows, radius, self._before)
         if contact and self._body_stale:
             self.sync_body()
         self._body_stale = not contact
@@ -472,7 +474,7 @@ class Sim:
         """The last part of :meth:`step`: the tether wraps (on a face with rocks; the batched
         env calls it only for those)."""
         if self._vertices:
-            self._update_wraps(*self._before)
+            self._update_wraps()
 
     def _set_constants(self) -> None:
         """The parameter columns the scenario fixes for the episode (again if ``scenario`` is
@@ -550,31 +552,15 @@ class Sim:
         st, a, b = self._st.tolist(), _T0 + kn.T_AX, _T1 + kn.T_AX
         return (st[kn.S_PX], st[kn.S_PY], st[kn.S_VX], st[kn.S_VY], st[a : a + 2], st[b : b + 2])
 
-    def _contact_possible(self, px: float, py: float, vx: float, vy: float) -> bool:
-        """Whether the rappeller can touch a rock within the next control step."""
-        reach = self.scenario.rappeller.radius + 0.05 + 2.0 * norm(vx, vy) * CONTROL_DT
-        bx0, by0, bx1, by1 = self._rock_bounds  # out of reach of the box around all rocks:
-        if not (bx0 - reach <= px <= bx1 + reach and by0 - reach <= py <= by1 + reach):
-            return False  # out of reach of each
-        return any(
-            x0 - reach <= px <= x1 + reach and y0 - reach <= py <= y1 + reach
-            for x0, y0, x1, y1, _, _ in self._boxes
-        )
-
-    def _update_wraps(self, old: tuple[float, float], old_anchors: tuple) -> None:
-        if not self._vertices:
-            return
-        nx, ny, _, _, (a0x, a0y), (a1x, a1y) = self._ends()
-        new = (nx, ny)
+    def _update_wraps(self) -> None:
         p0, p1 = self.paths
-        if not (p0.corners or p1.corners):  # straight lines: is the whole step clear of rocks?
-            (o0x, o0y), (o1x, o1y) = old_anchors
-            xs, ys = (old[0], new[0], o0x, o1x, a0x, a1x), (old[1], new[1], o0y, o1y, a0y, a1y)
-            x0, y0, x1, y1 = self._rock_bounds
-            if x1 < min(xs) or x0 > max(xs) or y1 < min(ys) or y0 > max(ys):
-                return  # every sweep's box misses every rock's box: the sweeps would skip them
-        p0.update(old_anchors[0], (a0x, a0y), old, new, self._vertices, self._boxes)
-        p1.update(old_anchors[1], (a1x, a1y), old, new, self._vertices, self._boxes)
+        if not (p0.corners or p1.corners) and sweeps_clear(self._st, self._box_rows, self._before):
+            return  # straight lines, and every sweep's box misses every rock's box
+        nx, ny, _, _, a0, a1 = self._ends()
+        ox, oy, o0x, o0y, o1x, o1y = self._before.tolist()
+        old, new = (ox, oy), (nx, ny)
+        p0.update((o0x, o0y), tuple(a0), old, new, self._vertices, self._boxes)
+        p1.update((o1x, o1y), tuple(a1), old, new, self._vertices, self._boxes)
         self._write_paths()
 
     # ----------------------------------------------------------------- state queries
