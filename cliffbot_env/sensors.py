@@ -125,6 +125,9 @@ def sensor_bounds(s: Scenario) -> tuple[np.ndarray, np.ndarray]:
 BLOCK = 64  # readings of noise drawn per generator call
 
 
+_NO_TASK, _NO_COLUMNS = np.zeros((1, 0)), np.zeros(0, np.int64)  # readings only
+
+
 class SensorSuite:
     """Applies each channel's noise model (:class:`cliffbot_env.scenario.Noise`).
 
@@ -174,11 +177,15 @@ class SensorSuite:
                 blocks[0, :, 1:] = rng.random((BLOCK, 2, N_READINGS))
             counters[0, _ROW] = 0
 
-    def observe(self, sim: Sim, rng: np.random.Generator, task: list[float]) -> np.ndarray:
-        """Noisy readings followed by the ``task`` values, as one fresh float32 vector."""
+    def observe(
+        self, sim: Sim, rng: np.random.Generator, task: np.ndarray = _NO_TASK,
+        columns: np.ndarray = _NO_COLUMNS,
+    ) -> np.ndarray:  # fmt: skip
+        """Noisy readings followed by the task's values (its row ``task[0]`` at ``columns``),
+        as one fresh float32 vector."""
         self.draw(rng)
         state, params, _ = sim._rows
-        return observe_rows(state, params, _ONE, np.array([task], np.float64), *self._rows)[0]
+        return observe_rows(state, params, _ONE, task, columns, *self._rows)[0]
 
 
 NOISE_ROWS = ("terms", "clip", "blocks", "last", "counters")
@@ -211,25 +218,27 @@ def noise_rows(n: int, width: int) -> tuple[np.ndarray, ...]:
 @njit(cache=True)
 def observe_rows(
     state: np.ndarray, params: np.ndarray, active: np.ndarray, task: np.ndarray,
-    terms: np.ndarray, clip: np.ndarray, blocks: np.ndarray, last: np.ndarray,
-    counters: np.ndarray,
+    columns: np.ndarray, terms: np.ndarray, clip: np.ndarray, blocks: np.ndarray,
+    last: np.ndarray, counters: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
     """The observations of every team ``j`` with ``active[j] > 0`` (others' rows are zeros),
     as float32: its noise-free readings (from its kernel rows ``state[j]``, ``params[j]``) with
-    their noise, then its ``task[j]`` values, clipped. The noise, as the counters' flags say
-    which terms are present: bias and uniform low end (``terms[j, 0]``), gaussian (the drawn
-    block's row, scaled), uniform (``terms[j, 1]``, the span, times the uniform draw), dropout
-    (the dropout draw ``< terms[j, 2]`` repeats the last reading, if any); every value then
-    clipped to ``[clip[j, 0], clip[j, 1]]`` (as far as the bounds go)."""
+    their noise, then its task values (its task row ``task[j]`` at ``columns``), clipped. The
+    noise, as the counters' flags say which terms are present: bias and uniform low end
+    (``terms[j, 0]``), gaussian (the drawn block's row, scaled), uniform (``terms[j, 1]``, the
+    span, times the uniform draw), dropout (the dropout draw ``< terms[j, 2]`` repeats the last
+    reading, if any); every value then clipped to ``[clip[j, 0], clip[j, 1]]`` (as far as the
+    bounds go)."""
     n_team, n = state.shape[0], N_READINGS
-    width = n + task.shape[1]
+    width = n + columns.shape[0]
     out = np.zeros((n_team, width), np.float32)
     x = np.empty(width)
     for j in range(n_team):
         if active[j] <= 0:
             continue
         _true(state[j], params[j], x)
-        x[n:] = task[j]
+        for c in range(columns.shape[0]):
+            x[n + c] = task[j, columns[c]]
         row, flags = counters[j, _ROW], counters[j, _FLAGS]
         if flags:
             counters[j, _ROW] = row + 1

@@ -145,11 +145,12 @@ class Task:
         k = self._row
         return bool(k[tr.K_TERMINATED]), bool(k[tr.K_TRUNCATED])
 
-    def values(self) -> list[float]:
-        """The task's observation values: the current waypoint and the time left (1 at the
-        start, 0 once the budget is spent)."""
-        k = self._row
-        return [k[tr.K_WX], k[tr.K_WY], k[tr.K_LEFT]]
+    @property
+    def rows(self) -> np.ndarray:
+        """The task's row, ``(1, N_TASK)`` (:mod:`cliffbot_env.task_rows`); the observation's
+        task values, the current waypoint and the time left (1 at the start, 0 once the budget
+        is spent), are its columns ``task_rows.OBSERVED``."""
+        return self._rows
 
     @property
     def success(self) -> bool:

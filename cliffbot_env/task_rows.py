@@ -37,6 +37,7 @@ K_TERMS = 30
 #      last, every waypoint reached; this step's end flags and the time left (an observation)
 K_STEP, K_BUDGET, K_LAST, K_DONE, K_TERMINATED, K_TRUNCATED, K_LEFT = range(37, 44)
 N_TASK = 44
+OBSERVED = np.array([K_WX, K_WY, K_LEFT])  # the columns of the observation's task values
 _T0, _T1 = kn.S_TETHER, kn.S_TETHER + kn.T_STRIDE  # the tethers' first state columns
 
 

@@ -251,8 +251,8 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "seeding: sensor noise from a fixed generator",
         "cliffbot_env/envs/cliff_descent.py",
-        "return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])",
-        "return self.sensors.observe(self.sim, np.random.default_rng(0), [wx, wy, left])",
+        "return self.sensors.observe(self.sim, self.np_random, self.task.rows, OBSERVED)",
+        "return self.sensors.observe(self.sim, np.random.default_rng(0), self.task.rows, OBSERVED)",
         (
             f"{SEED}::test_gym_seeds_give_different_sensor_noise",
             f"{SEED}::test_pettingzoo_seeds_give_different_sensor_noise",

@@ -96,7 +96,7 @@ def test_drum_capacity_stops_payout_exactly() -> None:
     for _ in range(100):
         sim.step(0.0, 0.0, 0.2, 0.0, 0, 0, 0, 0)
     assert sim.length[0] == 1.5 and sim.winch_speed[0] == 0.0
-    obs = suite.observe(sim, rng, [])
+    obs = suite.observe(sim, rng)
     assert obs[4] == np.float32(1.5) and obs[5] == 0.0
 
 
@@ -122,7 +122,7 @@ def test_load_cells_read_signed_noise_around_zero() -> None:
     sim.step(*IDLE)
     assert sim.tension[0] == 0.0
     suite, rng = SensorSuite(s), np.random.default_rng(1)
-    readings = np.array([suite.observe(sim, rng, [])[TENSION_L] for _ in range(20000)])
+    readings = np.array([suite.observe(sim, rng)[TENSION_L] for _ in range(20000)])
     assert abs(readings.mean()) < 0.03
     assert (readings > 0.5).mean() == pytest.approx(norm.sf(0.5), abs=0.015)
 

@@ -59,7 +59,7 @@ def test_noise_bias_uniform_dropout_and_clipping_reading_by_reading() -> None:
         clipped += int((want > high).sum())
         want = np.minimum(np.maximum(want, low), high)
         last = want
-        got = suite.observe(sim, rng, [])
+        got = suite.observe(sim, rng)
         assert got.dtype == np.float32
         assert got.tobytes() == want.astype(np.float32).tobytes(), k
     assert lost_total > 50 and clipped == 2 * BLOCK + 5  # dropouts repeated, the bias clipped

@@ -21,6 +21,7 @@ from cliffbot_env.scenario import Scenario, make_scenario, scenario_from_dict
 from cliffbot_env.sensors import SensorSuite, sensor_bounds, workspace_reach
 from cliffbot_env.sim import Sim
 from cliffbot_env.task import Task, check_info_format, tensor_info
+from cliffbot_env.task_rows import OBSERVED
 
 if TYPE_CHECKING:
     from cliffbot_env.render import Renderer
@@ -273,10 +274,6 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         every team's from the task rows at once)."""
         return self.task.ends()
 
-    def task_values(self) -> list[float]:
-        """The task's observation values: the current waypoint and the time left."""
-        return self.task.values()
-
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode to make()")
@@ -326,8 +323,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> np.ndarray:
         assert self.sim is not None  # after reset()
-        wx, wy, left = self.task_values()
-        return self.sensors.observe(self.sim, self.np_random, [wx, wy, left])
+        return self.sensors.observe(self.sim, self.np_random, self.task.rows, OBSERVED)
 
     def _info(self, reward: float, terms: dict[str, float]) -> dict[str, Any]:
         if self.info_format == "tensor":

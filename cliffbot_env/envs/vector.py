@@ -47,14 +47,12 @@ from cliffbot_env.sim.begin import begin
 from cliffbot_env.task import failure_code
 from cliffbot_env.task_rows import (
     K_FAILURE,
-    K_LEFT,
     K_REACHED,
     K_REWARD,
     K_TERMINATED,
     K_TRUNCATED,
-    K_WX,
-    K_WY,
     N_TASK,
+    OBSERVED,
     score,
 )
 
@@ -255,14 +253,13 @@ class CliffDescentVectorEnv(VectorEnv):
         # team that resets instead of stepping gets no flags and zeros
         terminated = live & (scored[:, K_TERMINATED] != 0.0)
         truncated = live & (scored[:, K_TRUNCATED] != 0.0)
-        task = scored[:, _TASK_VALUES]  # observe_rows reads the rows of the teams that stepped
         if skip is None:  # every team stepped
             reward = scored[:, K_REWARD].copy()
         else:
             reward = np.where(stepping, scored[:, K_REWARD], 0.0)  # Task.after_score's
         for j in np.flatnonzero(used_up(self._noise) & stepping).tolist():
             envs[j].sensors.draw(envs[j].np_random)  # the next block of its noise
-        obs = observe_rows(state, params, counts, task, *self._noise)
+        obs = observe_rows(state, params, counts, scored, OBSERVED, *self._noise)
         return obs, reward, terminated, truncated
 
     def successes(self, terminated: np.ndarray) -> np.ndarray:
@@ -392,9 +389,6 @@ def _lean_final(
         out.update(final_obs=last, _final_obs=ended.copy(), final_info=final,
                    _final_info=ended.copy())  # fmt: skip
     return out
-
-
-_TASK_VALUES = [K_WX, K_WY, K_LEFT]  # the task row's columns of the observation's task values
 
 
 def _sim(env: CliffDescentEnv) -> Sim:
