@@ -439,6 +439,7 @@ def test_predict_single_and_batched_and_episode_start_resets_memory() -> None:
         policy.predict(np.zeros((2, 24)))
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_evaluate_policy_on_the_vec_env() -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.evaluation import evaluate_policy
@@ -475,10 +476,10 @@ def test_hard_success_rate() -> None:
     [
         # deterministic lab presets (no noise, no randomisation): measured 100%
         ("lab_triangle", ["lab_triangle_30", "lab_triangle_45", "lab_triangle_60"], 1, 1.0),
-        ("bump", [f"bump_{d}_{a}" for d in ("vertical", "horizontal") for a in (30, 45, 60)], 1,
-         1.0),
-        ("slope_change", [f"slope_change{d}_{a}" for d in ("", "_diag") for a in (15, 30, 45)], 1,
-         1.0),
+        pytest.param("bump", [f"bump_{d}_{a}" for d in ("vertical", "horizontal")
+                              for a in (30, 45, 60)], 1, 1.0, marks=pytest.mark.slow),
+        pytest.param("slope_change", [f"slope_change{d}_{a}" for d in ("", "_diag")
+                                      for a in (15, 30, 45)], 1, 1.0, marks=pytest.mark.slow),
         # the Fig. 13 angle errors: measured 10/10 seeds on each; asserted >= 4/5
         pytest.param("sensor", ["sensor_0deg_high", "sensor_0deg_low", "sensor_90deg_high",
                                 "sensor_90deg_low"], 5, 0.8, marks=pytest.mark.slow),

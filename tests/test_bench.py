@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
+
 from eval import bench
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_bench_rows_include_the_batched_env_at_every_size() -> None:
     rows = bench.run(0.02, rounds=1)  # one slice per row: the rows, not the timing
     names = [r["env"] for r in rows]

@@ -133,6 +133,7 @@ def test_match_render_none_vs_rgb_array(env_id: str, headless: None) -> None:
     env_b.close()
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 @needs_render
 @pytest.mark.parametrize("env_id", variants())
 def test_rendering_never_changes_physics(env_id: str, headless: None) -> None:
@@ -155,6 +156,7 @@ def test_rendering_never_changes_physics(env_id: str, headless: None) -> None:
     drawn.close()
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 @needs_render
 @pytest.mark.parametrize("env_id", variants())
 def test_match_rgb_array_frames(env_id: str, headless: None) -> None:

@@ -108,6 +108,7 @@ def test_pettingzoo_tensor_infos_are_per_agent_copies() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_torchrl_pettingzoo_wrapper_rolls_out_and_passes_check_env_specs() -> None:
     pytest.importorskip("torchrl")
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
@@ -127,6 +128,7 @@ def test_torchrl_pettingzoo_wrapper_rolls_out_and_passes_check_env_specs() -> No
     env.close()
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_torchrl_pettingzoo_wrapper_fails_on_the_dict_infos() -> None:
     """The reason the tensor format exists (if this starts passing, reconsider the default)."""
     pytest.importorskip("torchrl")
@@ -138,6 +140,7 @@ def test_torchrl_pettingzoo_wrapper_fails_on_the_dict_infos() -> None:
         PettingZooWrapper(env=cliff_descent_v0.parallel_env())
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_torchrl_gym_wrapper_reads_the_tensor_infos() -> None:
     pytest.importorskip("torchrl")
     from torchrl.envs.libs.gym import GymWrapper

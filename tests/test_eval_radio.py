@@ -107,6 +107,7 @@ def test_on_the_clean_radio_a_learned_team_meets_its_central_episodes(
     assert [e.row for e in late] != [e.row for e in central]  # the radio reaches the actors
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_the_runner_hands_each_robot_the_radio_state(monkeypatch: pytest.MonkeyPatch) -> None:
     """With every message lost, what the rappeller holds of anchor_0 stays anchor_0's own
     first reading (read off anchor_0's observation), whatever anchor_0 reads later."""

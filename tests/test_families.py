@@ -290,6 +290,7 @@ def test_static_check_takes_the_larger_tension_off_the_midpoint() -> None:
     )
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 @pytest.mark.parametrize("name", families.names())
 def test_every_family_episode_of_the_full_suite_passes_the_static_check(name: str) -> None:
     base = families.family(name)

@@ -54,6 +54,7 @@ def _rollout(case: tuple, jit: bool) -> dict:
     return json.loads(out.stdout)
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 @pytest.mark.parametrize("case", CASES)
 def test_compiled_kernel_equals_the_interpreted_kernel_bit_for_bit(case: str) -> None:
     compiled, interpreted = _rollout(CASES[case], True), _rollout(CASES[case], False)

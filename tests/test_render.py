@@ -167,6 +167,7 @@ def test_play_errors(tmp_path) -> None:
         play("lab_triangle_60", str(tmp_path / "x.gif"), policy="greedy")
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_play_random_policy_is_seeded(tmp_path) -> None:
     a = play("lab_triangle_60", str(tmp_path / "a.gif"), policy="random", seed=5, max_steps=8)
     b = play("lab_triangle_60", str(tmp_path / "b.gif"), policy="random", seed=5, max_steps=8)

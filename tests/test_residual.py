@@ -49,6 +49,7 @@ def _controller_episodes() -> list:
     return run_episodes(_env, policy, SEEDS, batch=2, keep_rewards=True)
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_untrained_residual_policy_is_the_controller() -> None:
     from stable_baselines3 import PPO
 

@@ -102,6 +102,7 @@ def test_the_training_view_appends_each_robots_own_controller_part() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.slow  # the fast loop leaves it to `make test` (the trained fixture)
 def test_untrained_residual_roles_is_the_decentralised_controller(run: Path) -> None:
     """On a faulty radio, so every robot's controller acts on its own stale view."""
     ours = _team_episodes(ResidualRolesTeam(_learned(run, zero=True), _scenario()), FAULTY)
@@ -112,6 +113,7 @@ def test_untrained_residual_roles_is_the_decentralised_controller(run: Path) -> 
 
 
 @pytest.mark.slow
+@pytest.mark.slow  # the fast loop leaves it to `make test` (the trained fixture)
 def test_training_view_and_benchmark_policy_run_the_same_episodes(run: Path) -> None:
     from cliffbot_env import cliff_descent_v0
     from train.adapter import TeamRowsEnv
@@ -135,6 +137,7 @@ def test_training_view_and_benchmark_policy_run_the_same_episodes(run: Path) -> 
     assert any(b.ret != c.ret for b, c in zip(bench, controller, strict=True))
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test` (the trained fixture)
 def test_on_the_clean_radio_the_central_form_meets_the_decentralised_episodes(run: Path) -> None:
     import gymnasium as gym
 
@@ -147,6 +150,7 @@ def test_on_the_clean_radio_the_central_form_meets_the_decentralised_episodes(ru
         np.testing.assert_array_equal(a.rewards, b.rewards)
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test` (the trained fixture)
 def test_an_exported_residual_role_corrects_its_own_controller_part(
     run: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
