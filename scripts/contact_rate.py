@@ -7,13 +7,16 @@ resolves a contact, then :meth:`cliffbot_env.sim.Sim.contact_substeps` of 250 su
 times from deep copies of that sim: the best of five timings per substep (the kernel's forces
 and chipmunk's own ``cpSpaceStep``). Beside it, the same sim's free substeps
 (:func:`cliffbot_env.sim.kernel.advance`, no chipmunk), so the difference is about chipmunk's
-step. docs/speed.md (round 10) runs it interleaved on two trees.
+step; and the cost of a call of ``contact_substeps`` itself (no substeps: reaching chipmunk's
+body and space, numba's dispatch), the best of seven timings of 20,000 calls. docs/speed.md
+(rounds 10 and 11) runs it interleaved on two trees.
 """
 
 from __future__ import annotations
 
 import copy
 import time
+import timeit
 
 import numpy as np
 
@@ -54,7 +57,9 @@ def main() -> None:
     counts = np.full(1, SUBSTEPS, np.int64)
     contact = per_substep(sim, lambda c: c.contact_substeps(SUBSTEPS))
     free = per_substep(sim, lambda c: kn.advance(c.rows[0], c.rows[1], counts, True))
-    print(f"contact substep {contact:.0f} ns, free substep {free:.0f} ns")
+    calls = [timeit.timeit(lambda: sim.contact_substeps(0), number=20000) for _ in range(7)]
+    call = 1e6 * min(calls) / 20000
+    print(f"contact substep {contact:.0f} ns, free substep {free:.0f} ns, a call {call:.2f} us")
 
 
 if __name__ == "__main__":

@@ -183,7 +183,9 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       ``budget`` keys are gone; trajectories unchanged). The slope profile moved into the
       kernel's parameter row, read by the compiled step: a scenario's ``slope`` holds at most
       31 segments (``ScenarioError`` beyond); trajectories unchanged; snapshots taken before
-      do not restore.
+      do not restore. The observation reads the task's values from its row
+      (``task_values()`` removed; ``env.task.rows`` at ``task_rows.OBSERVED``); a NumPy float
+      action is checked in compiled code; trajectories and error messages unchanged.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
