@@ -62,6 +62,32 @@ def test_non_finite_action_names_the_index(env: gym.Env, bad: float, index: int,
         env.step(given)
 
 
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda a: a.astype(">f4"),  # big-endian: checked in Python
+        lambda a: a.astype(">f8"),
+        lambda a: a.astype(np.float16),
+        lambda a: np.repeat(a, 2)[::2],  # a strided view
+        lambda a: a.tolist(),
+        lambda a: tuple(a.tolist()),
+    ],
+    ids=["big-endian-f4", "big-endian-f8", "float16", "strided", "list", "tuple"],
+)
+def test_every_form_of_an_action_steps_as_its_float64_values(make) -> None:
+    """Whatever the array type or layout, the step is the one of the same values as float64
+    (data built so: the values are exact in every form's type)."""
+    given, reference = CliffDescentEnv(), CliffDescentEnv()
+    given.reset(seed=4)
+    reference.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(30):
+        a = (rng.integers(-8, 9, 8) / 8.0).astype(np.float64)  # exact in float16 too
+        a[0] = 1.5  # clipped
+        got, want = given.step(make(a)), reference.step(a)
+        assert np.array_equal(got[0], want[0]) and got[1:4] == want[1:4]
+
+
 def test_rejected_action_does_not_advance_the_env() -> None:
     """The check comes before the physics: a rejected step leaves no trace."""
     probed, clean = CliffDescentEnv(), CliffDescentEnv()

@@ -35,6 +35,7 @@ def resolve_scenario(scenario: Any, overrides: Mapping[str, Any]) -> Scenario:
 
 _STEPPING = np.ones(1, np.int64)  # the single env's batch of one steps (command_rows)
 _SHAPE = (N_ACTIONS,)
+_COMPILED = (np.dtype(np.float32), np.dtype(np.float64))  # native floats: command_checked
 
 
 def check_action(action: Any, shape: tuple[int, ...], who: str = "action") -> list[float]:
@@ -242,7 +243,7 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
         if self.sim is None:
             raise RuntimeError("call reset() before step()")
         sim = self.sim
-        if type(action) is np.ndarray and action.shape == _SHAPE and action.dtype.char in "fd":
+        if type(action) is np.ndarray and action.shape == _SHAPE and action.dtype in _COMPILED:
             bad = command_checked(sim.rows[1], action)  # checked and written in one call
             if bad >= 0:
                 raise ValueError(f"action[{bad}] is {float(action[bad])}: actions must be finite")
