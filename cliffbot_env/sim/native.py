@@ -2,8 +2,9 @@
 
 The contact substeps read and write chipmunk's body in place and call ``cpSpaceStep``
 (:mod:`cliffbot_env.sim.chipmunk`). Handing numba a NumPy view of the body and a ctypes
-function cost about 8 us a call in the dispatcher (it types a ctypes function in Python at
-every call), a tenth of a contact step (docs/speed.md, round 11). Addresses are plain integers,
+function made a call of the contact substeps cost about 11 us before its first substep (numba's
+dispatcher types a ctypes function in Python at every call); with addresses, about 4 us
+(``scripts/contact_rate.py``, docs/speed.md round 11). Addresses are plain integers,
 which the dispatcher types at once; :func:`doubles` and :func:`call_step` turn them back into
 the memory and the function, compiled as two instructions, interpreted (``NUMBA_DISABLE_JIT=1``)
 through ctypes. Nothing is stored: the caller reads the addresses for each call, so a copied

@@ -4,9 +4,10 @@ A face with rocks asks two questions every control step: before the substeps, wh
 rappeller can touch a rock within the step (then pymunk resolves its contacts,
 :meth:`cliffbot_env.sim.Sim.contact_next`), and after them, whether the lines' sweeps can
 have caught a rock corner (then the wraps are updated, :meth:`Sim.end_step`). Both compare
-boxes. Asked in Python they read the state row into floats first, a tenth of a rock-field step
-(docs/speed.md, round 11); here they read the row in place, with the same comparisons in the
-same order, so the same answers.
+boxes. Asked in Python they read the state row into floats first: together about a seventh
+of a rock-field step (``scripts/step_parts.py``, docs/speed.md round 11, with the step's start);
+here they read the row in place, with the same comparisons in the same order, so the same
+answers.
 
 ``boxes`` rows are ``(x0, y0, x1, y1)``: the box around all rocks first, then each rock's.
 ``ends`` holds the step's start: the rappeller's position, then each anchor's.

@@ -390,10 +390,8 @@ class Sim:
     def step_commanded(self) -> None:
         """:meth:`step` once the step's commands are in the parameter row (:meth:`command`, or
         an env's compiled write, :func:`cliffbot_env.envs.actions.command_rows`)."""
-        self.write_bumps()
         state, params, counts = self._rows
-        counts[0] = 1  # steps: begin() writes the count
-        if self.contact_next():  # as begin_step, which runs begin() first: begin moves nothing
+        if self._start():
             begin(state, params, counts)
             kn.prepare(state, params, counts)
             self.contact_substeps(int(counts[0]))
@@ -404,19 +402,26 @@ class Sim:
 
     def begin_step(self) -> tuple[int, bool]:
         """The start of a step's parts run one by one (tests and scripts that check them):
-        :meth:`write_bumps`, :func:`cliffbot_env.sim.begin.begin` on the sim's rows (this
-        step's substep count, steering, slope and bump forces), then :meth:`contact_next`;
-        returns the substep count and whether pymunk must resolve contacts. Then
+        :meth:`write_bumps` and :meth:`contact_next`, then :func:`cliffbot_env.sim.begin.begin`
+        on the sim's rows (this step's substep count, steering, slope and bump forces); returns
+        the substep count and whether pymunk must resolve contacts. Then
         :func:`kernel.prepare` derives the rest of the step's constants, :func:`kernel.advance`
         (with ``free``) or :meth:`contact_substeps` runs the substeps, :func:`kernel.finish`
         reads the load cells and :meth:`end_step` the wraps: :meth:`step_commanded` (away from
         rocks, in one call: :func:`cliffbot_env.sim.free_step.free_step`); a batched env runs
         each of the compiled functions over all its teams."""
-        self.write_bumps()
+        contact = self._start()
         state, params, counts = self._rows
-        counts[0] = 1  # steps: begin() writes the count
         begin(state, params, counts)
-        return int(counts[0]), self.contact_next()
+        return int(counts[0]), contact
+
+    def _start(self) -> bool:
+        """The Python start of a step (before :func:`cliffbot_env.sim.begin.begin`, which moves
+        nothing that it reads): the bump force, one substep asked for (``begin`` writes the
+        count), and :meth:`contact_next`."""
+        self.write_bumps()
+        self._rows[2][0] = 1
+        return self.contact_next()
 
     def command(
         self, drive_x: float, drive_y: float, winch_l: float, winch_r: float,
