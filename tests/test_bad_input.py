@@ -303,6 +303,7 @@ def test_fuzz_script_runs() -> None:
     assert "non-finite: no" in proc.stdout
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_fuzz_script_rejects_unknown_preset() -> None:
     proc = _run_script("--presets", "rock_feild")
     assert proc.returncode == 2

@@ -256,6 +256,7 @@ def test_make_with_module_prefix_in_fresh_interpreter() -> None:
     assert proc.stdout.strip() == "ok"
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_import_registers_every_variant_in_fresh_interpreter() -> None:
     code = (
         "import importlib\n"

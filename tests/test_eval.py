@@ -216,6 +216,7 @@ def test_ppo_training_seeds_pooled(ppo_runs: Path, tmp_path: Path) -> None:
     assert summary["aggregate"][spec]["improvement_over_behavior"] is not None
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_broken_model_files(ppo_runs: Path, tmp_path: Path) -> None:
     bad = tmp_path / "bad"
     shutil.copytree(ppo_runs / "ppo_s0", bad)

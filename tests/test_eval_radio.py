@@ -78,6 +78,7 @@ def test_central_policies_and_radio_families_are_refused(tmp_path: Path) -> None
 
 
 # ----------------------------------------------------------------------------- episodes
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_on_the_clean_radio_the_decentralised_controller_meets_the_central_episodes() -> None:
     """Expected: the central controller's episodes on CliffDescent-v0 (DecentralisedController
     on a clean radio gives every robot the central observation)."""

@@ -79,6 +79,7 @@ def test_controller_level_raises_instead_of_returning_none(
         controller_level(lambda: gym.make("cliffbot_env:CliffDescent-v0"), [0])
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_controller_level_runs_the_controller_on_every_seed() -> None:
     level = controller_level(lambda: gym.make("cliffbot_env:CliffDescent-v0"), [10_000, 10_001])
     assert [e["seed"] for e in level["per_episode"]] == [10_000, 10_001]

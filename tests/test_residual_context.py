@@ -78,6 +78,7 @@ def _correction(x: np.ndarray) -> np.ndarray:
     return (0.4 * np.tanh(view[:, :N_ACTIONS] + view[:, 5:6])).astype(np.float32)
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_training_view_and_benchmark_policy_run_the_same_episodes() -> None:
     base = _env().unwrapped.base_scenario
     policy = ResidualPolicy(_correction, base, context=True)

@@ -33,6 +33,7 @@ def _check_against_team(policy_dir: Path, out: Path, team: object = None) -> Non
         observations, *_ = env.step(actions)
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_a_shared_actor_exports_per_type(tmp_path: Path) -> None:
     _check_against_team(REPO / "train" / "pretrained" / "mappo_train", tmp_path / "roles")
 

@@ -97,6 +97,7 @@ def test_snatch_peak_matches_ode_at_every_substep_count(alpha: float, drop: floa
         assert peak == pytest.approx(reference, rel=0.05), (substeps, peak, reference)
 
 
+@pytest.mark.slow  # the fast loop leaves it to `make test`
 def test_without_snatch_substeps_the_peak_depends_on_the_substep() -> None:
     """The defect being fixed: without snatch substeps a 2 cm drop at 60 deg peaks 11% high
     (at the 6 substeps that the line's stiffness asks for; 51% at a fixed 5)."""

@@ -72,7 +72,10 @@ ROUTES = {  # route: (env kwargs, team copies, steps, seed)
 }
 
 
-@pytest.mark.parametrize("route", ROUTES)
+@pytest.mark.parametrize(
+    "route",
+    [pytest.param(r, marks=pytest.mark.slow) if r == "residual-roles" else r for r in ROUTES],
+)
 def test_batched_team_vec_env_matches_the_dummy_path(route: str) -> None:
     kwargs, n, steps, seed = ROUTES[route]
     ends = _compare(EnvSpec(route, "CliffDescent-v0", env_kwargs=kwargs), n, steps, seed)
