@@ -187,6 +187,8 @@ class CliffDescentEnv(gym.Env, EpisodePickle):
       do not restore. The observation reads the task's values from its row
       (``task_values()`` removed; ``env.task.rows`` at ``task_rows.OBSERVED``); a NumPy float
       action is checked in compiled code; trajectories and error messages unchanged.
+      Snapshots of a face with rocks taken before this change do not restore (the sim keeps
+      its rock boxes and the step's start as arrays now).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
