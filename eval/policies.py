@@ -382,6 +382,7 @@ def make_policy(member: str, scenario: Scenario) -> BatchPolicy:
                 scenario,
                 actions=spec.residual_actions,
                 context=spec.residual_context,
+                goal=spec.residual_goal,
             )
         if kind == "residual-roles":
             from train.residual import ResidualPolicy, roles_correction

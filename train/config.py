@@ -257,6 +257,12 @@ HYPERPARAMS: dict[str, tuple[Check, tuple[str, ...] | None, str]] = {
         ("residual",),
         "also observe the controller's belief, sub-goal, catches and mode (train/residual.py)",
     ),
+    "residual_goal": (
+        _number(0.0, 10.0),
+        ("residual",),
+        "learn to move the controller's waypoint by up to this many m an axis instead of "
+        "correcting its action (0: off; train/residual.py)",
+    ),
     # multi-agent
     "indicator": (_choice("type", "agent"), MULTI_AGENT, "one-hot of the robot type or id"),
     "value_norm": (_bool, MULTI_AGENT, "MAPPO value normalisation (running mean/std)"),
@@ -280,6 +286,8 @@ def check_hyperparams(hp: Mapping[str, Any], route: str, where: str) -> dict[str
             raise ConfigError(f"{where}: {key} {e}, got {value!r}") from None
     if out.get("batch_size") is not None and out.get("n_minibatches") is not None:
         raise ConfigError(f"{where}: give batch_size or n_minibatches, not both")
+    if out.get("residual_goal") and out.get("residual_actions"):
+        raise ConfigError(f"{where}: residual_goal moves the waypoint: give no residual_actions")
     return out
 
 

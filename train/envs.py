@@ -41,6 +41,7 @@ class EnvSpec:
     frame_stack: int = 1  # the last k observations (train/memory.py)
     residual_actions: tuple[str, ...] | None = None  # what the correction changes (None: all)
     residual_context: bool = False  # the correction also sees the controller's view
+    residual_goal: float = 0.0  # > 0: the learner moves the controller's waypoint (m an axis)
 
     @property
     def multi_agent(self) -> bool:
@@ -162,7 +163,10 @@ def make_learner(spec: EnvSpec) -> gym.Env:
         from train.residual import ResidualEnv
 
         return ResidualEnv(
-            make_single(spec), actions=spec.residual_actions, context=spec.residual_context
+            make_single(spec),
+            actions=spec.residual_actions,
+            context=spec.residual_context,
+            goal=spec.residual_goal,
         )
     if spec.frame_stack > 1:
         from train.memory import FrameStack

@@ -34,6 +34,7 @@ def spec_of(cfg: dict[str, Any]) -> EnvSpec:
         frame_stack=cfg["hyperparams"].get("frame_stack", 1),
         residual_actions=residual_actions(cfg),
         residual_context=bool(cfg["hyperparams"].get("residual_context", False)),
+        residual_goal=float(cfg["hyperparams"].get("residual_goal", 0.0)),
     )
 
 

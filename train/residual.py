@@ -7,6 +7,15 @@ followed by ``a_ctrl`` (``N_OBS + N_ACTIONS`` floats) and its actor's output lay
 zero (:func:`zero_output`), so the untrained deterministic policy *is* the controller, episode
 for episode. The controller keeps its own memory (calibration, catch state) per episode.
 
+With ``residual_goal: S`` (metres) the learned output is no correction of the action but a
+move of the goal: two entries in [-1, 1], times ``S``, added to the waypoint the controller
+is given on the next cycle (:func:`shift_goal`); the team acts the controller's action on that
+moved waypoint. The learner still observes the env's observation (the true waypoint) and the
+controller's action, and a zero output leaves the controller as it is. Why: the controller's
+failures are lines caught on several rock corners (docs/failures.md), whose freeing takes
+moves over metres and seconds that a per-cycle correction of the drives does not find; a
+moved goal is such a move, carried out by the controller's own behaviors.
+
 One composition, two forms, each with a training view and a benchmark policy:
 
 * central (``--algo residual``): :class:`ResidualEnv` wraps ``CliffDescent-v0`` for training
@@ -38,6 +47,8 @@ from gymnasium import spaces
 from baselines import ControllerPolicy
 from baselines.decentralised import DecentralisedController
 from cliffbot_env.layout import ACT, AGENT_ACTION_COLS, N_ACTIONS, N_OBS, OBS, observation_names
+
+_WAYPOINT = [OBS["waypoint_x"], OBS["waypoint_y"]]
 
 PRESET = "behavior"  # the controller preset the correction is learned on
 MODES = ("fusion", "haul", "singularity", "abort")  # the controller's arbitration winners
@@ -94,6 +105,19 @@ def compose(ctrl: np.ndarray, correction: np.ndarray) -> np.ndarray:
     return np.clip(np.asarray(ctrl, np.float32) + correction, -1.0, 1.0).astype(np.float32)
 
 
+def shift_goal(obs: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """A copy of the observations ``obs`` with the waypoint moved by ``offset`` (m, last axis
+    ``(x, y)``): what the controller is given under ``residual_goal``."""
+    moved = np.array(obs, np.float32)
+    moved[..., _WAYPOINT] += np.asarray(offset, np.float32)
+    return moved
+
+
+def goal_offset(output: np.ndarray, scale: float) -> np.ndarray:
+    """The waypoint's move (m) of a learned output under ``residual_goal: scale``."""
+    return (scale * np.clip(np.asarray(output, np.float32), -1.0, 1.0)).astype(np.float32)
+
+
 def spread(correction: np.ndarray, actions: Sequence[str] | None) -> np.ndarray:
     """A correction of the entries ``actions`` names (all when ``None``) as a full one: zero on
     the entries it does not change (last axis)."""
@@ -110,7 +134,8 @@ class ResidualEnv(gym.Wrapper):
     correction out). ``actions``: the entries the correction changes, in action order (the
     hyperparameter ``residual_actions``); ``None``, all 8. ``context``: the observation also
     carries the controller's view (:data:`CONTEXT_NAMES`, the hyperparameter
-    ``residual_context``)."""
+    ``residual_context``). ``goal`` > 0: the learner moves the controller's waypoint by up to
+    ``goal`` m an axis instead (two outputs, the hyperparameter ``residual_goal``)."""
 
     def __init__(
         self,
@@ -118,11 +143,13 @@ class ResidualEnv(gym.Wrapper):
         preset: str = PRESET,
         actions: Sequence[str] | None = None,
         context: bool = False,
+        goal: float = 0.0,
     ) -> None:
         super().__init__(env)
         self.controller = ControllerPolicy(env.unwrapped.base_scenario, preset=preset)
         self.actions = None if actions is None else tuple(actions)
         self.context = context
+        self.goal = goal
         box = env.observation_space
         assert isinstance(box, spaces.Box)
         ones = np.ones(N_ACTIONS, np.float32)
@@ -131,13 +158,15 @@ class ResidualEnv(gym.Wrapper):
             low.append(np.full(N_CONTEXT, -np.inf, np.float32))
             high.append(np.full(N_CONTEXT, np.inf, np.float32))
         self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high))
-        if self.actions is not None:
-            k = len(self.actions)
+        if self.actions is not None or goal:
+            k = 2 if goal else len(self.actions or ())
             self.action_space = spaces.Box(-1.0, 1.0, (k,), np.float32)
         self._ctrl = np.zeros(N_ACTIONS, np.float32)
+        self._offset = np.zeros(2, np.float32)
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
-        self._ctrl = self.controller.act(obs[None], [0])[0]
+        given = shift_goal(obs, self._offset) if self.goal else obs
+        self._ctrl = self.controller.act(given[None], [0])[0]
         view = context_rows(obs[None], self.controller.commands([0]))[0] if self.context else None
         return augment(obs, self._ctrl, view)
 
@@ -145,12 +174,19 @@ class ResidualEnv(gym.Wrapper):
         """Reset the env and start a fresh controller for the episode."""
         obs, info = self.env.reset(seed=seed, options=options)
         self.controller.begin(0, -1 if seed is None else seed)
+        self._offset = np.zeros(2, np.float32)
         return self._observe(obs), info
 
     def step(self, action: Any) -> tuple:
-        """Apply the correction to the controller's action on the last observation."""
-        correction = spread(action, self.actions)
-        obs, reward, terminated, truncated, info = self.env.step(compose(self._ctrl, correction))
+        """Apply the correction to the controller's action on the last observation (under
+        ``goal``: act the controller's action; the output moves the next cycle's waypoint)."""
+        if self.goal:
+            obs, reward, terminated, truncated, info = self.env.step(self._ctrl)
+            self._offset = goal_offset(action, self.goal)
+        else:
+            correction = spread(action, self.actions)
+            step = self.env.step(compose(self._ctrl, correction))
+            obs, reward, terminated, truncated, info = step
         return self._observe(obs), reward, terminated, truncated, info
 
 
@@ -167,6 +203,7 @@ class ResidualPolicy:
             all).
         context: whether the correction observes the controller's view (the run's
             ``residual_context``).
+        goal: > 0, the output moves the controller's waypoint (the run's ``residual_goal``).
     """
 
     def __init__(
@@ -176,21 +213,34 @@ class ResidualPolicy:
         preset: str = PRESET,
         actions: Sequence[str] | None = None,
         context: bool = False,
+        goal: float = 0.0,
     ) -> None:
         self.correction = correction
         self.controller = ControllerPolicy(scenario, preset=preset)
         self.actions = None if actions is None else tuple(actions)
         self.context = context
+        self.goal = goal
+        self._offsets: dict[int, np.ndarray] = {}  # per slot, under ``goal``
 
     def begin(self, slot: int, seed: int) -> None:
-        """A fresh controller for the episode in ``slot``."""
+        """A fresh controller (and waypoint) for the episode in ``slot``."""
         self.controller.begin(slot, seed)
+        self._offsets[slot] = np.zeros(2, np.float32)
 
     def act(self, obs: np.ndarray, slots: Sequence[int]) -> np.ndarray:
-        """The composed actions of the batch."""
-        ctrl = self.controller.act(obs, slots)
+        """The composed actions of the batch (under ``goal``: the controller's on the moved
+        waypoints, the outputs moving the next cycle's)."""
+        given = obs
+        if self.goal:
+            given = shift_goal(obs, np.stack([self._offsets[s] for s in slots]))
+        ctrl = self.controller.act(given, slots)
         view = context_rows(obs, self.controller.commands(slots)) if self.context else None
-        correction = spread(self.correction(augment(obs, ctrl, view)), self.actions)
+        output = self.correction(augment(obs, ctrl, view))
+        if self.goal:
+            for s, out in zip(slots, goal_offset(output, self.goal).reshape(len(slots), 2)):
+                self._offsets[s] = out
+            return ctrl
+        correction = spread(output, self.actions)
         return compose(ctrl, correction.reshape(ctrl.shape))
 
 
