@@ -59,9 +59,38 @@ TASK_ROWS = "cliffbot_env/task_rows.py"
 PRE = "tests/test_presets.py"
 TB = "tests/test_team_batch.py"
 RC = "tests/test_residual_context.py"
+RG = "tests/test_residual_goal.py"
 FAM = "tests/test_families.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
+    Mutation(
+        "residual goal: the waypoint moved the other way",
+        "train/residual.py",
+        "moved[..., _WAYPOINT] += np.asarray(offset, np.float32)",
+        "moved[..., _WAYPOINT] -= np.asarray(offset, np.float32)",
+        (f"{RG}::test_the_learner_moves_the_waypoint_the_controller_is_given",),
+    ),
+    Mutation(
+        "residual goal: the output not clipped before the scale",
+        "train/residual.py",
+        "(scale * np.clip(np.asarray(output, np.float32), -1.0, 1.0))",
+        "(scale * np.asarray(output, np.float32))",
+        (f"{RG}::test_an_output_beyond_one_moves_the_waypoint_by_the_scale",),
+    ),
+    Mutation(
+        "residual goal: the benchmark's policy keeps the first move of a slot",
+        "train/residual.py",
+        "                self._offsets[s] = out\n",
+        "                self._offsets.setdefault(s, out)\n",
+        (f"{RG}::test_training_view_and_benchmark_policy_run_the_same_episodes",),
+    ),
+    Mutation(
+        "residual goal: the benchmark's policy ignores it",
+        "eval/policies.py",
+        "goal=spec.residual_goal,",
+        "goal=0.0,",
+        (f"{RG}::test_a_run_with_residual_goal_is_benchmarked_with_it",),
+    ),
     Mutation(
         "residual context: belief to waypoint sign flipped",
         "train/residual.py",

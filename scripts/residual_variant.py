@@ -14,12 +14,14 @@ The options (:data:`VARIANTS`): ``residual_actions`` (the correction changes the
 drive and the winches only; ``BASE`` is the study's folder, whose ``residual`` runs correct all
 8 entries), ``residual_context`` (the learner also observes the controller's view; its sweep
 trains both arms, so ``BASE`` and ``SWEEP`` are the same folder), ``use_sde`` (gSDE
-exploration; ``BASE`` is the residual_context sweep's folder) and ``replay`` (failure replay,
-train/replay.py; its sweep trains both arms too). A run belongs to the option's
-arm when its config sets the option, to the base when it sets none of them. Compared seed for
-seed: the selected policies (``best/``) on the train family's validation seeds
-(``best/eval.json``), on the train family widened x2 (validation seeds) and, reported beside
-the decision and never used for it, on the test families. Learned cells pool the five
+exploration; ``BASE`` is the residual_context sweep's folder), ``replay`` (failure replay,
+train/replay.py; its sweep trains both arms too), ``residual_goal`` (the output moves the
+controller's waypoint; both arms in its sweep) and ``residual_long`` (2,000,000 team steps a
+run; ``BASE`` is the residual_goal sweep's folder, whose base runs had 250,000). A run belongs
+to the option's arm when its config sets the option, to the base when it sets none of them.
+Compared seed for seed: the selected policies (``best/``) on the train family's validation
+seeds (``best/eval.json``), on the train family widened x2 (validation seeds) and, reported
+beside the decision and never used for it, on the test families. Learned cells pool the five
 training seeds (two-level bootstrap: :func:`train.stats.runs_rate_interval`, as the
 benchmark's summary computes it); the controller's: Wilson. The decision rule is the sweep
 file's, fixed before the runs.
@@ -31,6 +33,7 @@ import argparse
 import json
 import shlex
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,13 +52,15 @@ BASE, CONTROLLER, ROUTE = "residual", "behavior", "residual"
 @dataclass(frozen=True)
 class Variant:
     """How the page names an option: its title, what the option's runs do, what the base's do,
-    and the config's two possible decisions."""
+    the config's two possible decisions and, for an option that is no hyperparameter, whether a
+    run's config takes it."""
 
     title: str
     does: str
     base_does: str
     takes: str
     keeps: str
+    sets: Callable[[dict[str, Any]], bool] | None = None
 
 
 VARIANTS = {
@@ -93,6 +98,23 @@ VARIANTS = {
         "takes `replay`.",
         "keeps drawing every training episode afresh.",
     ),
+    "residual_goal": Variant(
+        "The residual moving the controller's goal",
+        "its two outputs moving the waypoint the controller is given by up to 2 m an axis "
+        "(`residual_goal: 2.0`, train/residual.py), the team acting the controller's action on "
+        "it",
+        "whose correction changes all 8 action entries",
+        "takes `residual_goal`.",
+        "keeps correcting the controller's action.",
+    ),
+    "residual_long": Variant(
+        "The residual trained for eight times the budget",
+        "trained for 2,000,000 team steps (`train/sweeps/residual_long.yaml`)",
+        "trained for 250,000",
+        "takes the longer budget.",
+        "keeps the shorter budget.",
+        sets=lambda cfg: int(cfg["timesteps"]) >= 2_000_000,
+    ),
 }
 
 
@@ -103,10 +125,15 @@ def _config(run: Path) -> dict[str, Any]:
 def arm_of(run: Path, option: str) -> str | None:
     """``residual+OPTION`` for a run whose config sets ``option``, :data:`BASE` for one that
     sets none of :data:`VARIANTS`, ``None`` (in neither arm) for one that sets another."""
-    hp = _config(run)["hyperparams"]
-    if hp.get(option):
+    cfg = _config(run)
+    if _sets(cfg, option):
         return f"{BASE}+{option}"
-    return None if any(hp.get(other) for other in VARIANTS) else BASE
+    return None if any(_sets(cfg, other) for other in VARIANTS) else BASE
+
+
+def _sets(cfg: dict[str, Any], option: str) -> bool:
+    rule = VARIANTS[option].sets
+    return rule(cfg) if rule else bool(cfg["hyperparams"].get(option))
 
 
 def _runs(folder: Path, option: str, arm: str) -> list[Path]:
