@@ -207,8 +207,14 @@ def _fmt_minutes(seconds: float) -> str:
     return f"{seconds / 60:.1f} min"
 
 
-def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, command: str) -> str:
-    """The Markdown of docs/results.md."""
+def page(
+    sweep: Path,
+    runs: dict[str, list[dict[str, Any]]],
+    figure: Path,
+    command: str,
+    radio: bool = False,
+) -> str:
+    """The Markdown of docs/results.md (``radio``: a radio section follows it)."""
     families, table_ = family_table(sweep / "eval")
     routes = sorted(runs)
     scripted = [p for p in table_ if p not in runs]
@@ -220,6 +226,7 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
     radio_trained = _radio_trained(runs)
     episodes = json.loads((sweep / "eval" / "summary.json").read_text())["aggregate"]
     per_family_n = episodes[CONTROLLER]["episodes"] // len(families)
+    parallel = json.loads((sweep / "sweep.json").read_text())["max_parallel"]
     out = [
         "# Results: learned policies against the paper's controller",
         "",
@@ -243,12 +250,12 @@ def page(sweep: Path, runs: dict[str, list[dict[str, Any]]], figure: Path, comma
         "(training seeds, then episodes); scripted cells: Wilson interval. `seeds a-b%` is the "
         "range of the seeds' own success rates.",
         f"* Code: commit(s) {', '.join(c[:10] for c in commits)}; 2-core machine, at most one "
-        "core a run (up to ten runs shared the two cores) and other work beside: rates are lower "
-        "and wall times longer than on a quiet core.",
+        f"core a run (up to {parallel} runs at once: `sweep.json`) and other work beside: rates "
+        "are lower and wall times longer than on a quiet core.",
         *[
             f"* `{route}` trains and validates with radio faults drawn per episode ({ranges}; "
-            "the PettingZoo env's radio); the test benchmark below runs it on the clean radio, "
-            "the radio section at the end under each condition."
+            "the PettingZoo env's radio); the test benchmark below runs it on the clean radio"
+            + (", the radio section at the end under each condition." if radio else ".")
             for route, ranges in radio_trained.items()
         ],
         *[
@@ -492,7 +499,8 @@ def main(argv: list[str] | None = None) -> int:
     figure = args.out.parent / "figures" / "study_curves.png"
     curves_figure(runs, figure)
     argv = sys.argv[1:] if argv is None else argv
-    text = page(args.sweep, runs, figure, " ".join(["python scripts/study.py", *argv]))
+    command = " ".join(["python scripts/study.py", *argv])
+    text = page(args.sweep, runs, figure, command, radio=bool(args.radio))
     if args.radio:
         text += "\n" + "\n".join(RADIO_HEAD)
     for radio in args.radio:

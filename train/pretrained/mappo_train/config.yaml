@@ -3,7 +3,7 @@ algo: mappo
 env: CliffDescent-v0
 scenario: train
 env_kwargs: {}
-seed: 3
+seed: 2
 timesteps: 500000
 n_envs: 16
 vec_env: dummy

@@ -3,7 +3,7 @@ algo: ppo
 env: CliffDescent-v0
 scenario: train
 env_kwargs: {}
-seed: 2
+seed: 0
 timesteps: 500000
 n_envs: 16
 vec_env: dummy

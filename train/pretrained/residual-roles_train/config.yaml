@@ -10,7 +10,7 @@ env_kwargs:
     radio_dropout:
     - 0.0
     - 0.3
-seed: 4
+seed: 0
 timesteps: 500000
 n_envs: 16
 vec_env: dummy

@@ -3,7 +3,7 @@ algo: residual
 env: CliffDescent-v0
 scenario: train
 env_kwargs: {}
-seed: 0
+seed: 3
 timesteps: 500000
 n_envs: 16
 vec_env: dummy
