@@ -9,6 +9,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from test_residual import training_rewards
 
 import cliffbot_env  # noqa: F401  (registers the envs)
 from baselines import ControllerPolicy
@@ -79,13 +80,7 @@ def test_training_view_and_benchmark_policy_run_the_same_episodes() -> None:
     policy = ResidualPolicy(output, base, goal=SCALE)
     bench = run_episodes(_env, policy, [3, 11], batch=2, keep_rewards=True)
     for seed, b in zip([3, 11], bench, strict=True):
-        env = ResidualEnv(_env(), goal=SCALE)
-        obs, _ = env.reset(seed=seed)
-        rewards, done = [], False
-        while not done:
-            obs, r, term, trunc, _ = env.step(output(obs)[0])
-            rewards.append(r)
-            done = term or trunc
+        rewards = training_rewards(ResidualEnv(_env(), goal=SCALE), output, seed)
         np.testing.assert_array_equal(rewards, b.rewards)
 
 
