@@ -61,8 +61,23 @@ TB = "tests/test_team_batch.py"
 RC = "tests/test_residual_context.py"
 RG = "tests/test_residual_goal.py"
 FAM = "tests/test_families.py"
+VIA = "tests/test_via_oracle.py"
 
 MUTATIONS: tuple[Mutation, ...] = (
+    Mutation(
+        "via oracle: the plan's via-point never given",
+        "scripts/via_oracle.py",
+        "given[WAYPOINT] += plan[leg]",
+        "given[WAYPOINT] += 0 * plan[leg]",
+        (f"{VIA}::test_a_held_via_point_is_where_the_controller_stops",),
+    ),
+    Mutation(
+        "via oracle: in reach when the bound's high end clears the controller's",
+        "scripts/via_oracle.py",
+        "if b_ci[0] > c_ci[1]",
+        "if b_ci[1] > c_ci[1]",
+        (f"{VIA}::test_rows_count_plans_and_judge_the_bound",),
+    ),
     Mutation(
         "residual goal: the waypoint moved the other way",
         "train/residual.py",

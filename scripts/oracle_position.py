@@ -24,7 +24,7 @@ import contextlib
 import json
 import shlex
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -155,8 +155,15 @@ def page(results: list[dict[str, Any]], command: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def cli(
+    p: argparse.ArgumentParser,
+    argv: list[str] | None,
+    script: str,
+    page: Callable[[list[dict[str, Any]], str], str],
+    run: Callable[[list[str], argparse.Namespace], dict[str, Any]],
+) -> int:
+    """A diagnostic script's command line: ``--page`` writes the page from runs, otherwise
+    ``run`` on the scenarios writes one run's JSON (``p`` may hold the script's own options)."""
     p.add_argument("scenarios", nargs="*", help="presets, families or YAML files")
     p.add_argument("--suite", choices=sorted(SUITES))
     p.add_argument("--seed", type=int, default=100_000)
@@ -166,15 +173,20 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.page:
         results = [json.loads(f.read_text()) for f in args.page]
-        command = "python scripts/oracle_position.py " + shlex.join(sys.argv[1:] or argv or [])
+        command = f"python scripts/{script} " + shlex.join(sys.argv[1:] or argv or [])
         atomic_write(args.out, page(results, command))
         return 0
     scenarios = list(args.scenarios) + list(SUITES[args.suite] if args.suite else ())
     if not scenarios:
         p.error("give scenarios or --suite")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(args.out, json.dumps(run(scenarios, args.seed, args.episodes), indent=1))
+    atomic_write(args.out, json.dumps(run(scenarios, args), indent=1))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    return cli(p, argv, "oracle_position.py", page, lambda s, a: run(s, a.seed, a.episodes))
 
 
 if __name__ == "__main__":
