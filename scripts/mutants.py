@@ -72,6 +72,13 @@ MUTATIONS: tuple[Mutation, ...] = (
         (f"{VIA}::test_a_held_via_point_is_where_the_controller_stops",),
     ),
     Mutation(
+        "via oracle: a push's segment one step late",
+        "scripts/via_oracle.py",
+        "segment = t // max(",
+        "segment = max(0, t - 1) // max(",
+        (f"{VIA}::test_a_push_plan_drives_the_team_segment_by_segment",),
+    ),
+    Mutation(
         "via oracle: in reach when the bound's high end clears the controller's",
         "scripts/via_oracle.py",
         "if b_ci[0] > c_ci[1]",

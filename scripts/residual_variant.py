@@ -109,8 +109,8 @@ VARIANTS = {
     ),
     "residual_long": Variant(
         "The residual trained for eight times the budget",
-        "trained for 2,000,000 team steps (`train/sweeps/residual_long.yaml`)",
-        "trained for 250,000",
+        "trained longer",
+        "trained for the shorter budget",
         "takes the longer budget.",
         "keeps the shorter budget.",
         sets=lambda cfg: int(cfg["timesteps"]) >= 2_000_000,

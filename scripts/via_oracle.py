@@ -1,4 +1,4 @@
-"""Can any waypoint plan solve the controller's failures? A best-of-K search with hindsight.
+"""Can any plan solve the controller's failures? A best-of-K search with hindsight.
 
     python scripts/via_oracle.py --suite full --episodes 30 --plans 32 --out runs/via/test.json
     python scripts/via_oracle.py --page runs/via/test.json --out docs/via_oracle.md
@@ -7,12 +7,14 @@ For every episode the controller fails (seeds ``seed + i``, as ``cliffbot eval``
 controller told the truth (:func:`oracle_position.told_the_truth`) is run again under
 ``--plans`` drawn plans, each a via-point per leg: the waypoint it is given is moved by an
 offset drawn uniformly in a disc of ``--radius`` m until the rappeller is truly within
-``--reach`` m of the moved point (or ``--hold`` s pass), then the true waypoint. The first
+``--reach`` m of the moved point (or ``--hold`` s pass), then the true waypoint; or, with
+``--push S``, a push per ``--segment`` s, uniform in ``[-S, S]`` on each of the 8 actions and
+added to the controller's (clipped), the open-loop form of the ``residual`` route. The first
 plan of every episode moves nothing (the truth alone). An episode that some plan solves is
 solvable by that plan class; one that none solves is, as far as this search looks, not. A
 diagnostic with privileged knowledge (the truth, and every plan tried on the same episode):
 no policy sees either, nothing trains or selects on it. It bounds from above what a learned
-route that moves the controller's waypoint (``residual_goal``) could buy on these episodes,
+route of that kind (``residual_goal``, ``residual``) could buy on these episodes,
 and says whether the issue's target (a learned success interval above the controller's) is
 within reach of such plans at all.
 """
@@ -36,7 +38,7 @@ from oracle_position import cli, told_the_truth  # noqa: E402
 
 import cliffbot_env  # noqa: E402
 from baselines.controller import BehaviorController  # noqa: E402
-from cliffbot_env.layout import OBS  # noqa: E402
+from cliffbot_env.layout import N_ACTIONS, OBS  # noqa: E402
 from eval.report import table  # noqa: E402
 from train.stats import runs_rate_interval, wilson_interval  # noqa: E402
 
@@ -60,32 +62,46 @@ def offsets(seed: int, plans: int, legs: int, radius: float) -> np.ndarray:
     return out
 
 
-def episode(job: tuple[str, int, np.ndarray | None, bool, float, float]) -> dict[str, Any]:
-    """One episode: the controller (``oracle``: told the truth) under a via-point plan."""
-    scenario, seed, plan, oracle, reach, hold = job
+def pushes(seed: int, plans: int, segments: int, size: float) -> np.ndarray:
+    """Per plan and segment, a push added to the controller's 8 actions: uniform in
+    ``[-size, size]``; plan 0 pushes nothing."""
+    out = np.random.default_rng(seed).uniform(-size, size, (plans, segments, N_ACTIONS))
+    out[0] = 0.0
+    return out
+
+
+def episode(job: tuple[str, int, np.ndarray | None, bool, dict[str, float]]) -> dict[str, Any]:
+    """One episode: the controller (``oracle``: told the truth) under a plan, a via-point per
+    leg or (``how["segment"]`` > 0) a push per segment of that many seconds."""
+    scenario, seed, plan, oracle, how = job
+    push = plan is not None and how.get("segment", 0.0) > 0
     env = cliffbot_env.make_env(scenario)
     ctrl = BehaviorController(env.unwrapped.base_scenario)
     obs, _ = env.reset(seed=seed)
     truth = list(env.unwrapped.sim.pos)
-    memory, start = None, np.array([True])
-    leg, via_on, leg_steps, last = 0, plan is not None, 0, obs[WAYPOINT].copy()
+    memory, start, t = None, np.array([True]), 0
+    leg, via_on, leg_steps, last = 0, plan is not None and not push, 0, obs[WAYPOINT].copy()
     with told_the_truth(truth) if oracle else contextlib.nullcontext():
         while True:
             truth[:] = env.unwrapped.sim.pos
             if not np.allclose(obs[WAYPOINT], last):  # the env moved on to the next leg
                 leg, leg_steps, last = leg + 1, 0, obs[WAYPOINT].copy()
-                via_on = plan is not None and leg < len(plan)
+                via_on = plan is not None and not push and leg < len(plan)
             given = obs.copy()
             if via_on:
                 given[WAYPOINT] += plan[leg]
-                near = np.hypot(*(np.asarray(truth) - given[WAYPOINT])) < reach
-                if near or leg_steps >= hold * CONTROL_HZ:
+                near = np.hypot(*(np.asarray(truth) - given[WAYPOINT])) < how["reach"]
+                if near or leg_steps >= how["hold"] * CONTROL_HZ:
                     via_on = False
                     given = obs.copy()
             action, memory = ctrl.predict(given[None], memory, start)
             start = np.array([False])
-            obs, _, terminated, truncated, info = env.step(action[0])
-            leg_steps += 1
+            act = action[0]
+            segment = t // max(1, round(how.get("segment", 0.0) * CONTROL_HZ))
+            if push and segment < len(plan):
+                act = np.clip(act + plan[segment], -1.0, 1.0).astype(np.float32)
+            obs, _, terminated, truncated, info = env.step(act)
+            leg_steps, t = leg_steps + 1, t + 1
             if terminated or truncated:
                 break
     return {"seed": seed, "success": bool(info["is_success"]), "error": info["final_error_m"]}
@@ -96,15 +112,23 @@ def run(scenarios: list[str], args: argparse.Namespace) -> dict[str, Any]:
     out: dict[str, Any] = {"args": {k: v for k, v in vars(args).items() if k != "page"}}
     out["args"]["out"] = str(args.out)
     out["scenarios"] = {}
+    how = {"reach": args.reach, "hold": args.hold, "segment": args.segment if args.push else 0.0}
+
+    def draw(seed: int) -> np.ndarray:
+        if args.push:
+            segments = int(np.ceil(args.episode_s / args.segment))
+            return pushes(seed, args.plans, segments, args.push)
+        return offsets(seed, args.plans, args.legs, args.radius)
+
     with Pool(args.workers) as pool:
         for s in scenarios:
             seeds = list(range(args.seed, args.seed + args.episodes))
-            base = pool.map(episode, [(s, k, None, False, args.reach, args.hold) for k in seeds])
+            base = pool.map(episode, [(s, k, None, False, how) for k in seeds])
             failed = [b["seed"] for b in base if not b["success"]]
             jobs, owners = [], []
             for k in failed:
-                for plan in offsets(k, args.plans, args.legs, args.radius):
-                    jobs.append((s, k, plan, True, args.reach, args.hold))
+                for plan in draw(k):
+                    jobs.append((s, k, plan, True, how))
                     owners.append(k)
             tried = pool.map(episode, jobs)
             per: dict[int, list[bool]] = {k: [] for k in failed}
@@ -177,44 +201,51 @@ def merged(results: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def title(a: dict[str, Any]) -> str:
+    """A search's section title: its plan class and settings."""
+    plan = (
+        f"pushes uniform in [-{a['push']}, {a['push']}] on each action, a new one every "
+        f"{a['segment']} s"
+        if a.get("push")
+        else f"via-points in a {a['radius']} m disc, reach {a['reach']} m, hold {a['hold']} s"
+    )
+    return f"{a['plans']} plans, {plan} (seeds {a['seed']:,} + i, {a['episodes']} episodes)"
+
+
 def page(results: list[dict[str, Any]], command: str) -> str:
     """The Markdown of docs/via_oracle.md."""
     lines = [
-        "# Can a waypoint plan solve the controller's failures?",
+        "# Can a plan solve the controller's failures?",
         "",
         f"Generated by `{command}` from the runs of `scripts/via_oracle.py`; every number and "
         "verdict is computed from the episodes. Do not edit by hand.",
         "",
         "Every episode the controller fails is run again under drawn plans, the controller "
-        "told the truth (its position estimate replaced by the true position) and given a "
-        "via-point per leg: the waypoint moved by an offset uniform in a disc until the "
-        "rappeller is within a reach of it (or a hold time passes), then the true waypoint; "
-        "the first plan of every episode moves nothing (`told the truth on its failures`). "
+        "told the truth (its position estimate replaced by the true position). A plan is of "
+        "one of two kinds. A via-point per leg: the waypoint moved by an offset uniform in a "
+        "disc until the rappeller is within a reach of it (or a hold time passes), then the "
+        "true waypoint, the open-loop form of what `residual_goal` learns. Or a push per "
+        "segment of time: an offset uniform in a box added to each of the controller's 8 "
+        "actions (clipped to [-1, 1]), the open-loop form of the `residual` route's "
+        "correction. The first plan of every episode moves nothing (`told the truth on its "
+        "failures`). "
         "An episode the controller solves counts as solved; `best plan` counts a failed "
         "episode a success when any plan solves it: hindsight over many tries of the same "
-        "episode, the truth given, so an upper bound, as far as this search looks, on what a "
-        "learned route that moves the controller's waypoint (`residual_goal`) could reach on "
-        "these episodes. The issue's target asks for a learned success interval above the "
-        "controller's (Wilson 95%); a route's interval in the study is the two-level bootstrap "
-        f"over its training runs, so `as {RUNS} runs` gives the best plan the interval of "
+        "episode, the truth given, so an upper bound, as far as the search looks, on what a "
+        "learned route of that kind could reach on these episodes. The issue's target asks "
+        "for a learned success interval above the controller's (Wilson 95%); a route's "
+        "interval in the study is the two-level bootstrap over its training runs, so "
+        f"`as {RUNS} runs` gives the best plan the interval of "
         f"{RUNS} runs that all reach it (the most favourable case), and `needed` the fewest "
         "successes with an interval so counted above the controller's. Controller, truth and "
         "best plan: Wilson 95%.",
     ]
-    sections = [
-        (
-            f"{res['args']['plans']} plans, via-points in a {res['args']['radius']} m disc, "
-            f"reach {res['args']['reach']} m, hold {res['args']['hold']} s (seeds "
-            f"{res['args']['seed']:,} + i, {res['args']['episodes']} episodes a scenario)",
-            res,
-        )
-        for res in results
-    ]
+    sections = [(title(res["args"]), res) for res in results]
     if len(results) > 1:
         together = "Every search together (a failure counts as solved when any plan solves it)"
         sections.append((together, merged(results)))
-    for title, res in sections:
-        lines += ["", f"## {title}", "", table(HEADER, rows(res))]
+    for head, res in sections:
+        lines += ["", f"## {head}", "", table(HEADER, rows(res))]
     return "\n".join(lines) + "\n"
 
 
@@ -225,6 +256,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--radius", type=float, default=2.0)
     p.add_argument("--reach", type=float, default=0.3)
     p.add_argument("--hold", type=float, default=40.0)
+    p.add_argument("--push", type=float, default=0.0, help="> 0: plans push the actions")
+    p.add_argument("--segment", type=float, default=10.0, help="seconds a push is held")
+    p.add_argument("--episode-s", type=float, default=120.0, help="seconds the pushes cover")
     p.add_argument("--workers", type=int, default=2)
     return cli(p, argv, "via_oracle.py", page, run)
 

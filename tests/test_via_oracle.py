@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,7 +36,6 @@ def test_plans_are_in_the_disc_and_the_first_moves_nothing() -> None:
     assert np.array_equal(plans, via.offsets(7, 400, 3, 2.0))
 
 
-@pytest.mark.slow  # three full episodes
 def test_a_held_via_point_is_where_the_controller_stops() -> None:
     """Told the truth and sent to a via-point it never counts as reached (reach 0) for the
     whole episode, the controller parks there: the final error (from the last waypoint) is
@@ -43,15 +43,37 @@ def test_a_held_via_point_is_where_the_controller_stops() -> None:
     100,000 of ``nominal`` starts at (1.00, 2.47) with its first waypoint at (1.77, 2.19): the moved
     point (1.47, 2.59) lies back from it, so the way there never passes the waypoint.)"""
     offset = np.array([[-0.3, 0.4]])
-    held = via.episode(("nominal", 100_000, offset, True, 0.0, 1e6))
+    held = via.episode(("nominal", 100_000, offset, True, {"reach": 0.0, "hold": 1e6}))
     assert not held["success"]
     env = cliffbot_env.make_env("nominal")
     env.reset(seed=100_000)
     first, *_, last = env.unwrapped.scenario.waypoints
     assert abs(held["error"] - np.hypot(*(np.add(first, offset[0]) - last))) < 0.1
-    at_once = via.episode(("nominal", 100_000, offset, True, 0.3, 0.0))
-    alone = via.episode(("nominal", 100_000, np.zeros((1, 2)), True, 0.3, 40.0))
+    at_once = via.episode(("nominal", 100_000, offset, True, {"reach": 0.3, "hold": 0.0}))
+    alone = via.episode(("nominal", 100_000, np.zeros((1, 2)), True, {"reach": 0.3, "hold": 40}))
     assert at_once == alone and alone["success"]
+
+
+def test_pushes_are_in_the_box_and_the_first_pushes_nothing() -> None:
+    plans = via.pushes(3, 50, 4, 0.5)
+    assert plans.shape == (50, 4, 8) and not plans[0].any()
+    assert np.abs(plans).max() <= 0.5 and np.abs(plans[1:]).min() > 0.0
+
+
+def test_a_push_plan_drives_the_team_segment_by_segment(tmp_path: Path) -> None:
+    """Pushes of -2 then +2 (clipped to -1 and +1 whatever the controller asks) for one second
+    each: over a two-second episode the team acts -1 for 10 steps, then +1 for 10, and ends
+    where the env driven by those actions directly ends."""
+    text = (REPO / "cliffbot_env" / "families" / "nominal.yaml").read_text()
+    short = tmp_path / "short.yaml"
+    short.write_text(text.replace("time_limit_s: 90.0", "time_limit_s: 2.0"))
+    plan = np.stack([np.full(8, -2.0), np.full(8, 2.0)])
+    pushed = via.episode((str(short), 100_000, plan, True, {"segment": 1.0}))
+    env = cliffbot_env.make_env(str(short))
+    env.reset(seed=100_000)
+    for step in range(20):
+        *_, info = env.step(np.full(8, -1.0 if step < 10 else 1.0, np.float32))
+    assert pushed["error"] == info["final_error_m"]
 
 
 def test_as_runs_is_the_binomial_percentile_band() -> None:
