@@ -241,6 +241,11 @@ def page(results: list[dict[str, Any]], command: str) -> str:
         "best plan: Wilson 95%.",
     ]
     sections = [(title(res["args"]), res) for res in results]
+    kinds = {"via-point": [r for r in results if not r["args"].get("push")]}
+    kinds["push"] = [r for r in results if r["args"].get("push")]
+    for kind, group in kinds.items():
+        if len(group) > 1 and len(group) < len(results):
+            sections.append((f"Every {kind} search together", merged(group)))
     if len(results) > 1:
         together = "Every search together (a failure counts as solved when any plan solves it)"
         sections.append((together, merged(results)))

@@ -126,3 +126,15 @@ def test_merged_searches_solve_a_failure_when_any_plan_does() -> None:
     second["scenarios"]["rock_corners"]["controller"][0]["success"] = False
     with pytest.raises(ValueError, match="different episodes"):
         via.merged([first, second])
+
+
+def test_the_page_merges_each_kind_and_then_every_search() -> None:
+    via_a, via_b = _result(20, {"20": [False, True]}), _result(20, {"21": [False, True]})
+    push = _result(20, {"22": [False, True]})
+    push["args"] |= {"push": 0.5, "segment": 10.0}
+    text = via.page([via_a, via_b, push], "cmd")
+    assert "## Every via-point search together" in text
+    assert "## Every push search together" not in text  # one push search: nothing to merge
+    assert "pushes uniform in [-0.5, 0.5] on each action, a new one every 10.0 s" in text
+    last = text.split("## Every search together")[1]
+    assert "| 3 of 3 |" in last  # each failure solved by a plan of one search
