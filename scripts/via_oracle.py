@@ -1,7 +1,16 @@
 """Can any plan solve the controller's failures? A best-of-K search with hindsight.
 
-    python scripts/via_oracle.py --suite full --episodes 30 --plans 32 --out runs/via/test.json
-    python scripts/via_oracle.py --page runs/via/test.json --out docs/via_oracle.md
+    python scripts/via_oracle.py rock_corners unseen_combo --plans 48 --out runs/via/test.json
+    python scripts/via_oracle.py rock_corners unseen_combo --plans 96 --radius 3.0 \
+        --out runs/via/test_r3.json
+    python scripts/via_oracle.py rock_corners unseen_combo --plans 96 --push 0.5 --segment 10 \
+        --out runs/via/push05.json
+    python scripts/via_oracle.py rock_corners unseen_combo --plans 96 --push 1.0 --segment 5 \
+        --out runs/via/push10.json
+    python scripts/via_oracle.py --page runs/via/test.json runs/via/test_r3.json \
+        runs/via/push05.json runs/via/push10.json --out docs/via_oracle.md
+
+(the runs of docs/via_oracle.md; ``--episodes`` is 30 and ``--seed`` 100,000 by default).
 
 For every episode the controller fails (seeds ``seed + i``, as ``cliffbot eval``), the
 controller told the truth (:func:`oracle_position.told_the_truth`) is run again under
@@ -114,9 +123,10 @@ def run(scenarios: list[str], args: argparse.Namespace) -> dict[str, Any]:
     out["scenarios"] = {}
     how = {"reach": args.reach, "hold": args.hold, "segment": args.segment if args.push else 0.0}
 
-    def draw(seed: int) -> np.ndarray:
-        if args.push:
-            segments = int(np.ceil(args.episode_s / args.segment))
+    def draw(scenario: str, seed: int) -> np.ndarray:
+        if args.push:  # pushes over the scenario's whole time budget
+            steps = cliffbot_env.make_env(scenario).unwrapped.base_scenario.max_steps
+            segments = int(np.ceil(steps / (args.segment * CONTROL_HZ)))
             return pushes(seed, args.plans, segments, args.push)
         return offsets(seed, args.plans, args.legs, args.radius)
 
@@ -127,7 +137,7 @@ def run(scenarios: list[str], args: argparse.Namespace) -> dict[str, Any]:
             failed = [b["seed"] for b in base if not b["success"]]
             jobs, owners = [], []
             for k in failed:
-                for plan in draw(k):
+                for plan in draw(s, k):
                     jobs.append((s, k, plan, True, how))
                     owners.append(k)
             tried = pool.map(episode, jobs)
@@ -263,7 +273,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--hold", type=float, default=40.0)
     p.add_argument("--push", type=float, default=0.0, help="> 0: plans push the actions")
     p.add_argument("--segment", type=float, default=10.0, help="seconds a push is held")
-    p.add_argument("--episode-s", type=float, default=120.0, help="seconds the pushes cover")
     p.add_argument("--workers", type=int, default=2)
     return cli(p, argv, "via_oracle.py", page, run)
 
